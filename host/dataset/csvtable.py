@@ -1,0 +1,171 @@
+"""A lenient-in-form, strict-in-content CSV reader for dataset files.
+
+Lenient about what is harmless: column order, extra columns, blank lines, CRLF or
+CR line ends, a UTF-8 byte-order mark, blanks around cells, header case.
+Strict about what is wrong: every problem raises one :class:`InputError` that
+names the file, the line and the column and what was expected.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from host.errors import InputError
+
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+_NONFINITE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
+
+
+@dataclass(frozen=True)
+class Column:
+    """What one column must hold.
+
+    ``kind`` is ``"float"``, ``"int"`` (a whole number, ``3`` or ``3.0``) or ``"str"``.
+    An optional column may be absent or have empty cells (read as ``None``).
+    """
+
+    name: str
+    kind: str = "float"
+    required: bool = True
+
+
+@dataclass(frozen=True)
+class Table:
+    """Parsed cells by column name, with each row's physical line number."""
+
+    file: str
+    columns: dict[str, list[object]]
+    lines: list[int]
+    present: frozenset[str]
+
+    def __len__(self) -> int:
+        return len(self.lines)
+
+    def error(self, row: int, column: str | None, message: str) -> InputError:
+        """An InputError pointing at data row ``row`` (0-based) of this table."""
+        return InputError(message, file=self.file, line=self.lines[row], column=column)
+
+
+def read_text(path: Path) -> str:
+    """Read a dataset file as text, with the contract's errors for missing or binary files."""
+    if not path.exists():
+        raise InputError("missing file (the dataset contract requires it)", file=path)
+    if path.is_dir():
+        raise InputError("expected a file, found a directory", file=path)
+    data = path.read_bytes()
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise InputError(
+            f"not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start})",
+            file=path,
+            line=line,
+        ) from None
+
+
+def parse_number(text: str, kind: str) -> float | int:
+    """Parse one numeric cell; raises ValueError with the expectation on failure."""
+    if _NONFINITE.fullmatch(text):
+        raise ValueError(
+            f"expected a finite number, got {text!r} (NaN and infinity are not allowed)"
+        )
+    if not _NUMBER.fullmatch(text):
+        noun = "a whole number" if kind == "int" else "a number"
+        raise ValueError(f"expected {noun}, got {text!r}")
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError(f"expected a finite number, got {text!r}")
+    if kind == "int":
+        if value != int(value):
+            raise ValueError(f"expected a whole number, got {text!r}")
+        return int(value)
+    return value
+
+
+def read_table(path: Path, columns: list[Column], *, label: str | None = None) -> Table:
+    """Read ``path`` and return the cells of ``columns``, checked for type.
+
+    ``label`` is the name used in messages (defaults to the file name).
+    """
+    name = label or path.name
+    text = read_text(path)
+    rows = csv.reader(io.StringIO(text, newline=""))
+    header: list[str] | None = None
+    header_line = 0
+    index: dict[str, int] = {}
+    out: dict[str, list[object]] = {c.name: [] for c in columns}
+    lines: list[int] = []
+    try:
+        for row in rows:
+            cells = [c.strip() for c in row]
+            if not any(cells):
+                continue
+            if header is None:
+                header, header_line = [c.lower() for c in cells], rows.line_num
+                index = _index_header(header, columns, name, header_line)
+                continue
+            line = rows.line_num
+            if len(cells) > len(header) and any(cells[len(header) :]):
+                raise InputError(
+                    f"expected {len(header)} cells as in the header, found {len(cells)}",
+                    file=name,
+                    line=line,
+                )
+            for col in columns:
+                pos = index.get(col.name)
+                if pos is None:
+                    out[col.name].append(None)
+                    continue
+                cell = cells[pos] if pos < len(cells) else ""
+                out[col.name].append(_parse_cell(cell, col, name, line))
+            lines.append(line)
+    except csv.Error as exc:
+        raise InputError(f"malformed CSV ({exc})", file=name, line=rows.line_num) from None
+    if header is None:
+        raise InputError("empty file: expected a header row", file=name, line=1)
+    if not lines:
+        raise InputError("no data rows after the header", file=name, line=header_line)
+    return Table(name, out, lines, frozenset(index))
+
+
+def _index_header(header: list[str], columns: list[Column], name: str, line: int) -> dict[str, int]:
+    seen: dict[str, int] = {}
+    for pos, cell in enumerate(header):
+        if cell and cell in seen:
+            raise InputError(
+                "column appears twice in the header", file=name, line=line, column=cell
+            )
+        seen[cell] = pos
+    index = {}
+    for col in columns:
+        if col.name in seen:
+            index[col.name] = seen[col.name]
+        elif col.required:
+            raise InputError(
+                f"missing column (header has: {', '.join(h for h in header if h)})",
+                file=name,
+                line=line,
+                column=col.name,
+            )
+    return index
+
+
+def _parse_cell(cell: str, col: Column, name: str, line: int) -> object:
+    if cell == "":
+        if col.required:
+            raise InputError(
+                "empty cell: a value is required", file=name, line=line, column=col.name
+            )
+        return None
+    if col.kind == "str":
+        return cell
+    try:
+        return parse_number(cell, col.kind)
+    except ValueError as exc:
+        raise InputError(str(exc), file=name, line=line, column=col.name) from None
