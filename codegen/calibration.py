@@ -1,0 +1,147 @@
+"""Read and validate the parts of ``calibration.json`` that codegen relies on.
+
+Everything the user can get wrong becomes an :class:`~host.errors.InputError`
+naming the key, before any file is written, so a bad calibration can never
+produce a half-plausible table.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from host.errors import InputError
+
+SCHEMA = "ipam-calibration"
+SCHEMA_VERSION = 1
+_STAMP_TEXT = re.compile(r"^[A-Za-z0-9_.+-]{1,24}$")
+"""Strings stamped into C source must be short and need no escaping."""
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """The calibration fields the table and its stamps are made from."""
+
+    sha256: str
+    model: str
+    host_version: str
+    dataset_name: str
+    supply_pressure_kpa: float
+    payload_mass_g: float
+    servo_min_deg: float
+    servo_max_deg: float
+    curve_angle_deg: tuple[float, ...]
+    curve_height_mm: tuple[float, ...]
+    curve_height_sd_mm: tuple[float, ...] | None
+    launch_sd_mm: tuple[float, ...]
+    """Measured launch standard deviations (rows with a measurement only)."""
+
+
+def calibration_load(path: str | Path) -> Calibration:
+    """Read ``path`` and validate it; the sha256 stamp is of the file's bytes."""
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"cannot read calibration: {exc.strerror}", file=path) from None
+    try:
+        doc = json.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise InputError(f"not valid JSON: {exc}", file=path) from None
+    return calibration_parse(doc, sha256=hashlib.sha256(raw).hexdigest(), file=path)
+
+
+def calibration_parse(doc: Any, *, sha256: str, file: str | Path | None = None) -> Calibration:
+    """Validate a decoded calibration document; ``sha256`` is the file's digest."""
+
+    def fail(key: str, message: str) -> InputError:
+        return InputError(message, file=file, column=key)
+
+    def get(obj: Any, key: str, where: str) -> Any:
+        if not isinstance(obj, dict) or key not in obj:
+            raise fail(f"{where}{key}", "missing key")
+        return obj[key]
+
+    def number(value: Any, key: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise fail(key, f"expected a number, got {type(value).__name__}")
+        if not math.isfinite(value):
+            raise fail(key, "expected a finite number")
+        return float(value)
+
+    def text(value: Any, key: str) -> str:
+        if not isinstance(value, str) or not _STAMP_TEXT.match(value):
+            raise fail(key, "expected a short word of letters, digits and _.+-")
+        return value
+
+    def numbers(value: Any, key: str) -> tuple[float, ...]:
+        if not isinstance(value, list):
+            raise fail(key, f"expected a list of numbers, got {type(value).__name__}")
+        return tuple(number(v, f"{key}[{i}]") for i, v in enumerate(value))
+
+    if get(doc, "schema", "") != SCHEMA:
+        raise fail("schema", f"expected {SCHEMA!r}")
+    if get(doc, "schema_version", "") != SCHEMA_VERSION:
+        raise fail("schema_version", f"expected {SCHEMA_VERSION}")
+    rig = get(doc, "rig", "")
+    curve = get(doc, "height_curve", "")
+    dataset = get(doc, "dataset", "")
+    angles = numbers(get(curve, "angle_deg", "height_curve."), "height_curve.angle_deg")
+    heights = numbers(get(curve, "height_mm", "height_curve."), "height_curve.height_mm")
+    sds = None
+    if isinstance(curve, dict) and curve.get("height_sd_mm") is not None:
+        sds = numbers(curve["height_sd_mm"], "height_curve.height_sd_mm")
+        if len(sds) != len(angles) or any(s < 0 for s in sds):
+            raise fail("height_curve.height_sd_mm", "expected one sd >= 0 per curve angle")
+    _check_grid(angles, heights, fail)
+    servo_min = number(get(rig, "servo_min_deg", "rig."), "rig.servo_min_deg")
+    servo_max = number(get(rig, "servo_max_deg", "rig."), "rig.servo_max_deg")
+    if not 0.0 <= servo_min < servo_max <= 180.0:
+        raise fail("rig.servo_max_deg", "expected 0 <= servo_min_deg < servo_max_deg <= 180")
+    if angles[0] > servo_min + 1e-9 or angles[-1] < servo_max - 1e-9:
+        raise fail("height_curve.angle_deg", "the curve must cover the servo range")
+    rows = get(doc, "launch_table", "")
+    if not isinstance(rows, list):
+        raise fail("launch_table", "expected a list of rows")
+    launch_sd = []
+    for i, row in enumerate(rows):
+        sd = get(row, "measured_sd_mm", f"launch_table[{i}].")
+        if sd is not None:
+            value = number(sd, f"launch_table[{i}].measured_sd_mm")
+            if value < 0:
+                raise fail(f"launch_table[{i}].measured_sd_mm", "expected sd >= 0")
+            launch_sd.append(value)
+    return Calibration(
+        sha256=sha256,
+        model=text(get(doc, "model", ""), "model"),
+        host_version=text(get(doc, "host_version", ""), "host_version"),
+        dataset_name=str(get(dataset, "name", "dataset.")),
+        supply_pressure_kpa=number(
+            get(rig, "supply_pressure_kpa", "rig."), "rig.supply_pressure_kpa"
+        ),
+        payload_mass_g=number(get(rig, "payload_mass_g", "rig."), "rig.payload_mass_g"),
+        servo_min_deg=servo_min,
+        servo_max_deg=servo_max,
+        curve_angle_deg=angles,
+        curve_height_mm=heights,
+        curve_height_sd_mm=sds,
+        launch_sd_mm=tuple(launch_sd),
+    )
+
+
+def _check_grid(angles: tuple[float, ...], heights: tuple[float, ...], fail: Any) -> None:
+    """The curve must be sampled on a uniform, increasing angle grid."""
+    key = "height_curve.angle_deg"
+    if len(angles) < 2 or len(angles) != len(heights):
+        raise fail(key, "expected >= 2 angles and one height per angle")
+    step = (angles[-1] - angles[0]) / (len(angles) - 1)
+    if step <= 0:
+        raise fail(key, "angles must increase")
+    for i, angle in enumerate(angles):
+        if abs(angle - (angles[0] + i * step)) > 1e-6 * max(1.0, abs(step)):
+            raise fail(f"{key}[{i}]", "angles are not on a uniform grid")

@@ -1,0 +1,106 @@
+"""Render the jinja2 templates into the firmware's generated table files.
+
+The output depends only on the calibration bytes and the codegen options (no
+dates, no paths), so the same calibration always gives byte-identical files.
+Templates use ``<< >>`` / ``<% %>`` delimiters so C braces need no escaping.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import jinja2
+import numpy as np
+
+from codegen.calibration import Calibration
+from codegen.lookup import SLOPE_SHIFT, table_crc32
+from codegen.table import BuiltTable, table_build
+from host.errors import InputError
+
+TEMPLATES = Path(__file__).resolve().parent / "templates"
+OUTPUTS = {
+    "include/jump_table.h": "jump_table.h.j2",
+    "src/jump_table.c": "jump_table.c.j2",
+}
+"""Generated file (relative to the firmware dir) -> template name."""
+SHA_PREFIX = 12
+
+
+@dataclass(frozen=True)
+class Generated:
+    """Rendered files plus the figures ``host codegen`` reports."""
+
+    files: dict[str, str]
+    built: BuiltTable
+    crc32: int
+    margin_tenths: int
+    margin_source: str
+    min_obstacle_tenths: int
+    max_obstacle_tenths: int
+
+
+def _tenths(value: float) -> int:
+    return math.floor(value * 10 + 0.5)
+
+
+def generate(
+    cal: Calibration, margin: tuple[int, str], points: int | None, host_version: str
+) -> Generated:
+    """Build the table for ``cal`` and render both files."""
+    angles = np.asarray(cal.curve_angle_deg)
+    inside = (angles >= cal.servo_min_deg - 1e-9) & (angles <= cal.servo_max_deg + 1e-9)
+    built = table_build(angles[inside], np.asarray(cal.curve_height_mm)[inside], points)
+    table = built.table
+    margin_t, source = margin
+    lo = max(0, table.apex[0] - margin_t)
+    hi = table.apex[-1] - margin_t
+    if hi <= lo:
+        raise InputError(f"a margin of {margin_t / 10:.1f} mm leaves no clearable obstacle")
+    crc = table_crc32(table)
+    stamps = {
+        "crc32": f"0x{crc:08x}",
+        "crc32_hex": f"{crc:08x}",
+        "cal_sha": cal.sha256[:SHA_PREFIX],
+        "model": cal.model,
+        "dataset": cal.dataset_name if _printable(cal.dataset_name) else "?",
+        "host_version": host_version,
+        "cal_host_version": cal.host_version,
+        "margin": margin_t,
+        "margin_source": source,
+        "min_obstacle": lo,
+        "max_obstacle": hi,
+        "supply": _tenths(cal.supply_pressure_kpa),
+        "payload": _tenths(cal.payload_mass_g),
+        "servo_min": math.ceil(cal.servo_min_deg - 1e-9),
+        "servo_max": math.floor(cal.servo_max_deg + 1e-9),
+        "slope_shift": SLOPE_SHIFT,
+        "worst_interp": f"{built.worst_interp_mm:.3f}",
+        "points": len(table.apex),
+    }
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(TEMPLATES),
+        block_start_string="<%",
+        block_end_string="%>",
+        variable_start_string="<<",
+        variable_end_string=">>",
+        comment_start_string="<#",
+        comment_end_string="#>",
+        keep_trailing_newline=True,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        undefined=jinja2.StrictUndefined,
+        autoescape=False,
+    )
+    rows = list(zip(table.apex, table.angle, strict=True))
+    files = {
+        out: env.get_template(name).render(s=stamps, rows=rows, slopes=table.slope)
+        for out, name in OUTPUTS.items()
+    }
+    return Generated(files, built, crc, margin_t, source, lo, hi)
+
+
+def _printable(text: str) -> bool:
+    """Free text goes into a C comment only if it cannot end or garble it."""
+    return text.isascii() and text.isprintable() and "*/" not in text and len(text) <= 60
