@@ -1,0 +1,234 @@
+"""The source paper's model (section III), fitted to a dataset: ``--model paper``.
+
+This module only wires the steps together; each step lives in its own module:
+static quadratic (:mod:`static_fit`), drop lines and their area quadratics
+(:mod:`pressure_drop`), eq. 1 (:mod:`flow`), the quasi-static contraction
+curve (:mod:`contraction`), the measured band (:mod:`band`), the Co searches
+and the Co(radius) fit (:mod:`discharge`), the SOFD effective area
+(:mod:`sofd`) and eq. 3 (:mod:`launch`). docs/PAPER_MODEL.md explains the
+choices made where the paper is silent.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from host.calibrate.api import CalibrateOptions, ModelFit, Progress
+from host.constants import G_M_PER_S2
+from host.dataset import Dataset, Rig
+from host.errors import InputError
+from host.models.band import Band, measured_band
+from host.models.contraction import QuasiStaticCurve, unit_curve
+from host.models.discharge import (
+    CoLsq,
+    CoSearch,
+    co_at_radius,
+    fit_co_vs_radius,
+    lsq_search,
+    paper_search,
+)
+from host.models.launch import launch_height_m
+from host.models.polyfit import PolyFit
+from host.models.pressure_drop import AreaDropModel, DropFit, fit_area_model, fit_drops
+from host.models.sofd import SofdMap, sofd_map
+from host.models.static_fit import fit_static
+
+MODEL_ID = "paper"
+
+
+@dataclass
+class PaperModel:
+    """Every fitted piece of the paper model, plus the predictions built from them."""
+
+    rig: Rig
+    static: PolyFit
+    orifice_drops: list[DropFit]
+    area_model: AreaDropModel
+    sofd_drops: list[DropFit]
+    sofd: SofdMap
+    bands: dict[float, Band]
+    co_paper: dict[float, CoSearch]
+    co_lsq: dict[float, CoLsq]
+    co_fit_paper: PolyFit
+    co_fit_lsq: PolyFit
+    co_fit: str
+    _curves: dict[tuple[str, float], QuasiStaticCurve] = field(default_factory=dict)
+
+    # --- derived quantities -------------------------------------------------------
+    @property
+    def radii_m(self) -> np.ndarray:
+        return np.array(sorted(self.bands))
+
+    @property
+    def co_curve(self) -> PolyFit:
+        """The Co(radius) fit that drives the predictions (``--co-fit``)."""
+        return self.co_fit_paper if self.co_fit == "paper" else self.co_fit_lsq
+
+    def co_of_radius(self, radius_m: np.ndarray | float) -> np.ndarray:
+        r = self.radii_m
+        return co_at_radius(self.co_curve, radius_m, float(r.min()), float(r.max()))
+
+    def co_measured(self, radius_m: float) -> float:
+        """The orifice meter's own fitted Co (from the chosen search)."""
+        if self.co_fit == "paper":
+            return self.co_paper[radius_m].co
+        return self.co_lsq[radius_m].co
+
+    def stroke_m(self) -> float:
+        """Primed displacement at the supply pressure minus the final (0 gauge) one."""
+        return float(self.static(self.rig.supply_pressure_pa) - self.static(0.0))
+
+    def orifice_curve(self, radius_m: float) -> QuasiStaticCurve:
+        """Co = 1 curve of an orifice meter: its own drop line if it was measured."""
+        key = ("orifice", radius_m)
+        if key not in self._curves:
+            line = next(
+                (f.line for f in self.orifice_drops if f.setting == radius_m),
+                None,
+            )
+            area = float(np.pi * radius_m**2)
+            if line is None:
+                line = self.area_model.line(area)
+            self._curves[key] = unit_curve(
+                self.static, line, area, self.rig.bore_area_m2, self.rig.supply_pressure_pa
+            )
+        return self._curves[key]
+
+    def area_curve(self, area_m2: float) -> QuasiStaticCurve:
+        """Co = 1 curve of any area, with the drop line the area quadratics give it."""
+        key = ("area", area_m2)
+        if key not in self._curves:
+            self._curves[key] = unit_curve(
+                self.static,
+                self.area_model.line(area_m2),
+                area_m2,
+                self.rig.bore_area_m2,
+                self.rig.supply_pressure_pa,
+            )
+        return self._curves[key]
+
+    def sofd_co(self, angle_deg: np.ndarray | float) -> np.ndarray:
+        return self.co_of_radius(self.sofd.radius_at(angle_deg))
+
+    def sofd_v1(self, angle_deg: np.ndarray) -> np.ndarray:
+        """Peak speed for Co = 1 at each angle (v_max is exactly linear in Co)."""
+        areas = self.sofd.area_at(angle_deg)
+        return np.array([self.area_curve(float(a)).v_max_m_s(1.0) for a in np.atleast_1d(areas)])
+
+    # --- the ModelFit callables ----------------------------------------------------
+    def contraction_m(self, valve: str, setting: float, time_s: np.ndarray) -> np.ndarray:
+        if valve == "orifice":
+            co = (
+                self.co_measured(setting)
+                if setting in self.bands
+                else float(self.co_of_radius(setting))
+            )
+            return self.orifice_curve(setting).at(co, time_s)
+        if valve == "sofd":
+            area = float(self.sofd.area_at(setting))
+            return self.area_curve(area).at(float(self.sofd_co(setting)), time_s)
+        raise ValueError(f"unknown valve {valve!r}")
+
+    def height_m(self, angle_deg: np.ndarray) -> np.ndarray:
+        angle = np.atleast_1d(np.asarray(angle_deg, float))
+        v_max = self.sofd_co(angle) * self.sofd_v1(angle)
+        return launch_height_m(v_max, self.stroke_m(), self.rig.plate_travel_per_stroke)
+
+    def co_sd(self) -> float:
+        """1-sd uncertainty of Co(radius): see docs/PAPER_MODEL.md ("height_sd")."""
+        fit = self.co_curve
+        dof = fit.n - (fit.degree + 1)
+        resid_se = fit.rmse * np.sqrt(fit.n / dof) if dof > 0 else 0.0
+        diffs = [self.co_paper[r].co - self.co_lsq[r].co for r in self.bands]
+        method = float(np.sqrt(np.mean(np.square(diffs)))) if diffs else 0.0
+        return float(np.hypot(resid_se, method))
+
+    def height_sd_m(self, angle_deg: np.ndarray) -> np.ndarray:
+        """|dh/dCo| * sd(Co); dh/dCo = r^2 v1^2 Co / g because v_max = Co v1."""
+        angle = np.atleast_1d(np.asarray(angle_deg, float))
+        ratio = self.rig.plate_travel_per_stroke
+        v1 = self.sofd_v1(angle)
+        return np.abs(ratio**2 * v1**2 * self.sofd_co(angle) / G_M_PER_S2) * self.co_sd()
+
+
+def _orifice_trials(dataset: Dataset) -> dict[float, list]:
+    radii = dataset.contraction.settings("orifice")
+    if not radii:
+        raise InputError(
+            "no orifice-meter contractions (valve 'orifice'): the discharge coefficients "
+            "cannot be fitted",
+            file=Path(dataset.path) / "contraction.csv",
+        )
+    return {r: dataset.contraction.select("orifice", r) for r in radii}
+
+
+def build(dataset: Dataset, co_fit: str, progress: Progress) -> PaperModel:
+    """Fit every step of the paper model to ``dataset``."""
+    base = Path(dataset.path)
+    rig = dataset.rig
+    static = fit_static(dataset.static, base / "static.csv")
+    progress(f"static fit: quadratic over {static.n} points, rmse {static.rmse * 1e3:.3g} mm")
+    orifice_drops = fit_drops(
+        dataset.orifice_drop, file=base / "orifice_drop.csv", label="orifice meter"
+    )
+    area_model = fit_area_model(orifice_drops, file=base / "orifice_drop.csv")
+    sofd_drops = fit_drops(dataset.sofd_drop, file=base / "sofd_drop.csv", label="SOFD angle")
+    if not sofd_drops:
+        raise InputError("no SOFD pressure-drop data", file=base / "sofd_drop.csv")
+    progress(
+        f"pressure-drop fits: {len(orifice_drops)} orifice meters, {len(sofd_drops)} SOFD angles"
+    )
+    trials = _orifice_trials(dataset)
+    bands = {r: measured_band(ts, rig.frame_rate_hz) for r, ts in trials.items()}
+    model = PaperModel(
+        rig=rig,
+        static=static,
+        orifice_drops=orifice_drops,
+        area_model=area_model,
+        sofd_drops=sofd_drops,
+        sofd=sofd_map(sofd_drops, area_model),
+        bands=bands,
+        co_paper={},
+        co_lsq={},
+        co_fit_paper=None,  # type: ignore[arg-type]
+        co_fit_lsq=None,  # type: ignore[arg-type]
+        co_fit=co_fit,
+    )
+    for r, band in bands.items():
+        curve = model.orifice_curve(r)
+        model.co_paper[r] = paper_search(curve, band)
+        model.co_lsq[r] = lsq_search(curve, band)
+    radii = model.radii_m
+    model.co_fit_paper = fit_co_vs_radius(radii, np.array([model.co_paper[r].co for r in radii]))
+    model.co_fit_lsq = fit_co_vs_radius(radii, np.array([model.co_lsq[r].co for r in radii]))
+    progress(
+        f"discharge coefficients: {len(radii)} orifice meters, Co(radius) degree "
+        f"{model.co_fit_paper.degree} (paper search and least squares)"
+    )
+    progress(
+        "SOFD effective areas: "
+        + ", ".join(
+            f"{a:g} deg {s * 1e6:.3g} mm2"
+            for a, s in zip(model.sofd.angle_deg, model.sofd.area_m2, strict=True)
+        )
+    )
+    return model
+
+
+def fit(dataset: Dataset, options: CalibrateOptions, progress: Progress) -> ModelFit:
+    """The registry entry of ``--model paper`` (see :mod:`host.calibrate.api`)."""
+    model = build(dataset, options.co_fit, progress)
+    from host.models.paper_params import parameters, statistics
+
+    return ModelFit(
+        model=MODEL_ID,
+        parameters=parameters(model),
+        statistics=statistics(model),
+        height_m=model.height_m,
+        contraction_m=model.contraction_m,
+        height_sd_m=model.height_sd_m,
+        details={"paper_model": model},
+    )
