@@ -1,0 +1,133 @@
+"""calibration.json: the document ``host calibrate`` writes (docs/CALIBRATION.md).
+
+Deterministic by construction: keys sorted, no timestamps, floats rounded to
+12 significant digits (far below any measurement's resolution, and it hides
+last-bit noise from library versions), NaN written as null. The same dataset
+and options give a byte-identical file.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+import numpy as np
+
+import host
+from host.calibrate.api import CalibrateOptions, ModelFit
+from host.dataset import Dataset
+
+SCHEMA = "ipam-calibration"
+SCHEMA_VERSION = 1
+GRID_STEP_DEG = 1.0
+SIGNIFICANT_DIGITS = 12
+
+
+def height_grid_deg(dataset: Dataset) -> np.ndarray:
+    """The servo range on a 1-degree grid (both ends included)."""
+    lo, hi = dataset.rig.servo_min_deg, dataset.rig.servo_max_deg
+    count = math.floor((hi - lo) / GRID_STEP_DEG + 1e-9) + 1
+    return lo + GRID_STEP_DEG * np.arange(count)
+
+
+def launch_table(dataset: Dataset, fit: ModelFit) -> list[dict[str, Any]]:
+    """One row per launch setting: measured mean +- sd, prediction, % error (Table I).
+
+    ``error_percent`` follows the paper's Table I: (predicted - measured) /
+    predicted x 100, i.e. relative to the *model* (that reproduces the paper's
+    numbers, e.g. -28.4 % at 40 % open). Without launch.csv the rows are the
+    measured SOFD contraction angles (or, lacking those, the SOFD drop angles)
+    with the measured fields null.
+    """
+    rig = dataset.rig
+    rows = []
+    if dataset.launch is not None:
+        angles = dataset.launch.angles()
+    else:
+        angles = dataset.contraction.settings("sofd") or dataset.sofd_drop.settings()
+    predicted = fit.height_m(np.array(angles, float)) if angles else np.array([])
+    for angle, pred_m in zip(angles, predicted, strict=True):
+        pred_mm = float(pred_m) * 1e3
+        row: dict[str, Any] = {
+            "angle_deg": float(angle),
+            "percent_open": rig.percent_open(angle),
+            "n": 0,
+            "measured_mean_mm": None,
+            "measured_sd_mm": None,
+            "predicted_mm": pred_mm,
+            "error_percent": None,
+        }
+        if dataset.launch is not None:
+            h = dataset.launch.heights_at(angle) * 1e3
+            mean = float(np.mean(h))
+            row["n"] = int(h.size)
+            row["measured_mean_mm"] = mean
+            row["measured_sd_mm"] = float(np.std(h, ddof=1)) if h.size > 1 else None
+            row["error_percent"] = (pred_mm - mean) / pred_mm * 100.0 if pred_mm != 0 else None
+        rows.append(row)
+    return rows
+
+
+def build_document(dataset: Dataset, options: CalibrateOptions, fit: ModelFit) -> dict[str, Any]:
+    """The whole calibration document as plain JSON data."""
+    rig = dataset.rig
+    grid = height_grid_deg(dataset)
+    height = fit.height_m(grid) * 1e3
+    sd = fit.height_sd_m(grid) * 1e3 if fit.height_sd_m is not None else None
+    return {
+        "schema": SCHEMA,
+        "schema_version": SCHEMA_VERSION,
+        "model": fit.model,
+        "co_fit": options.co_fit,
+        "host_version": host.__version__,
+        "dataset": {
+            "name": rig.name,
+            "sha256": dataset.sha256,
+            "files": dict(dataset.file_sha256),
+        },
+        "rig": {
+            "supply_pressure_kpa": rig.supply_pressure_pa / 1e3,
+            "payload_mass_g": rig.payload_mass_kg * 1e3,
+            "servo_min_deg": rig.servo_min_deg,
+            "servo_max_deg": rig.servo_max_deg,
+            "deg_per_percent_open": rig.deg_per_percent_open,
+            "plate_travel_per_stroke": rig.plate_travel_per_stroke,
+            "bore_area_mm2": rig.bore_area_m2 * 1e6,
+        },
+        "parameters": fit.parameters,
+        "statistics": fit.statistics,
+        "launch_table": launch_table(dataset, fit),
+        "height_curve": {
+            "angle_deg": [float(a) for a in grid],
+            "height_mm": [float(h) for h in height],
+            "height_sd_mm": None if sd is None else [float(s) for s in sd],
+        },
+    }
+
+
+def _clean(value: Any) -> Any:
+    """Plain, rounded JSON values: numpy scalars/arrays to Python, NaN/inf to None."""
+    if isinstance(value, dict):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_clean(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return [_clean(v) for v in value.tolist()]
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    if isinstance(value, int | np.integer):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        v = float(value)
+        if not math.isfinite(v):
+            return None
+        if v == 0.0:
+            return 0.0
+        return float(f"{v:.{SIGNIFICANT_DIGITS}g}")
+    return value
+
+
+def dumps(document: dict[str, Any]) -> str:
+    """Serialise deterministically: sorted keys, 2-space indent, trailing newline."""
+    return json.dumps(_clean(document), sort_keys=True, indent=2, allow_nan=False) + "\n"

@@ -1,0 +1,50 @@
+"""The paper's Table I layout: each launch setting's measured height, model, % error.
+
+Shared by ``host calibrate`` (stdout), ``host report`` (Markdown) and any
+other model's tools, so every model is compared in the same layout.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+HEADER = ("% open", "angle deg", "n", "measured mm", "model mm", "error %")
+
+
+def _fmt(value: float | None, spec: str) -> str:
+    return "-" if value is None else format(value, spec)
+
+
+def table_rows(launch_table: list[dict[str, Any]]) -> list[tuple[str, ...]]:
+    """Formatted cells of each ``launch_table`` row (see calibration.json)."""
+    rows = []
+    for r in launch_table:
+        mean, sd = r.get("measured_mean_mm"), r.get("measured_sd_mm")
+        measured = "-" if mean is None else f"{mean:.1f} +- {_fmt(sd, '.1f')}"
+        rows.append(
+            (
+                _fmt(r.get("percent_open"), ".0f"),
+                f"{r['angle_deg']:g}",
+                str(r.get("n", 0)),
+                measured,
+                _fmt(r.get("predicted_mm"), ".1f"),
+                _fmt(r.get("error_percent"), "+.1f"),
+            )
+        )
+    return rows
+
+
+def format_table(launch_table: list[dict[str, Any]]) -> str:
+    """Plain-text, column-aligned Table I (error % = (model - measured) / model)."""
+    rows = [HEADER, *table_rows(launch_table)]
+    widths = [max(len(row[i]) for row in rows) for i in range(len(HEADER))]
+    lines = ["  ".join(cell.rjust(w) for cell, w in zip(row, widths, strict=True)) for row in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines) + "\n"
+
+
+def markdown_table(launch_table: list[dict[str, Any]]) -> str:
+    """The same table as GitHub-flavoured Markdown."""
+    out = ["| " + " | ".join(HEADER) + " |", "|" + "---:|" * len(HEADER)]
+    out += ["| " + " | ".join(row) + " |" for row in table_rows(launch_table)]
+    return "\n".join(out) + "\n"

@@ -1,0 +1,67 @@
+"""``host calibrate``: fit a model to a bench dataset, write calibration.json."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+HELP = "fit a model (default: the paper's) to a bench dataset and write calibration.json"
+DESCRIPTION = """\
+Fit a model of the rig to a bench dataset and write calibration.json.
+
+Reads  DATASET/ (rig.toml, static.csv, orifice_drop.csv, sofd_drop.csv,
+       contraction.csv, and launch.csv if present; see docs/DATASET.md).
+Writes OUTPUT (calibration.json, docs/CALIBRATION.md), atomically and only
+       when everything succeeded; same dataset + options -> identical bytes.
+Prints progress (one line per stage) on stderr and the paper's Table I layout
+(each launch setting's measured mean +- sd, model height, % error) on stdout.
+
+--model paper   the source paper's quasi-static model (docs/PAPER_MODEL.md)
+--co-fit paper  Co by the paper's two-pass band-count search (default)
+--co-fit lsq    Co by least squares; both are reported, this picks which one
+                drives the predictions.
+Exit status 2 on bad input (message names the file and what is wrong).
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from host.calibrate.api import CO_FITS, MODELS
+
+    parser.add_argument("dataset", metavar="DATASET", help="bench dataset directory")
+    parser.add_argument(
+        "-o", "--output", required=True, metavar="OUTPUT", help="calibration.json to write"
+    )
+    parser.add_argument("--model", default="paper", choices=sorted(MODELS), help="model id")
+    parser.add_argument(
+        "--co-fit", default="paper", choices=CO_FITS, help="discharge-coefficient fit"
+    )
+
+
+def _progress(message: str) -> None:
+    print(f"calibrate: {message}", file=sys.stderr, flush=True)
+
+
+def run(args: argparse.Namespace) -> int:
+    from host.atomic import write_text
+    from host.calibrate.api import CalibrateOptions, fit_model
+    from host.calibrate.document import build_document, dumps
+    from host.calibrate.table import format_table
+    from host.dataset import load_dataset
+
+    options = CalibrateOptions(model=args.model, co_fit=args.co_fit)
+    output = Path(args.output)
+    if output.is_dir():
+        from host.errors import InputError
+
+        raise InputError("output is a directory; expected a file path", file=output)
+    _progress(f"loading {args.dataset}")
+    dataset = load_dataset(args.dataset)
+    fit = fit_model(dataset, options, _progress)
+    _progress("predicting launch heights on a 1-degree grid")
+    document = build_document(dataset, options, fit)
+    text = dumps(document)
+    write_text(output, text)
+    _progress(f"wrote {output}")
+    sys.stdout.write(format_table(document["launch_table"]))
+    return 0
