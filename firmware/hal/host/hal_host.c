@@ -1,0 +1,183 @@
+/*
+ * The host HAL: a virtual 1 ms clock, byte queues for the UART, an in-memory
+ * EEPROM, a software watchdog and a timeline of every output change.
+ */
+#include <string.h>
+
+#include "fw.h"
+#include "hal.h"
+#include "servo.h"
+#include "sim.h"
+
+#define RX_SIZE 4096u
+#define TX_SIZE 65536u
+#define TIMELINE_SIZE 8192u
+#define EEPROM_SIZE 1024u
+#define POLLS_PER_MS_MAX 16u
+
+static struct {
+    uint32_t now;
+    uint32_t kicked;
+    bool hung;
+    bool watchdog_reset;
+    volatile bool abort_flag;
+    uint8_t rx[RX_SIZE];
+    uint32_t rx_head, rx_tail;
+    uint8_t tx[TX_SIZE];
+    uint32_t tx_length;
+    sim_sample_t timeline[TIMELINE_SIZE];
+    uint32_t timeline_length;
+    sim_sample_t outputs;
+    uint32_t lost;
+    uint8_t eeprom[EEPROM_SIZE];
+    bool eeprom_ready;
+} rig;
+
+static void outputs_record(void)
+{
+    rig.outputs.ms = rig.now;
+    rig.outputs.angle = servo_angle();
+    if (rig.timeline_length == TIMELINE_SIZE) {
+        rig.lost++;
+        return;
+    }
+    rig.timeline[rig.timeline_length++] = rig.outputs;
+}
+
+uint32_t hal_millis(void) { return rig.now; }
+
+void hal_uart_write(uint8_t byte)
+{
+    if (rig.tx_length == TX_SIZE) {
+        rig.lost++;
+        return;
+    }
+    rig.tx[rig.tx_length++] = byte;
+}
+
+int16_t hal_uart_read(void)
+{
+    if (rig.rx_head == rig.rx_tail) {
+        return -1;
+    }
+    uint8_t byte = rig.rx[rig.rx_tail];
+    rig.rx_tail = (rig.rx_tail + 1u) % RX_SIZE;
+    return byte;
+}
+
+bool hal_abort_take(void)
+{
+    bool raised = rig.abort_flag;
+    rig.abort_flag = false;
+    return raised;
+}
+
+void hal_valve_set(bool supply)
+{
+    rig.outputs.valve = supply;
+    outputs_record();
+}
+
+void hal_servo_write_us(uint16_t pulse_us)
+{
+    rig.outputs.pulse_us = pulse_us;
+    outputs_record();
+}
+
+void hal_led_set(bool on)
+{
+    if (rig.outputs.led != on) {
+        rig.outputs.led = on;
+        outputs_record();
+    }
+}
+
+uint8_t hal_eeprom_read(uint16_t addr) { return addr < EEPROM_SIZE ? rig.eeprom[addr] : 0xFFu; }
+
+void hal_eeprom_write(uint16_t addr, uint8_t value)
+{
+    if (addr < EEPROM_SIZE) {
+        rig.eeprom[addr] = value;
+    }
+}
+
+void hal_watchdog_kick(void) { rig.kicked = rig.now; }
+bool hal_reset_was_watchdog(void) { return rig.watchdog_reset; }
+void hal_test_hang(void) { rig.hung = true; }
+
+void sim_reset(bool watchdog)
+{
+    if (!rig.eeprom_ready) {
+        memset(rig.eeprom, 0xFF, sizeof rig.eeprom); /* an erased part */
+        rig.eeprom_ready = true;
+    }
+    rig.rx_head = rig.rx_tail = 0;
+    rig.abort_flag = false;
+    rig.hung = false;
+    rig.watchdog_reset = watchdog;
+    rig.kicked = rig.now;
+    rig.outputs.valve = 0; /* pins float at reset; the gate pull-down vents */
+    rig.outputs.led = 0;
+    outputs_record();
+    fw_init();
+}
+
+uint32_t sim_rx_push(const uint8_t *data, uint32_t length)
+{
+    uint32_t accepted = 0;
+    for (; accepted < length; accepted++) {
+        if (data[accepted] == 0x18u) {
+            rig.abort_flag = true;
+            continue;
+        }
+        uint32_t next = (rig.rx_head + 1u) % RX_SIZE;
+        if (next == rig.rx_tail) {
+            rig.lost += length - accepted;
+            break;
+        }
+        rig.rx[rig.rx_head] = data[accepted];
+        rig.rx_head = next;
+    }
+    return accepted;
+}
+
+void sim_run(uint32_t ms)
+{
+    for (uint32_t i = 0; i < ms; i++) {
+        if (rig.now - rig.kicked >= SIM_WATCHDOG_MS) {
+            sim_reset(true);
+        }
+        for (uint32_t n = 0; !rig.hung && n < POLLS_PER_MS_MAX; n++) {
+            fw_poll();
+            if (rig.rx_head == rig.rx_tail && !rig.abort_flag) {
+                break;
+            }
+        }
+        rig.now++;
+    }
+}
+
+uint32_t sim_tx_take(uint8_t *out, uint32_t max)
+{
+    uint32_t n = rig.tx_length < max ? rig.tx_length : max;
+    memcpy(out, rig.tx, n);
+    memmove(rig.tx, rig.tx + n, rig.tx_length - n);
+    rig.tx_length -= n;
+    return n;
+}
+
+uint32_t sim_timeline_take(sim_sample_t *out, uint32_t max)
+{
+    uint32_t n = rig.timeline_length < max ? rig.timeline_length : max;
+    memcpy(out, rig.timeline, n * sizeof *out);
+    memmove(rig.timeline, rig.timeline + n, (rig.timeline_length - n) * sizeof *out);
+    rig.timeline_length -= n;
+    return n;
+}
+
+uint32_t sim_lost(void) { return rig.lost; }
+uint32_t sim_millis(void) { return rig.now; }
+bool sim_hung(void) { return rig.hung; }
+uint8_t sim_eeprom_peek(uint16_t addr) { return hal_eeprom_read(addr); }
+void sim_eeprom_poke(uint16_t addr, uint8_t value) { hal_eeprom_write(addr, value); }
+uint16_t sim_eeprom_size(void) { return EEPROM_SIZE; }

@@ -1,0 +1,50 @@
+/*
+ * C API of the host build: the firmware core on a virtual rig, driven by
+ * host/sim/firmware.py through ctypes. Time is virtual: nothing happens
+ * between calls to sim_run(). One instance per loaded library.
+ */
+#ifndef SIM_H
+#define SIM_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+/* One change of the outputs: valve (1 = SUPPLY), LED, servo pulse and the
+ * angle the core commanded (0.1 deg). */
+typedef struct {
+    uint32_t ms;
+    uint8_t valve;
+    uint8_t led;
+    uint16_t pulse_us;
+    uint16_t angle;
+} sim_sample_t;
+
+#define SIM_WATCHDOG_MS 500u /* same period as the AVR build (WDTO_500MS) */
+
+/* Reset the MCU: power-on (watchdog false) or watchdog reset. EEPROM, the
+ * clock and already transmitted bytes survive; the receive queue does not. */
+void sim_reset(bool watchdog);
+
+/* Queue received bytes as the UART interrupt would; 0x18 raises the
+ * realtime abort instead. Returns how many bytes were accepted. */
+uint32_t sim_rx_push(const uint8_t *data, uint32_t length);
+
+/* Advance virtual time by `ms`, polling the core every millisecond. */
+void sim_run(uint32_t ms);
+
+/* Move transmitted bytes out; returns the count. */
+uint32_t sim_tx_take(uint8_t *out, uint32_t max);
+
+/* Move recorded output changes out; returns the count. */
+uint32_t sim_timeline_take(sim_sample_t *out, uint32_t max);
+
+/* Bytes lost because a queue was full (receive, transmit, timeline). */
+uint32_t sim_lost(void);
+
+uint32_t sim_millis(void);
+bool sim_hung(void);
+uint8_t sim_eeprom_peek(uint16_t addr);
+void sim_eeprom_poke(uint16_t addr, uint8_t value);
+uint16_t sim_eeprom_size(void);
+
+#endif /* SIM_H */

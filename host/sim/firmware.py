@@ -1,0 +1,164 @@
+"""``FirmwareSim``: the real firmware core on a virtual rig with a virtual clock.
+
+Feed it lines or raw bytes, advance time, read the reply lines and the
+timeline of outputs. Nothing happens between calls: ``run(ms)`` polls the
+core once per virtual millisecond (a few more times while input is waiting).
+
+Each loaded library holds one firmware instance (C statics), so a second
+``FirmwareSim`` on the same library gets a private copy of the file.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import tempfile
+import weakref
+from dataclasses import dataclass
+from pathlib import Path
+
+from host.sim.build import library_build
+
+REALTIME_ABORT = b"\x18"
+_IN_USE: set[str] = set()
+
+
+class _Sample(ctypes.Structure):
+    _fields_ = [
+        ("ms", ctypes.c_uint32),
+        ("valve", ctypes.c_uint8),
+        ("led", ctypes.c_uint8),
+        ("pulse_us", ctypes.c_uint16),
+        ("angle", ctypes.c_uint16),
+    ]
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One output change: valve True = SUPPLY; angle in degrees; pulse in us."""
+
+    ms: int
+    supply: bool
+    led: bool
+    pulse_us: int
+    angle_deg: float
+
+
+class FirmwareSim:
+    """One simulated board running the firmware core (power-on reset at start).
+
+    ``table_dir`` selects a generated ``jump_table.c``/``.h`` pair other than
+    the shipped one; ``library`` a prebuilt library (see
+    :func:`host.sim.build.library_build`).
+    """
+
+    def __init__(self, table_dir: str | Path | None = None, library: str | Path | None = None):
+        path = Path(library) if library is not None else library_build(table_dir)
+        self._copy: Path | None = None
+        if str(path) in _IN_USE:
+            self._copy = Path(tempfile.mkdtemp(prefix="fwsim.")) / path.name
+            shutil.copyfile(path, self._copy)
+            path = self._copy
+        _IN_USE.add(str(path))
+        weakref.finalize(self, _release, str(path), self._copy)
+        self._lib = ctypes.CDLL(str(path))
+        self._declare()
+        self._rx_text = ""
+        self.lines: list[str] = []
+        """Every line received from the firmware so far (consumed by ``read_lines``)."""
+        self.timeline: list[Sample] = []
+        """Every output change since construction (never consumed)."""
+        self.reset()
+
+    def _declare(self) -> None:
+        lib = self._lib
+        u8p = ctypes.POINTER(ctypes.c_uint8)
+        lib.sim_reset.argtypes = [ctypes.c_bool]
+        lib.sim_rx_push.argtypes = [ctypes.c_char_p, ctypes.c_uint32]
+        lib.sim_rx_push.restype = ctypes.c_uint32
+        lib.sim_run.argtypes = [ctypes.c_uint32]
+        lib.sim_tx_take.argtypes = [u8p, ctypes.c_uint32]
+        lib.sim_tx_take.restype = ctypes.c_uint32
+        lib.sim_timeline_take.argtypes = [ctypes.POINTER(_Sample), ctypes.c_uint32]
+        lib.sim_timeline_take.restype = ctypes.c_uint32
+        lib.sim_lost.restype = ctypes.c_uint32
+        lib.sim_millis.restype = ctypes.c_uint32
+        lib.sim_hung.restype = ctypes.c_bool
+        lib.sim_eeprom_peek.argtypes = [ctypes.c_uint16]
+        lib.sim_eeprom_peek.restype = ctypes.c_uint8
+        lib.sim_eeprom_poke.argtypes = [ctypes.c_uint16, ctypes.c_uint8]
+        lib.sim_eeprom_size.restype = ctypes.c_uint16
+
+    # -- stimulus --------------------------------------------------------------
+    def reset(self, watchdog: bool = False) -> None:
+        """Reset the MCU (power-on, or as the watchdog does); EEPROM survives."""
+        self._lib.sim_reset(watchdog)
+        self._drain()
+
+    def write(self, data: bytes) -> None:
+        """Bytes as they arrive at the UART; 0x18 is the realtime abort."""
+        accepted = self._lib.sim_rx_push(data, len(data))
+        if accepted != len(data):
+            raise OverflowError("simulated receive queue full")
+
+    def send(self, line: str) -> None:
+        """One command line (newline added)."""
+        self.write(line.encode("ascii") + b"\n")
+
+    def run(self, ms: int) -> None:
+        """Advance virtual time by ``ms`` milliseconds."""
+        self._lib.sim_run(ms)
+        self._drain()
+
+    def command(self, line: str, ms: int = 2) -> list[str]:
+        """Send a line, run ``ms``, return the lines that came back."""
+        self.send(line)
+        self.run(ms)
+        return self.read_lines()
+
+    # -- observation -----------------------------------------------------------
+    def read_lines(self) -> list[str]:
+        """Complete lines received since the last call."""
+        out, self.lines = self.lines, []
+        return out
+
+    @property
+    def millis(self) -> int:
+        """The firmware's millisecond clock."""
+        return int(self._lib.sim_millis())
+
+    @property
+    def hung(self) -> bool:
+        """True after the test-only HANG command stopped the main loop."""
+        return bool(self._lib.sim_hung())
+
+    @property
+    def lost(self) -> int:
+        """Bytes or samples dropped because a simulator queue was full."""
+        return int(self._lib.sim_lost())
+
+    def eeprom_read(self, addr: int) -> int:
+        return int(self._lib.sim_eeprom_peek(addr))
+
+    def eeprom_write(self, addr: int, value: int) -> None:
+        """Change the simulated EEPROM directly (e.g. to corrupt the settings)."""
+        self._lib.sim_eeprom_poke(addr, value)
+
+    def _drain(self) -> None:
+        buf = (ctypes.c_uint8 * 4096)()
+        while n := self._lib.sim_tx_take(buf, len(buf)):
+            self._rx_text += bytes(buf[:n]).decode("ascii", errors="replace")
+        *complete, self._rx_text = self._rx_text.split("\n")
+        self.lines.extend(complete)
+        samples = (_Sample * 1024)()
+        while n := self._lib.sim_timeline_take(samples, len(samples)):
+            self.timeline.extend(
+                Sample(s.ms, bool(s.valve), bool(s.led), s.pulse_us, s.angle / 10.0)
+                for s in samples[:n]
+            )
+
+
+def _release(path: str, copy: Path | None) -> None:
+    _IN_USE.discard(path)
+    if copy is not None:
+        shutil.rmtree(copy.parent, ignore_errors=True)
