@@ -1,0 +1,112 @@
+"""The one shape every Kinovea reader returns: a tracked point over time.
+
+Readers differ in layout (one wide CSV, one column per series, stacked XLSX
+blocks) but all end here, so axis projection, zeroing and onset detection are
+written once. Coordinates stay in the file's units; the unit is carried so the
+conversion to SI happens in one place (:func:`host.importers.kinovea.units.length_scale`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from host.errors import InputError
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Track:
+    """One tracked point.
+
+    ``time_s`` is on the file's own time axis (seconds, any origin). ``x``/``y``
+    are in the file's units, NaN where the export had an empty cell; ``y`` is
+    None for a one-component series (the kinematics dialog exports one
+    coordinate per trajectory). ``lines`` holds the source line (CSV) or sheet
+    row (XLSX) of every frame, so later errors can name the row.
+    """
+
+    file: str
+    name: str
+    time_s: FloatArray
+    x: FloatArray
+    y: FloatArray | None
+    unit: str | None
+    header_line: int
+    lines: NDArray[np.int64]
+    time_note: str
+
+    @property
+    def valid(self) -> NDArray[np.bool_]:
+        """Frames with every coordinate present (empty cells are dropped, never zero)."""
+        ok = np.isfinite(self.x)
+        if self.y is not None:
+            ok &= np.isfinite(self.y)
+        return ok
+
+
+def select_track(tracks: list[Track], point: str | None, file: str, line: int) -> Track:
+    """Pick the track named by ``--point`` (full name, object or point part), or the only one.
+
+    Several tracks without ``--point`` is an error listing the names: importing
+    the wrong marker would give a plausible but false contraction.
+    """
+    if not tracks:
+        raise InputError("no tracked points found in the file", file=file, line=line)
+    names = ", ".join(repr(t.name) for t in tracks)
+    if point is None:
+        if len(tracks) == 1:
+            return tracks[0]
+        raise InputError(
+            f"the file has {len(tracks)} tracked points ({names}); choose one with --point NAME",
+            file=file,
+            line=line,
+        )
+    wanted = point.strip().casefold()
+    exact = [t for t in tracks if t.name.casefold() == wanted]
+    if len(exact) == 1:
+        return exact[0]
+    partial = [t for t in tracks if wanted in (p.casefold() for p in t.name.split("/"))]
+    if len(partial) == 1:
+        return partial[0]
+    what = "matches several tracked points" if partial or exact else "matches no tracked point"
+    raise InputError(f"--point {point!r} {what}; the file has {names}", file=file, line=line)
+
+
+def as_array(values: list[float]) -> FloatArray:
+    return np.asarray(values, dtype=np.float64)
+
+
+def value_cell(cell: str, decimal: str, *, file: str, line: int, column: str) -> float:
+    """One coordinate cell: empty -> NaN (a dropped frame), else a locale number."""
+    from host.importers.kinovea.numbers import parse_number
+
+    if cell.strip() == "":
+        return float("nan")
+    try:
+        return parse_number(cell, decimal)
+    except ValueError as exc:
+        raise InputError(str(exc), file=file, line=line, column=column) from None
+
+
+def time_cells(
+    cells: list[tuple[int, str]], column: object, *, file: str, title: str
+) -> FloatArray:
+    """Parse (line, cell) pairs of a time column with a :class:`TimeColumn`; empty is an error."""
+    out = []
+    for line, cell in cells:
+        if cell.strip() == "":
+            raise InputError(
+                "empty time cell: every exported frame needs a time",
+                file=file,
+                line=line,
+                column=title,
+            )
+        try:
+            out.append(column.parse(cell))  # type: ignore[attr-defined]
+        except ValueError as exc:
+            raise InputError(str(exc), file=file, line=line, column=title) from None
+    return as_array(out)

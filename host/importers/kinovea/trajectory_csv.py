@@ -1,0 +1,108 @@
+"""Reader for Kinovea's trajectory CSV: ``Time`` then ``<object>/<point>/X``, ``/Y`` columns.
+
+Kinovea builds one table for all trajectories, indexed by the union of their
+time stamps, so a point that was not tracked at some time has empty cells
+there. Those frames are kept as NaN here and dropped (and counted) later; they
+are never read as zero. Cells are quoted and use the locale's separators
+(sniffed by :mod:`host.importers.kinovea.detect`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from host.errors import InputError
+from host.importers.kinovea.detect import Sniffed, xy_column
+from host.importers.kinovea.timecode import choose_time_column, time_unit_error
+from host.importers.kinovea.track import Track, as_array, time_cells, value_cell
+from host.importers.kinovea.units import split_unit
+
+
+def read(
+    path: Path, sniffed: Sniffed, *, frame_rate_hz: float, time_unit: str | None = None
+) -> list[Track]:
+    """All tracked points of a trajectory CSV, in header order."""
+    file = str(path)
+    header_line, header = sniffed.rows[0]
+    body = sniffed.rows[1:]
+    time_title = header[0]
+    _, unit = split_unit(time_title)
+    if unit is not None and time_unit is None and (msg := time_unit_error(unit)):
+        raise InputError(msg, file=file, line=header_line, column=time_title)
+    column = choose_time_column(
+        [cells[0] if cells else "" for _, cells in body],
+        unit=unit,
+        decimal=sniffed.decimal,
+        frame_rate_hz=frame_rate_hz,
+        override=time_unit,
+    )
+    for line, cells in body:
+        if len(cells) > len(header) and any(cells[len(header) :]):
+            raise InputError(
+                f"expected {len(header)} cells as in the header, found {len(cells)}",
+                file=file,
+                line=line,
+            )
+    times = time_cells(
+        [(line, cells[0] if cells else "") for line, cells in body],
+        column,
+        file=file,
+        title=time_title,
+    )
+    lines = np.array([line for line, _ in body], dtype=np.int64)
+
+    groups: dict[str, dict[str, tuple[int, str | None]]] = {}
+    for pos, title in enumerate(header[1:], start=1):
+        parsed = xy_column(title)
+        if parsed is None:
+            continue
+        name, axis, axis_unit = parsed
+        group = groups.setdefault(name or "track", {})
+        if axis in group:
+            raise InputError(
+                "column appears twice in the header", file=file, line=header_line, column=title
+            )
+        group[axis] = (pos, axis_unit)
+
+    tracks = []
+    for name, group in groups.items():
+        units = {u for _, u in group.values()}
+        if len(units) > 1:
+            raise InputError(
+                f"X and Y of {name!r} have different units ({', '.join(map(str, units))})",
+                file=file,
+                line=header_line,
+            )
+        coords = {}
+        for axis, (pos, _) in group.items():
+            title = header[pos]
+            coords[axis] = as_array(
+                [
+                    value_cell(
+                        cells[pos] if pos < len(cells) else "",
+                        sniffed.decimal,
+                        file=file,
+                        line=line,
+                        column=title,
+                    )
+                    for line, cells in body
+                ]
+            )
+        x = coords.get("X", coords.get("Y"))
+        y = coords.get("Y") if "X" in coords else None
+        tracks.append(
+            Track(
+                file=file,
+                name=name,
+                time_s=times,
+                x=x,  # type: ignore[arg-type]
+                y=y,
+                unit=units.pop(),
+                header_line=header_line,
+                lines=lines,
+                time_note=column.describe(),
+            )
+        )
+    return tracks
