@@ -1,0 +1,100 @@
+"""Build the PlatformIO environments offline, with the system avr-gcc.
+
+PlatformIO normally fetches the atmelavr platform, the toolchain and its own
+SCons from its registry. This script (docs/FIRMWARE.md, "Offline build"):
+
+1. makes a PlatformIO core dir (default ``build/pio-core``) whose
+   ``packages/tool-scons`` is the pip-installed SCons, registered so that
+   PlatformIO accepts it as installed;
+2. runs ``pio run -c firmware/pio-offline/platformio-offline.ini`` for the
+   requested environments (default: uno and nano), which builds the real
+   ``platformio.ini`` on the local platform in ``platform/``;
+3. prints the path of each environment's ELF (the builder chooses its name).
+
+Usage: python firmware/pio-offline/build.py [-e ENV ...] [--core-dir DIR] [-- PIO ARGS]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parents[1]
+CONFIG = HERE / "platformio-offline.ini"
+SCONS_VERSION = "4.41101.0"  # what PlatformIO 6.2.0 asks for: SCons 4.11.1
+ENVS = ("uno", "nano")
+
+
+def scons_package_prepare(core_dir: Path) -> None:
+    """Install the pip SCons as PlatformIO's tool-scons package (idempotent)."""
+    import SCons  # the pip package; PlatformIO would otherwise download it
+
+    package = core_dir / "packages" / "tool-scons"
+    marker = package / ".piopm"
+    if marker.is_file() and (package / "SCons").is_dir():
+        return
+    package.mkdir(parents=True, exist_ok=True)
+    shutil.rmtree(package / "SCons", ignore_errors=True)
+    shutil.copytree(
+        Path(SCons.__file__).parent, package / "SCons", ignore=shutil.ignore_patterns("__pycache__")
+    )
+    (package / "scons.py").write_text(
+        "import sys\n\nfrom SCons.Script import main\n\nif __name__ == '__main__':\n"
+        "    sys.exit(main())\n"
+    )
+    meta = {"name": "tool-scons", "version": SCONS_VERSION}
+    (package / "package.json").write_text(json.dumps({**meta, "description": "SCons"}))
+    marker.write_text(
+        json.dumps(
+            {
+                "type": "tool",
+                **meta,
+                "spec": {"owner": "platformio", "name": "tool-scons", "requirements": "~4.41101.0"},
+            }
+        )
+    )
+
+
+def elf_find(env_name: str, build_dir: Path) -> Path:
+    """The ELF the builder produced for ``env_name`` (name not hard-coded)."""
+    elves = sorted((build_dir / env_name).glob("*.elf"))
+    if len(elves) != 1:
+        raise SystemExit(f"expected one ELF in {build_dir / env_name}, found {len(elves)}")
+    return elves[0]
+
+
+def build(envs: tuple[str, ...], core_dir: Path, pio_args: list[str]) -> dict[str, Path]:
+    """Run the offline ``pio run`` and return env -> ELF path."""
+    scons_package_prepare(core_dir)
+    environ = {**os.environ, "PLATFORMIO_CORE_DIR": str(core_dir)}
+    build_dir = REPO / ".pio" / "build"
+    cmd = ["pio", "run", "-d", str(REPO), "-c", str(CONFIG)]
+    cmd += [arg for env in envs for arg in ("-e", env)] + pio_args
+    if shutil.which("pio") is None:
+        cmd = [sys.executable, "-m", "platformio", *cmd[1:]]
+    result = subprocess.run(cmd, cwd=REPO, env=environ)
+    if result.returncode != 0:
+        raise SystemExit(f"offline PlatformIO build failed (exit {result.returncode})")
+    return {env: elf_find(env, build_dir) for env in envs}
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("-e", "--environment", action="append", choices=ENVS)
+    parser.add_argument("--core-dir", type=Path, default=REPO / "build" / "pio-core")
+    parser.add_argument("pio_args", nargs="*", help="passed on to pio run (after --)")
+    args = parser.parse_args()
+    elves = build(tuple(args.environment or ENVS), args.core_dir.resolve(), args.pio_args)
+    for env, elf in elves.items():
+        print(f"{env}: {elf}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
