@@ -84,6 +84,9 @@ def parse_number(text: str, kind: str) -> float | int:
     if kind == "int":
         if value != int(value):
             raise ValueError(f"expected a whole number, got {text!r}")
+        if abs(value) >= 2.0**53:
+            # Beyond this, floats no longer hold every whole number and int64 arrays overflow.
+            raise ValueError(f"expected a whole number below 2**53, got {text!r}")
         return int(value)
     return value
 
@@ -111,7 +114,10 @@ def read_table(path: Path, columns: list[Column], *, label: str | None = None) -
                 index = _index_header(header, columns, name, header_line)
                 continue
             line = rows.line_num
-            if len(cells) > len(header) and any(cells[len(header) :]):
+            short = len(cells) < len(header)
+            if short or (len(cells) > len(header) and any(cells[len(header) :])):
+                # A short row is a truncated one (a cut file, a lost write), even when
+                # only optional cells are missing: reject it rather than read None.
                 raise InputError(
                     f"expected {len(header)} cells as in the header, found {len(cells)}",
                     file=name,

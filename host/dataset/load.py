@@ -82,7 +82,15 @@ def load_dataset(path: str | Path, *, require_launch: bool = False) -> Dataset:
 
 
 def _floats(table: Table, name: str, scale: float = 1.0) -> np.ndarray:
-    return np.array([np.nan if v is None else v for v in table.columns[name]], float) * scale
+    values = np.array([np.nan if v is None else v for v in table.columns[name]], float)
+    with np.errstate(over="ignore"):
+        scaled = values * scale
+    # A finite cell such as 1e308 kPa overflows to infinity in SI: reject it where it is.
+    for row in np.flatnonzero(np.isinf(scaled)):
+        raise table.error(
+            int(row), name, f"value {values[row]:g} is too large (not finite in SI units)"
+        )
+    return scaled
 
 
 def _ints(table: Table, name: str) -> np.ndarray:

@@ -63,6 +63,9 @@ def load_rig(path: Path) -> Rig:
         raise InputError(
             f"not valid TOML ({exc})", file=name, line=int(match.group(1)) if match else None
         ) from None
+    except RecursionError:
+        # tomllib recurses per nesting level; a corrupt file of brackets must not crash.
+        raise InputError("not valid TOML (nested too deeply)", file=name, line=1) from None
     values: dict[str, float | None] = {}
     for section, key, required, scale, low, inclusive in _KEYS:
         table = doc.get(section)
