@@ -1,0 +1,147 @@
+"""Firmware budgets: flash and static RAM per PlatformIO env, and lookup cycles.
+
+Builds the envs offline (firmware/pio-offline/build.py), reads the section sizes
+of each ELF with avr-size, then measures ``table_lookup()`` on simavr's
+ATmega328P: a bench program (firmware/tools/lookup_bench.c) calls it for every
+table segment's edges and middle, both clamps and random targets, and
+firmware/tools/lookup_cycles.c counts the CPU cycles of each call. The angles
+are checked against the Python reference (codegen/lookup.py) on the way.
+
+Exit status 0 within budget, 1 over budget or a mismatch, 2 a tool missing.
+Usage: python benchmarks/firmware_budget.py [--skip-build]
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import random
+import re
+import runpy
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from codegen.lookup import table_lookup, table_make  # noqa: E402
+
+FLASH_BUDGET = 12 * 1024
+RAM_BUDGET = 1024
+CYCLE_BUDGET = 400
+FIRMWARE = REPO / "firmware"
+SIMAVR_FLAGS = [
+    "-I/usr/include/simavr",
+    "-lsimavr",
+    "-lsimavrparts",
+    "-lelf",
+    "-lpthread",
+    "-lutil",
+]
+AVR_FLAGS = ["-mmcu=atmega328p", "-DF_CPU=16000000UL", "-Os", "-std=gnu11", "-Wall", "-Werror"]
+
+
+def sizes(elf: Path) -> tuple[int, int]:
+    """(flash, static RAM) bytes: .text + .data, and .data + .bss + .noinit."""
+    out = subprocess.run(["avr-size", "-A", str(elf)], capture_output=True, text=True, check=True)
+    section = {m[1]: int(m[2]) for m in re.finditer(r"^(\.\w+)\s+(\d+)", out.stdout, re.M)}
+    flash = section.get(".text", 0) + section.get(".data", 0)
+    ram = section.get(".data", 0) + section.get(".bss", 0) + section.get(".noinit", 0)
+    return flash, ram
+
+
+def table_read() -> tuple[list[int], list[int]]:
+    """The shipped table's points, read back from the generated C file."""
+    text = (FIRMWARE / "src" / "jump_table.c").read_text()
+
+    def column(name: str) -> list[int]:
+        body = re.search(rf"{name}\[[^]]*\][^=]*=\s*\{{([^}}]*)\}}", text)
+        assert body is not None, name
+        return [int(v) for v in re.findall(r"(\d+)u", body[1])]
+
+    return column("jump_table_apex"), column("jump_table_angle")
+
+
+def inputs_make(apex: list[int], count: int = 200) -> list[int]:
+    """Every segment's edges and middle, both clamps, and seeded random targets."""
+    picks = {0, max(0, apex[0] - 1), min(0xFFFF, apex[-1] + 1), 0xFFFF}
+    for lo, hi in itertools.pairwise(apex):
+        picks |= {lo, lo + 1, (lo + hi) // 2, hi - 1}
+    rng = random.Random(328)
+    picks |= {rng.randint(apex[0], apex[-1]) for _ in range(count)}
+    return sorted(picks)
+
+
+def lookup_cycles(inputs: list[int], work: Path) -> list[tuple[int, int]]:
+    """(cycles, angle) per input, from the AVR build on simavr."""
+    header = work / "bench_inputs.h"
+    values = ", ".join(f"{v}u" for v in inputs)
+    header.write_text(
+        "#include <avr/pgmspace.h>\n#include <stdint.h>\n"
+        f"#define BENCH_INPUT_COUNT {len(inputs)}u\n"
+        f"static const uint16_t bench_inputs[] PROGMEM = {{{values}}};\n"
+    )
+    elf = work / "lookup_bench.elf"
+    sources = [FIRMWARE / "tools" / "lookup_bench.c"]
+    sources += [FIRMWARE / "src" / n for n in ("table_lookup.c", "crc32.c", "jump_table.c")]
+    includes = [f"-I{d}" for d in (work, FIRMWARE / "include", FIRMWARE / "hal" / "avr")]
+    subprocess.run(
+        ["avr-gcc", *AVR_FLAGS, *includes, *map(str, sources), "-o", str(elf)], check=True
+    )
+    runner = work / "lookup_cycles"
+    subprocess.run(
+        ["cc", str(FIRMWARE / "tools" / "lookup_cycles.c"), *SIMAVR_FLAGS, "-o", str(runner)],
+        check=True,
+    )
+    out = subprocess.run([str(runner), str(elf)], capture_output=True, text=True, check=True)
+    pairs = re.findall(r"^(\d+) (\d+)$", out.stdout, re.M)  # simavr logs to stdout too
+    return [(int(c), int(a)) for c, a in pairs]
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--skip-build", action="store_true", help="use the ELFs in .pio/build")
+    args = parser.parse_args()
+    for tool in ("avr-gcc", "avr-size", "cc"):
+        if shutil.which(tool) is None:
+            print(f"firmware_budget: {tool} not found", file=sys.stderr)
+            return 2
+    builder = runpy.run_path(str(FIRMWARE / "pio-offline" / "build.py"))
+    if args.skip_build:
+        build_dir = REPO / ".pio" / "build"
+        elves = {env: builder["elf_find"](env, build_dir) for env in builder["ENVS"]}
+    else:
+        elves = builder["build"](builder["ENVS"], REPO / "build" / "pio-core", [])
+    failed = False
+    print(f"{'env':<6} {'flash':>7} {'budget':>7} {'RAM':>6} {'budget':>7}")
+    for env, elf in elves.items():
+        flash, ram = sizes(elf)
+        over = flash > FLASH_BUDGET or ram > RAM_BUDGET
+        failed |= over
+        verdict = "OVER BUDGET" if over else "ok"
+        print(f"{env:<6} {flash:>7} {FLASH_BUDGET:>7} {ram:>6} {RAM_BUDGET:>7}  {verdict}")
+    apex, angle = table_read()
+    table = table_make(apex, angle)
+    inputs = inputs_make(apex)
+    with tempfile.TemporaryDirectory(prefix="lookup-bench.") as tmp:
+        results = lookup_cycles(inputs, Path(tmp))
+    mismatches = [
+        (t, a) for t, (_, a) in zip(inputs, results, strict=True) if table_lookup(table, t) != a
+    ]
+    worst, at = max((c, t) for t, (c, _) in zip(inputs, results, strict=True))
+    over = worst > CYCLE_BUDGET
+    failed |= over or bool(mismatches) or len(results) != len(inputs)
+    print(
+        f"table_lookup: worst {worst} cycles (target {at / 10:.1f} mm) over {len(inputs)} "
+        f"inputs, budget {CYCLE_BUDGET}: {'OVER BUDGET' if over else 'ok'}"
+    )
+    agreement = "identical" if not mismatches else f"{len(mismatches)} MISMATCHES {mismatches[:3]}"
+    print(f"AVR angles vs codegen/lookup.py: {agreement}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,33 @@
+/*
+ * AVR program for the lookup cycle benchmark (benchmarks/firmware_budget.py).
+ * For each input it writes a start marker to GPIOR0, calls table_lookup()
+ * (kept in another translation unit and built without LTO, so it is a real
+ * call that cannot be moved across the markers), writes an end marker, then
+ * publishes the result in GPIOR1/GPIOR2. lookup_cycles.c counts the cycles.
+ */
+#include <avr/io.h>
+#include <avr/interrupt.h>
+#include <avr/pgmspace.h>
+#include <avr/sleep.h>
+
+#include "bench_inputs.h"
+#include "table_lookup.h"
+
+#define MARK_START 1u
+#define MARK_END 2u
+
+int main(void)
+{
+    for (uint16_t i = 0; i < BENCH_INPUT_COUNT; i++) {
+        uint16_t target = pgm_read_word(&bench_inputs[i]);
+        GPIOR0 = MARK_START;
+        uint16_t angle = table_lookup(target);
+        GPIOR0 = MARK_END;
+        GPIOR1 = (uint8_t)angle;
+        GPIOR2 = (uint8_t)(angle >> 8);
+    }
+    cli();
+    sleep_enable();
+    sleep_cpu(); /* sleeping with interrupts off ends the simulation */
+    return 0;
+}
