@@ -1,0 +1,70 @@
+"""What a cause is: a named physical extension of the dynamic model (a submodel).
+
+A cause owns one or two parameters (unit, bounds, a default that means "off"),
+says which data it acts on, explains itself in one line, and states the
+residual signature it explains. Its ``apply`` edits the per-run inputs of a
+simulation (opening, priming pressure, delay, stiffness, series area, leak)
+or the shared globals. The dynamic model composes the active causes in catalogue
+order, so adding an effect is adding a module here, not editing the model.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Param:
+    """One fitted parameter. ``scale`` converts the SI value to the reported unit."""
+
+    name: str
+    unit: str
+    lower: float
+    upper: float
+    default: float
+    start: float
+    scale: float = 1.0  # reported value = SI value x scale
+    unit_si: str = ""
+
+
+@dataclass
+class RunInputs:
+    """Per-run inputs a cause may edit (arrays over runs; SI)."""
+
+    is_launch: np.ndarray  # bool
+    valve: np.ndarray  # str: "orifice" | "sofd"
+    setting: np.ndarray  # radius (m) or commanded angle (deg)
+    sequence: np.ndarray  # int, -1 when unknown
+    block_pos: np.ndarray  # int, 0-based position in its block of identical runs
+    session_frac: np.ndarray  # sequence / max sequence (0..1), 0 when unknown
+    angle_offset_deg: np.ndarray
+    p0_gauge_pa: np.ndarray
+    delay_s: np.ndarray
+    stiffness_scale: np.ndarray
+    x0_offset_m: np.ndarray
+    inv_series_area2: np.ndarray  # sum of 1/A^2 of series restrictions (1/m^4)
+    leak_m2_per_pa: np.ndarray
+    bore_area_m2: float = 0.0
+    globals: dict[str, float] = field(default_factory=dict)
+
+
+Apply = Callable[[RunInputs, dict[str, float]], None]
+
+
+@dataclass(frozen=True)
+class Cause:
+    name: str
+    params: tuple[Param, ...]
+    acts_on: str  # "contraction" | "launch" | "both"
+    explanation: str
+    signature: str
+    apply: Apply
+    inherent: bool = False  # part of the dynamic model itself (air_spring, overshoot)
+    blocked_cv: bool = False  # drifts: hold out blocks of consecutive sequence numbers
+
+    @property
+    def magnitude_param(self) -> Param:
+        return self.params[0]

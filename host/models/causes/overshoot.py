@@ -1,0 +1,33 @@
+"""overshoot: past its rest length the tube folds with a small buckled stiffness.
+
+Inherent dynamics: the wall cannot carry compression, so a fast stroke carries
+the end cap past rest length, where only a soft folding stiffness stops it;
+the extra travel does extra work on the plate (paper: under-prediction at high
+openings). Folding ends where the folded wall fills the housing: a stiff contact
+at the fold limit (5e4 N/m, fixed: far stiffer than anything else, its exact value
+only sets how briefly the cap bounces).
+"""
+
+from host.models.causes.base import Cause, Param, RunInputs
+
+
+def _apply(runs: RunInputs, v: dict[str, float]) -> None:
+    runs.globals["buckle_n_per_m"] = v["buckle_n_per_m"]
+    runs.globals["fold_limit_m"] = v["fold_limit_m"]
+
+
+CAUSE = Cause(
+    name="overshoot",
+    params=(
+        Param("buckle_n_per_m", "N/m", 0.0, 3000.0, 0.0, 100.0, 1.0, "N/m"),
+        Param("fold_limit_m", "mm", -0.06, -0.002, -0.06, -0.02, 1e3, "m"),
+    ),
+    acts_on="both",
+    explanation="The tube's momentum carries it past rest length where the folded wall "
+    "is soft; the plate travels further and faster (paper: under-prediction at high "
+    "openings).",
+    signature="contraction: displacement goes negative at large openings; launch: paper "
+    "model under-predicts at high openings.",
+    apply=_apply,
+    inherent=True,
+)

@@ -1,0 +1,36 @@
+"""supply_droop: a run that quickly follows another starts below nominal pressure.
+
+Our formulation: the regulator's small tank refills with a first-order
+recovery, so the deficit builds up geometrically over consecutive runs of a
+block: the k-th run (k = 0, 1, ...) starts droop x (1 - r^k) low. The recovery
+ratio r per run is a property of the tank/regulator; we take r = 0.6 (one
+assumed value, documented in docs/DIAGNOSE.md) so the cause has one parameter.
+When launch.csv carries the measured supply pressure, launches use it
+directly and this cause only acts on the contraction runs.
+"""
+
+import numpy as np
+
+from host.models.causes.base import Cause, Param, RunInputs
+
+RECOVERY_RATIO = 0.6
+
+
+def _apply(runs: RunInputs, v: dict[str, float]) -> None:
+    deficit = v["supply_droop_pa"] * (1.0 - RECOVERY_RATIO ** runs.block_pos.astype(float))
+    measured = runs.globals.get("launch_supply_measured", 0.0) > 0
+    on = ~runs.is_launch if measured else np.ones(runs.is_launch.shape, bool)
+    runs.p0_gauge_pa -= np.where(on, deficit, 0.0)
+
+
+CAUSE = Cause(
+    name="supply_droop",
+    params=(Param("supply_droop_pa", "kPa", 0.0, 100e3, 0.0, 3e3, 1e-3, "Pa"),),
+    acts_on="both",
+    explanation="The regulator's tank has not recovered when a run follows the previous "
+    "one within seconds, so later runs of a block start below the nominal pressure.",
+    signature="contraction: primed extension falls with trial number within a setting; "
+    "launch: heights fall with position in the block.",
+    apply=_apply,
+    blocked_cv=True,
+)

@@ -1,0 +1,221 @@
+"""Run the dynamic model's integrator: a small C kernel compiled on first use.
+
+Why C: diagnosis refits the model dozens of times (one fit per candidate cause,
+plus held-out folds), and a numpy loop of a few thousand RK4 steps is dominated
+by per-call overhead (~1 s per simulation of the protocol). The kernel
+(kernel.c, ~100 lines, no dependencies beyond libm) is compiled with the host's
+C compiler into a per-user cache keyed by the source hash, then loaded with
+ctypes (standard library). The equations are documented in kernel.c and
+docs/DYNAMIC_MODEL.md.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from host.constants import (
+    CRITICAL_PRESSURE_RATIO,
+    G_M_PER_S2,
+    GAMMA_AIR,
+    P_ATM_PA,
+    R_AIR_J_PER_KG_K,
+    T_AMBIENT_K,
+)
+
+RUN_FIELDS = (
+    "x0_m",
+    "p0_abs_pa",
+    "area_m2",
+    "series_area_m2",
+    "leak_m2_per_pa",
+    "delay_s",
+    "open_s",
+    "stiffness_scale",
+    "mass_attached_kg",
+    "mass_free_kg",
+    "load_attached_n",
+    "load_free_n",
+    "launch",
+    "rho_ref_kg_m3",
+)
+"""Per-run inputs in the kernel's order (kernel.c reads ``rp[0..13]``)."""
+N_RUN = 24  # row stride, matches NP in kernel.c (spare slots for later fields)
+
+LINEAR_RATIO = 0.97
+"""Pressure ratio above which the nozzle law is replaced by its secant.
+
+The square-root law has an infinite slope at equal pressures, which would force
+a tiny explicit step; the secant changes the flow only within 3 kPa of
+atmosphere, where the pressure force on the bore is below 0.2 N.
+"""
+
+_SOURCE = Path(__file__).with_name("kernel.c")
+_LIB: ctypes.CDLL | None = None
+
+
+def _cache_dir() -> Path:
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    path = Path(base) / "ipam-host"
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".w"
+        probe.write_text("")
+        probe.unlink()
+        return path
+    except OSError:
+        path = Path(tempfile.gettempdir()) / f"ipam-host-{os.getuid()}"
+        path.mkdir(parents=True, exist_ok=True)
+        return path
+
+
+def _library() -> ctypes.CDLL:
+    """Compile (once per source version) and load the kernel."""
+    global _LIB
+    if _LIB is not None:
+        return _LIB
+    src = _SOURCE.read_bytes()
+    tag = hashlib.sha256(src).hexdigest()[:16]
+    lib_path = _cache_dir() / f"dynamic_kernel_{tag}.so"
+    if not lib_path.exists():
+        cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+        if cc is None:
+            raise RuntimeError("the dynamic model needs a C compiler (cc) to build its kernel")
+        fd, tmp = tempfile.mkstemp(suffix=".so", dir=lib_path.parent)
+        os.close(fd)
+        try:
+            subprocess.run(
+                [cc, "-O2", "-shared", "-fPIC", "-o", tmp, str(_SOURCE), "-lm"],
+                check=True,
+                capture_output=True,
+            )
+            os.replace(tmp, lib_path)
+        finally:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+    lib = ctypes.CDLL(str(lib_path))
+    dp = ctypes.POINTER(ctypes.c_double)
+    lib.simulate.argtypes = [
+        dp, dp, dp, ctypes.c_int, ctypes.c_double, ctypes.c_int, ctypes.c_int, dp, dp
+    ]
+    lib.simulate.restype = ctypes.c_int
+    _LIB = lib
+    return lib
+
+
+@dataclass(frozen=True)
+class Globals:
+    """Parameters shared by every run of one simulation (SI)."""
+
+    bore_area_m2: float
+    rest_length_m: float
+    dead_volume_m3: float
+    polytropic_index: float
+    viscous_n_s_per_m: float
+    coulomb_n: float
+    buckle_n_per_m: float
+    travel_ratio: float
+    elastic_x_min_m: float
+    elastic_dx_m: float
+    elastic_force_n: np.ndarray
+    fold_limit_m: float = -1.0
+    contact_n_per_m: float = 5.0e4
+    coulomb_smoothing_m_per_s: float = 0.005
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """x traces on the output grid and launch events, one column/row per run."""
+
+    t_s: np.ndarray  # (n_out,)
+    x_m: np.ndarray  # (n_out, n_runs)
+    separated: np.ndarray  # bool (n_runs,)
+    x_sep_m: np.ndarray
+    v_sep_up_m_s: np.ndarray
+    x_final_m: np.ndarray
+    ok: bool
+
+    def height_m(self, travel_ratio: float) -> np.ndarray:
+        """Flight height above the plate's final position (DATASET.md, eq. 3's form)."""
+        h = self.v_sep_up_m_s**2 / (2 * G_M_PER_S2) - travel_ratio * (
+            self.x_sep_m - self.x_final_m
+        )
+        return np.where(self.separated, h, 0.0)
+
+
+def run_matrix(n_runs: int) -> np.ndarray:
+    """A zeroed per-run input matrix; fill columns by :data:`RUN_FIELDS` index."""
+    return np.zeros((n_runs, N_RUN))
+
+
+def col(name: str) -> int:
+    return RUN_FIELDS.index(name)
+
+
+def simulate(
+    glob: Globals, runs: np.ndarray, t_end_s: float, dt_s: float, stride: int
+) -> SimResult:
+    """Integrate every row of ``runs`` from its primed rest state to ``t_end_s``."""
+    lib = _library()
+    runs = np.ascontiguousarray(runs, dtype=float)
+    n_runs = runs.shape[0]
+    n_steps = int(round(t_end_s / dt_s))
+    n_steps -= n_steps % stride
+    n_out = n_steps // stride + 1
+    g = np.array(
+        [
+            glob.bore_area_m2,
+            glob.rest_length_m,
+            glob.dead_volume_m3,
+            glob.polytropic_index,
+            glob.viscous_n_s_per_m,
+            glob.coulomb_n,
+            glob.coulomb_smoothing_m_per_s,
+            glob.buckle_n_per_m,
+            P_ATM_PA,
+            R_AIR_J_PER_KG_K,
+            T_AMBIENT_K,
+            GAMMA_AIR,
+            CRITICAL_PRESSURE_RATIO,
+            LINEAR_RATIO,
+            G_M_PER_S2,
+            glob.travel_ratio,
+            glob.elastic_x_min_m,
+            glob.elastic_dx_m,
+            float(glob.elastic_force_n.size),
+            glob.fold_limit_m,
+            glob.contact_n_per_m,
+        ]
+    )
+    force = np.ascontiguousarray(glob.elastic_force_n, dtype=float)
+    x_out = np.zeros((n_out, n_runs))
+    ev = np.zeros((n_runs, 4))
+    dp = ctypes.POINTER(ctypes.c_double)
+    rc = lib.simulate(
+        g.ctypes.data_as(dp),
+        force.ctypes.data_as(dp),
+        runs.ctypes.data_as(dp),
+        n_runs,
+        dt_s,
+        n_steps,
+        stride,
+        x_out.ctypes.data_as(dp),
+        ev.ctypes.data_as(dp),
+    )
+    return SimResult(
+        t_s=np.arange(n_out) * dt_s * stride,
+        x_m=x_out,
+        separated=ev[:, 0] > 0.5,
+        x_sep_m=ev[:, 1],
+        v_sep_up_m_s=ev[:, 2],
+        x_final_m=ev[:, 3],
+        ok=rc == 0,
+    )

@@ -1,0 +1,330 @@
+"""The dynamic model: chamber + tube + plate, composed with a set of causes.
+
+Our own formulation (see kernel.c and docs/DYNAMIC_MODEL.md). The base
+parameters below are what every dataset needs; the inherent dynamics
+(``air_spring``, ``overshoot``) and any accepted extension come from
+:mod:`host.models.causes`. A parameter vector ``theta`` (SI) lists the base
+parameters, then each active cause's, in order; :class:`DynamicModel` turns it
+into simulated contractions and launch heights for the dataset's runs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from host.constants import G_M_PER_S2, P_ATM_PA, R_AIR_J_PER_KG_K, T_AMBIENT_K
+from host.dataset import Dataset
+from host.models.causes import CATALOGUE, INHERENT, Param, RunInputs
+from host.models.dynamic import integrate
+from host.models.dynamic.rigging import Rigging
+
+DT_S = 2.5e-4
+"""Fixed RK4 step. Fastest dynamics: the exhaust empties the chamber in ~4 ms at
+full opening and the tube's free oscillation has a period of ~40 ms."""
+STRIDE = 2
+"""Output every second step (0.5 ms), finer than the 960 Hz frames."""
+
+BASE_PARAMS: tuple[Param, ...] = (
+    Param("flow_ref_area_m2", "mm2", 0.2e-6, 200e-6, 0.0, 8e-6, 1e6, "m2"),
+    Param("moving_mass_kg", "g", 0.004, 0.3, 0.0, 0.026, 1e3, "kg"),
+    Param("viscous_n_s_per_m", "N s/m", 0.0, 30.0, 0.0, 0.5, 1.0, "N s/m"),
+    Param("coulomb_n", "N", 0.0, 3.0, 0.0, 0.1, 1.0, "N"),
+    Param("valve_port_frac", "x bore area", 0.4, 20.0, 0.0, 1.0, 1.0, "-"),
+    Param("valve_open_s", "ms", 0.0, 0.005, 0.0, 0.002, 1e3, "s"),
+    Param("plate_mass_kg", "g", 0.0, 0.4, 0.0, 0.04, 1e3, "kg"),
+    Param("plate_viscous_n_s_per_m", "N s/m", 0.0, 10.0, 0.0, 0.3, 1.0, "N s/m"),
+)
+"""Base parameters of the dynamic model (beyond the causes).
+
+``flow_ref_area_m2`` is the drop test's reference restriction; every device's
+effective area is its drop-test ratio times it. ``valve_port_frac`` is the
+3/2 valve's exhaust port, in series during strokes but not in the drop tests;
+its lower bound (0.4 x bore) is the assumption that the valve is sized not to
+throttle the actuator, which is what separates it from an uncharacterised
+restriction (docs/DYNAMIC_MODEL.md). Launch-only: the plate's mass and its
+guide friction, which no contraction run sees.
+"""
+
+
+@dataclass(frozen=True)
+class Runs:
+    """The dataset's runs in one table: every contraction trial, then every launch."""
+
+    inputs_template: dict[str, np.ndarray]
+    n_contraction: int
+    n_launch: int
+    launch_supply_measured: bool
+    launch_p0_gauge_pa: np.ndarray
+    launch_payload_kg: np.ndarray
+
+
+def _block_positions(keys: list[tuple], sequence: np.ndarray, order_hint: np.ndarray) -> np.ndarray:
+    """0-based position of each run within its block of identical consecutive runs."""
+    n = len(keys)
+    seq = np.where(sequence >= 0, sequence, -1)
+    if np.all(seq >= 0):
+        order = np.argsort(seq, kind="stable")
+    else:
+        order = np.lexsort((order_hint, np.array([hash(k) for k in keys])))
+    pos = np.zeros(n, int)
+    prev = None
+    k = 0
+    for idx in order:
+        k = k + 1 if keys[idx] == prev else 0
+        pos[idx] = k
+        prev = keys[idx]
+    return pos
+
+
+def build_runs(dataset: Dataset) -> Runs:
+    trials = dataset.contraction.trials
+    launch = dataset.launch
+    valve = [t.valve for t in trials]
+    setting = [t.setting for t in trials]
+    seq = [t.sequence if t.sequence is not None else -1 for t in trials]
+    tr = [t.trial for t in trials]
+    is_launch = [False] * len(trials)
+    nl = 0
+    p0_l = np.zeros(0)
+    payload_l = np.zeros(0)
+    measured = False
+    if launch is not None:
+        nl = launch.angle_deg.size
+        valve += ["sofd"] * nl
+        setting += list(launch.angle_deg)
+        seq += list(launch.sequence if launch.has_sequence else -np.ones(nl, int))
+        tr += list(launch.trial)
+        is_launch += [True] * nl
+        measured = bool(launch.has_supply)
+        nominal = dataset.rig.supply_pressure_pa
+        p0_l = launch.supply_pa.copy() if measured else np.full(nl, nominal)
+        p0_l = np.where(np.isfinite(p0_l), p0_l, nominal)
+        payload_l = launch.payload_kg if launch.has_payload else np.full(nl, np.nan)
+        payload_l = np.where(np.isfinite(payload_l), payload_l, dataset.rig.payload_mass_kg)
+    sequence = np.array(seq, int)
+    keys = [("L" if il else "C", v, s) for il, v, s in zip(is_launch, valve, setting, strict=True)]
+    pos = _block_positions(keys, sequence, np.array(tr))
+    smax = sequence.max() if sequence.size and sequence.max() > 0 else 0
+    frac = np.where(sequence > 0, sequence / smax, 0.0) if smax > 0 else np.zeros(sequence.size)
+    template = {
+        "is_launch": np.array(is_launch, bool),
+        "valve": np.array(valve, dtype=object),
+        "setting": np.array(setting, float),
+        "sequence": sequence,
+        "block_pos": pos,
+        "session_frac": frac,
+    }
+    return Runs(template, len(trials), nl, measured, p0_l, payload_l)
+
+
+@dataclass
+class Prediction:
+    """Simulated data for the dataset's runs."""
+
+    contraction_m: list[np.ndarray]  # per trial, at its own frame times
+    height_m: np.ndarray  # per launch
+    ok: bool
+    sim: integrate.SimResult | None = None
+    run_index: np.ndarray | None = None
+
+
+@dataclass
+class DynamicModel:
+    """The dynamic model on one dataset, with a chosen set of causes."""
+
+    rigging: Rigging
+    causes: tuple[str, ...] = INHERENT
+    t_end_s: float = 0.0
+    runs: Runs = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.runs = build_runs(self.rigging.dataset)
+        if self.t_end_s <= 0:
+            tmax = max(float(t.time_s.max()) for t in self.rigging.dataset.contraction.trials)
+            self.t_end_s = max(tmax + 0.005, 0.3)
+
+    # --- parameters ----------------------------------------------------------------
+    @property
+    def params(self) -> tuple[Param, ...]:
+        out = list(BASE_PARAMS)
+        for name in self.causes:
+            out.extend(CATALOGUE[name].params)
+        return tuple(out)
+
+    @property
+    def names(self) -> list[str]:
+        return [p.name for p in self.params]
+
+    def start(self) -> np.ndarray:
+        return np.array([p.start for p in self.params])
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.array([p.lower for p in self.params]), np.array([p.upper for p in self.params])
+
+    def with_causes(self, causes: tuple[str, ...]) -> DynamicModel:
+        return DynamicModel(self.rigging, causes, self.t_end_s)
+
+    # --- simulation ----------------------------------------------------------------
+    def _inputs(self, template: dict[str, np.ndarray], p0: np.ndarray) -> RunInputs:
+        n = template["setting"].size
+        return RunInputs(
+            **template,
+            angle_offset_deg=np.zeros(n),
+            p0_gauge_pa=p0.astype(float).copy(),
+            delay_s=np.zeros(n),
+            stiffness_scale=np.ones(n),
+            x0_offset_m=np.zeros(n),
+            inv_series_area2=np.zeros(n),
+            leak_m2_per_pa=np.zeros(n),
+            bore_area_m2=self.rigging.dataset.rig.bore_area_m2,
+            globals={"launch_supply_measured": float(self.runs.launch_supply_measured)},
+        )
+
+    def simulate_runs(
+        self, theta: np.ndarray, template: dict[str, np.ndarray], p0: np.ndarray,
+        payload_kg: np.ndarray,
+    ) -> tuple[integrate.SimResult, np.ndarray, np.ndarray]:
+        """Simulate distinct runs; returns (result, index of each run's column, x0)."""
+        rig = self.rigging.dataset.rig
+        values = dict(zip(self.names, theta, strict=True))
+        inp = self._inputs(template, p0)
+        for name in self.causes:
+            cause = CATALOGUE[name]
+            cause.apply(inp, {p.name: values[p.name] for p in cause.params})
+        g = inp.globals
+        a_bore = rig.bore_area_m2
+        ratio = rig.plate_travel_per_stroke
+        is_l = inp.is_launch
+        # effective device areas from the drop-test ratios
+        sofd = inp.valve == "sofd"
+        angle = np.clip(inp.setting + inp.angle_offset_deg, rig.servo_min_deg, rig.servo_max_deg)
+        ratio_dev = np.where(
+            sofd, self.rigging.sofd.at(angle), self.rigging.orifice.at(inp.setting)
+        )
+        area = ratio_dev * values["flow_ref_area_m2"]
+        inv2 = inp.inv_series_area2 + 1.0 / (values["valve_port_frac"] * a_bore) ** 2
+        series = 1.0 / np.sqrt(inv2)
+        m_tube = values["moving_mass_kg"]
+        m_plate = values["plate_mass_kg"]
+        m_att = np.where(is_l, m_tube + ratio**2 * (m_plate + payload_kg), m_tube)
+        m_free = np.where(is_l, m_tube + ratio**2 * m_plate, m_tube)
+        load_att = np.where(is_l, ratio * (m_plate + payload_kg) * G_M_PER_S2, 0.0)
+        load_free = np.where(is_l, ratio * m_plate * G_M_PER_S2, 0.0)
+        force0 = (inp.p0_gauge_pa * a_bore + load_att) / inp.stiffness_scale
+        x0 = self.rigging.elastic.extension_m(force0) + inp.x0_offset_m
+        p0_abs = inp.p0_gauge_pa + P_ATM_PA
+        mat = integrate.run_matrix(inp.setting.size)
+        c = integrate.col
+        mat[:, c("x0_m")] = x0
+        mat[:, c("p0_abs_pa")] = p0_abs
+        mat[:, c("area_m2")] = area
+        mat[:, c("series_area_m2")] = series
+        mat[:, c("leak_m2_per_pa")] = inp.leak_m2_per_pa
+        mat[:, c("delay_s")] = inp.delay_s
+        mat[:, c("open_s")] = values["valve_open_s"]
+        mat[:, c("stiffness_scale")] = inp.stiffness_scale
+        mat[:, c("mass_attached_kg")] = m_att
+        mat[:, c("mass_free_kg")] = m_free
+        mat[:, c("load_attached_n")] = load_att
+        mat[:, c("load_free_n")] = load_free
+        mat[:, c("launch")] = is_l.astype(float)
+        mat[:, c("rho_ref_kg_m3")] = p0_abs / (R_AIR_J_PER_KG_K * T_AMBIENT_K)
+        # runs that differ only in launch-specific columns still differ; dedupe exact rows
+        uniq, inverse = np.unique(mat, axis=0, return_inverse=True)
+        # viscous friction of the plate acts only in launches: fold it into a
+        # per-run coulomb-free viscous term by splitting launch/contraction globals
+        glob_c = self._globals(values, g, launch=False)
+        glob_l = self._globals(values, g, launch=True)
+        is_lu = uniq[:, c("launch")] > 0.5
+        res = self._sim_split(glob_c, glob_l, uniq, is_lu)
+        return res, inverse.ravel(), x0
+
+    def _globals(self, values: dict[str, float], g: dict[str, float], launch: bool) -> integrate.Globals:
+        rig = self.rigging.dataset.rig
+        el = self.rigging.elastic
+        visc = values["viscous_n_s_per_m"]
+        if launch:
+            visc += rig.plate_travel_per_stroke**2 * values["plate_viscous_n_s_per_m"]
+        return integrate.Globals(
+            bore_area_m2=rig.bore_area_m2,
+            rest_length_m=rig.tube_length_m,
+            dead_volume_m3=g.get("dead_volume_m3", 0.0),
+            polytropic_index=g.get("polytropic_index", 1.0),
+            viscous_n_s_per_m=visc,
+            coulomb_n=values["coulomb_n"],
+            buckle_n_per_m=g.get("buckle_n_per_m", 0.0),
+            fold_limit_m=g.get("fold_limit_m", -1.0),
+            travel_ratio=rig.plate_travel_per_stroke,
+            elastic_x_min_m=el.x_min_m,
+            elastic_dx_m=el.dx_m,
+            elastic_force_n=el.force_n,
+        )
+
+    def _sim_split(self, glob_c, glob_l, uniq, is_l) -> integrate.SimResult:
+        n = uniq.shape[0]
+        n_out = int(round(self.t_end_s / DT_S)) // STRIDE + 1
+        x = np.zeros((n_out, n))
+        sep = np.zeros(n, bool)
+        xs = np.zeros(n)
+        vs = np.zeros(n)
+        xf = np.zeros(n)
+        ok = True
+        t = None
+        for glob, mask in ((glob_c, ~is_l), (glob_l, is_l)):
+            if not mask.any():
+                continue
+            r = integrate.simulate(glob, uniq[mask], self.t_end_s, DT_S, STRIDE)
+            x[: r.x_m.shape[0], mask] = r.x_m
+            sep[mask], xs[mask], vs[mask], xf[mask] = (
+                r.separated, r.x_sep_m, r.v_sep_up_m_s, r.x_final_m,
+            )
+            ok = ok and r.ok
+            t = r.t_s
+        return integrate.SimResult(t, x[: t.size], sep, xs, vs, xf, ok)
+
+    def predict(self, theta: np.ndarray) -> Prediction:
+        """Simulate every run of the dataset (contraction trials, then launches)."""
+        runs = self.runs
+        nc = runs.n_contraction
+        p0 = np.concatenate(
+            [np.full(nc, self.rigging.dataset.rig.supply_pressure_pa), runs.launch_p0_gauge_pa]
+        )
+        payload = np.concatenate([np.zeros(nc), runs.launch_payload_kg])
+        res, idx, _ = self.simulate_runs(theta, runs.inputs_template, p0, payload)
+        curves = []
+        for i, trial in enumerate(self.rigging.dataset.contraction.trials):
+            curves.append(np.interp(trial.time_s, res.t_s, res.x_m[:, idx[i]]))
+        ratio = self.rigging.dataset.rig.plate_travel_per_stroke
+        h_all = res.height_m(ratio)
+        heights = h_all[idx[nc:]] if runs.n_launch else np.zeros(0)
+        return Prediction(curves, heights, res.ok, res, idx)
+
+    # --- predictions at arbitrary settings (the ModelFit callables) ----------------
+    def _template(self, valve: str, settings: np.ndarray, launch: bool) -> dict[str, np.ndarray]:
+        n = settings.size
+        return {
+            "is_launch": np.full(n, launch),
+            "valve": np.array([valve] * n, dtype=object),
+            "setting": settings.astype(float),
+            "sequence": -np.ones(n, int),
+            "block_pos": np.zeros(n, int),
+            "session_frac": np.zeros(n),
+        }
+
+    def height_at(self, theta: np.ndarray, angle_deg: np.ndarray) -> np.ndarray:
+        """Launch height of a fresh run at each commanded angle (nominal supply, payload)."""
+        rig = self.rigging.dataset.rig
+        a = np.atleast_1d(np.asarray(angle_deg, float))
+        tpl = self._template("sofd", a, True)
+        res, idx, _ = self.simulate_runs(
+            theta, tpl, np.full(a.size, rig.supply_pressure_pa), np.full(a.size, rig.payload_mass_kg)
+        )
+        return res.height_m(rig.plate_travel_per_stroke)[idx]
+
+    def contraction_at(self, theta: np.ndarray, valve: str, setting: float, time_s: np.ndarray) -> np.ndarray:
+        rig = self.rigging.dataset.rig
+        tpl = self._template(valve, np.array([setting]), False)
+        res, idx, _ = self.simulate_runs(theta, tpl, np.array([rig.supply_pressure_pa]), np.zeros(1))
+        return np.interp(np.asarray(time_s, float), res.t_s, res.x_m[:, idx[0]])
