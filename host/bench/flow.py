@@ -1,0 +1,123 @@
+"""Compressible orifice flow, the SOFD gate geometry, and the steady drop test.
+
+The bench's own implementation (it may not share code with the fitted models).
+Flow through an effective area A from p_up to p_down (absolute) is the isentropic
+nozzle law, choked below the critical pressure ratio. Near equal pressures the
+square-root law has an infinite slope, which makes any explicit integrator ring;
+below a 0.5 % pressure difference the law is replaced by its secant (a linear,
+laminar-like branch), which is continuous and changes the flow by < 0.1 %.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from host.bench.rig import OrificeMeters, Sofd, Supply
+from host.constants import (
+    CRITICAL_PRESSURE_RATIO,
+    GAMMA_AIR,
+    P_ATM_PA,
+    R_AIR_J_PER_KG_K,
+    T_AMBIENT_K,
+)
+
+_G = GAMMA_AIR
+_B = CRITICAL_PRESSURE_RATIO
+_LIN = 0.995  # pressure ratio above which the linear branch takes over
+
+
+def _psi(ratio: np.ndarray) -> np.ndarray:
+    """Dimensionless flow function of the downstream/upstream pressure ratio."""
+    r = np.clip(ratio, _B, 1.0)
+    return np.sqrt(2.0 * _G / (_G - 1.0) * np.maximum(r ** (2.0 / _G) - r ** ((_G + 1.0) / _G), 0))
+
+
+_PSI_LIN = float(_psi(np.array(_LIN)))
+
+
+def mass_flow_kg_s(
+    area_m2: np.ndarray | float,
+    p_up_pa: np.ndarray | float,
+    t_up_k: np.ndarray | float,
+    p_down_pa: np.ndarray | float,
+) -> np.ndarray:
+    """Mass flow from p_up to p_down through ``area_m2`` (negative if reversed)."""
+    p_up = np.asarray(p_up_pa, dtype=float)
+    p_down = np.asarray(p_down_pa, dtype=float)
+    forward = p_up >= p_down
+    hi = np.where(forward, p_up, p_down)
+    lo = np.where(forward, p_down, p_up)
+    ratio = lo / np.maximum(hi, 1.0)
+    psi = np.where(ratio > _LIN, _PSI_LIN * (1.0 - ratio) / (1.0 - _LIN), _psi(ratio))
+    flow = np.asarray(area_m2) * hi * psi / np.sqrt(R_AIR_J_PER_KG_K * np.asarray(t_up_k))
+    return np.where(forward, flow, -flow)
+
+
+def series_area_m2(*areas_m2: np.ndarray | float) -> np.ndarray:
+    """Effective area of restrictions in series (1/A^2 adds, exact when incompressible)."""
+    inv = sum(1.0 / np.maximum(np.asarray(a, dtype=float), 1e-12) ** 2 for a in areas_m2)
+    return 1.0 / np.sqrt(inv)
+
+
+def segment_area_m2(radius_m: float, height_m: np.ndarray) -> np.ndarray:
+    """Area of a circular port of ``radius_m`` uncovered by a straight gate edge.
+
+    ``height_m`` is how far the gate edge has moved past the port's near edge
+    (0 = closed, 2 r = fully open).
+    """
+    h = np.clip(np.asarray(height_m, dtype=float), 0.0, 2.0 * radius_m)
+    r = radius_m
+    return r * r * np.arccos(1.0 - h / r) - (r - h) * np.sqrt(np.maximum(2.0 * r * h - h * h, 0))
+
+
+def sofd_geometric_area_m2(sofd: Sofd, angle_deg: np.ndarray | float) -> np.ndarray:
+    """Open port area at a servo angle: rack travel = pinion radius x angle."""
+    travel = sofd.pinion_radius_m * np.radians(np.asarray(angle_deg, dtype=float))
+    return segment_area_m2(sofd.port_radius_m, travel - sofd.gate_overlap_m)
+
+
+def sofd_effective_area_m2(
+    sofd: Sofd, angle_deg: np.ndarray | float, leak_scale: np.ndarray | float = 1.0
+) -> np.ndarray:
+    """Effective flow area: discharge coefficient x open area, plus the gate's seat leak."""
+    geo = sofd_geometric_area_m2(sofd, angle_deg)
+    return sofd.discharge_coefficient * geo + sofd.leak_area_m2 * np.asarray(leak_scale)
+
+
+def orifice_discharge(meters: OrificeMeters, radius_m: np.ndarray | float) -> np.ndarray:
+    """Discharge coefficient of a meter: falls smoothly with radius (thicker jets)."""
+    u = np.asarray(radius_m, dtype=float) / meters.bore_radius_m
+    return meters.discharge_small + (meters.discharge_large - meters.discharge_small) * u**2
+
+
+def orifice_effective_area_m2(meters: OrificeMeters, radius_m: np.ndarray | float) -> np.ndarray:
+    r = np.asarray(radius_m, dtype=float)
+    return orifice_discharge(meters, r) * math.pi * r * r
+
+
+def steady_drop_pa(supply: Supply, area_m2: np.ndarray, supply_gauge_pa: np.ndarray) -> np.ndarray:
+    """Gauge pressure drop across a restriction fed through the supply's reference path.
+
+    The drop test: the regulator at ``supply_gauge_pa`` feeds, through the fixed
+    reference restriction, a small chamber that vents through the device under
+    test. In steady state the two mass flows are equal; the measured drop is the
+    chamber gauge pressure, i.e. the pressure difference across the device. A
+    small device holds nearly the whole supply; a large one only a fraction.
+    Solved by bisection (monotone), vectorised.
+    """
+    area = np.asarray(area_m2, dtype=float)
+    p_s = np.asarray(supply_gauge_pa, dtype=float) + P_ATM_PA
+    area, p_s = np.broadcast_arrays(area, p_s)
+    lo = np.full(p_s.shape, P_ATM_PA)
+    hi = p_s.copy()
+    t = T_AMBIENT_K
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        inflow = mass_flow_kg_s(supply.drop_reference_area_m2, p_s, t, mid)
+        outflow = mass_flow_kg_s(area, mid, t, P_ATM_PA)
+        more = inflow > outflow
+        lo = np.where(more, mid, lo)
+        hi = np.where(more, hi, mid)
+    return 0.5 * (lo + hi) - P_ATM_PA

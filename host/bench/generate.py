@@ -1,0 +1,199 @@
+"""Run a whole session and write it as a dataset plus truth.json."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from host.bench import effects as fx
+from host.bench import protocol
+from host.bench.rig import PRESETS, RigPreset, rig_toml
+from host.dataset import writer
+from host.errors import InputError
+
+TRUTH_VERSION = 1
+
+
+@dataclass
+class Session:
+    rig: RigPreset
+    effects: dict[str, float]
+    seed: int
+    static: dict[str, np.ndarray]
+    orifice_drop: dict[str, np.ndarray]
+    sofd_drop: dict[str, np.ndarray]
+    contraction: dict[str, np.ndarray]
+    launch: dict[str, np.ndarray]
+    dynamic: protocol.DynamicResult
+
+    def nominal_heights_mm(self) -> dict[str, float]:
+        runs = self.dynamic.runs
+        h = self.dynamic.result.height_m()
+        return {
+            f"{runs.setting[j]:g}": float(h[j] * 1e3)
+            for j, kind in enumerate(runs.kind)
+            if kind == "nominal"
+        }
+
+
+def _resolve(preset: str | RigPreset) -> RigPreset:
+    if isinstance(preset, RigPreset):
+        return preset
+    if preset not in PRESETS:
+        raise InputError(f"unknown preset {preset!r}; valid presets: {', '.join(PRESETS)}")
+    return PRESETS[preset]
+
+
+def simulate_session(
+    preset: str | RigPreset = "paper",
+    effects: Mapping[str, float] | None = None,
+    seed: int = 0,
+    trials: int | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> Session:
+    """Run every experiment of the protocol; nothing is written."""
+    rig = _resolve(preset)
+    eff = fx.validate(effects or {})
+    if trials is not None and not 1 <= int(trials) <= 50:
+        raise InputError(f"--trials {trials}: expected 1..50")
+    say = progress or (lambda _msg: None)
+    say("static and drop tests")
+    static = protocol.static_table(rig, seed)
+    orifice = protocol.orifice_drop_table(rig, seed)
+    sofd = protocol.sofd_drop_table(rig, seed)
+    runs = protocol.build_runs(rig, eff, seed, trials)
+    say(f"integrating {len(runs)} contraction and launch runs")
+    dyn = protocol.run_dynamic(rig, runs, eff)
+    say("tracking and writing")
+    contraction = protocol.contraction_table(rig, dyn, seed)
+    launch = protocol.launch_table(rig, dyn, seed)
+    return Session(rig, eff, seed, static, orifice, sofd, contraction, launch, dyn)
+
+
+def _clean(value: object) -> object:
+    """JSON-ready with fixed float formatting (10 significant digits)."""
+    if isinstance(value, dict):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, list | tuple | np.ndarray):
+        return [_clean(v) for v in value]
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    if isinstance(value, int | np.integer):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        v = float(value)
+        return None if not math.isfinite(v) else float(f"{v:.10g}")
+    return value
+
+
+def truth(session: Session) -> dict:
+    """Every parameter, effect magnitude and hidden per-run value."""
+    runs = session.dynamic.runs
+    res = session.dynamic.result
+    real = [j for j, k in enumerate(runs.kind) if k != "nominal"]
+    h = res.height_m()
+    per_run = {
+        "kind": [runs.kind[j] for j in real],
+        "setting": [runs.setting[j] for j in real],
+        "trial": [runs.trial[j] for j in real],
+        "sequence": [runs.sequence[j] for j in real],
+        "angle_true_deg": [runs.angle_true_deg[j] for j in real],
+        "device_area_mm2": [runs.device_area_m2[j] * 1e6 for j in real],
+        "supply_kpa": [runs.supply_pa[j] * 1e-3 for j in real],
+        "coulomb_n": [runs.coulomb_n[j] for j in real],
+        "prestretch_mm": [runs.prestretch_m[j] * 1e3 for j in real],
+        "stiffness_scale": [float(session.dynamic.stiffness_scale[j]) for j in real],
+        "primed_extension_mm": [float(session.dynamic.x0_m[j]) * 1e3 for j in real],
+        "height_mm": [float(h[j]) * 1e3 if runs.kind[j] == "launch" else None for j in real],
+    }
+    return _clean(
+        {
+            "truth_version": TRUTH_VERSION,
+            "preset": session.rig.as_dict(),
+            "effects": session.effects,
+            "effect_units": {k: e.unit for k, e in fx.EFFECTS.items()},
+            "seed": session.seed,
+            "nominal_heights_mm": session.nominal_heights_mm(),
+            "runs": per_run,
+        }
+    )
+
+
+def _tables(session: Session) -> dict[str, list[writer.Column]]:
+    s, o, d, c, la = (
+        session.static,
+        session.orifice_drop,
+        session.sofd_drop,
+        session.contraction,
+        session.launch,
+    )
+    valve_names = np.where(c["valve"] == 0, "orifice", "sofd")
+    return {
+        "static.csv": [
+            ("trial", s["trial"], "%d"),
+            ("pressure_kpa", s["pressure_kpa"], "%.1f"),
+            ("displacement_mm", s["displacement_mm"], "%.3f"),
+        ],
+        "orifice_drop.csv": [
+            ("radius_mm", o["radius_mm"], "%.4f"),
+            ("trial", o["trial"], "%d"),
+            ("supply_kpa", o["supply_kpa"], "%.2f"),
+            ("drop_kpa", o["drop_kpa"], "%.2f"),
+        ],
+        "sofd_drop.csv": [
+            ("angle_deg", d["angle_deg"], "%.1f"),
+            ("trial", d["trial"], "%d"),
+            ("supply_kpa", d["supply_kpa"], "%.2f"),
+            ("drop_kpa", d["drop_kpa"], "%.2f"),
+        ],
+        "contraction.csv": [
+            ("valve", valve_names, "%s"),
+            ("setting", c["setting"], "%.4f"),
+            ("trial", c["trial"], "%d"),
+            ("time_s", c["time_s"], "%.6f"),
+            ("displacement_mm", c["displacement_mm"], "%.3f"),
+            ("sequence", c["sequence"], "%d"),
+        ],
+        "launch.csv": [
+            ("angle_deg", la["angle_deg"], "%.1f"),
+            ("trial", la["trial"], "%d"),
+            ("height_mm", la["height_mm"], "%.2f"),
+            ("sequence", la["sequence"], "%d"),
+            ("supply_kpa", la["supply_kpa"], "%.2f"),
+            ("payload_g", la["payload_g"], "%.1f"),
+        ],
+    }
+
+
+def generate(
+    out_dir: str | Path,
+    preset: str | RigPreset = "paper",
+    effects: Mapping[str, float] | None = None,
+    seed: int = 0,
+    trials: int | None = None,
+    progress: bool = False,
+) -> Session:
+    """Simulate a session and write ``out_dir`` (dataset + truth.json) atomically."""
+    start = time.perf_counter()
+
+    def say(msg: str) -> None:
+        if progress:
+            print(f"host bench: {msg} ({time.perf_counter() - start:.1f} s)", file=sys.stderr)
+
+    session = simulate_session(preset, effects, seed, trials, say)
+    text = json.dumps(truth(session), sort_keys=True, indent=1) + "\n"
+    writer.write_dataset(
+        out_dir,
+        rig=rig_toml(session.rig),
+        tables=_tables(session),
+        extra_files={"truth.json": text},
+    )
+    say(f"wrote {out_dir}")
+    return session

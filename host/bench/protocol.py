@@ -1,0 +1,331 @@
+"""The paper's experimental protocol, run on the virtual rig.
+
+Order of a session (the ``sequence`` numbering counts only the dynamic runs):
+static characterisation and the steady drop tests first (they are not in the
+sequence), then the tracked contractions (orifice meters, then the SOFD
+settings), then the launches. Each setting is a block of consecutive trials.
+
+Trial-to-trial scatter is physical and drawn per run (see :class:`Scatter`):
+the servo's deadband leaves the rack a little off its commanded position, the
+gate seats a little differently (leak area), the regulator repeats to about a
+kPa, friction on the guide rods varies (plate tilt), and the payload is placed
+by hand (a small extra pre-stretch). Nothing is added to a height.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from host.bench import dynamics, flow, noise, tube
+from host.bench.rig import RigPreset
+from host.constants import G_M_PER_S2, P_ATM_PA
+
+STEPS_PER_FRAME = 2
+"""RK4 steps per video frame (1/1920 s): heights change < 0.01 mm if halved."""
+
+
+def sofd_angles_deg(rig: RigPreset, percents: tuple[float, ...]) -> np.ndarray:
+    return np.asarray(percents, dtype=float) * rig.sofd.deg_per_percent_open
+
+
+@dataclass
+class Runs:
+    """Dynamic runs, one entry per run, as parallel lists (then arrays)."""
+
+    kind: list[str] = field(default_factory=list)  # orifice | sofd | launch | nominal
+    setting: list[float] = field(default_factory=list)  # radius mm or commanded deg
+    trial: list[int] = field(default_factory=list)
+    sequence: list[int] = field(default_factory=list)  # 0 for the nominal runs
+    block_pos: list[int] = field(default_factory=list)
+    angle_true_deg: list[float] = field(default_factory=list)
+    device_area_m2: list[float] = field(default_factory=list)
+    supply_pa: list[float] = field(default_factory=list)
+    leak_scale: list[float] = field(default_factory=list)
+    coulomb_n: list[float] = field(default_factory=list)
+    prestretch_m: list[float] = field(default_factory=list)
+
+    def add(self, **values: float | int | str) -> None:
+        for key, value in values.items():
+            getattr(self, key).append(value)
+
+    def __len__(self) -> int:
+        return len(self.kind)
+
+
+def static_table(rig: RigPreset, seed: int) -> dict[str, np.ndarray]:
+    """Held pressures 0..300 kPa, 3 trials: displacement sensor reading.
+
+    Pressure rises between readings, so guide friction holds the end cap a little
+    short of the frictionless equilibrium; at the start of the session the tube
+    has its full stiffness.
+    """
+    rng = noise.stream(seed, "static")
+    proto = rig.protocol
+    p_set = np.tile(np.asarray(proto.static_pressures_pa), proto.static_trials)
+    trials = np.repeat(np.arange(1, proto.static_trials + 1), len(proto.static_pressures_pa))
+    p_true = np.where(p_set > 0, p_set + rng.normal(0, rig.scatter.supply_pa / 3, p_set.shape), 0)
+    force = np.maximum(p_true * rig.tube.bore_area_m2 - rig.guide.coulomb_n, 0.0)
+    x = tube.static_extension_m(rig.tube, force)
+    x_meas = x + rng.normal(0.0, rig.noise.displacement_m, x.shape)
+    return {"trial": trials, "pressure_kpa": p_set * 1e-3, "displacement_mm": x_meas * 1e3}
+
+
+def _drop_rows(
+    rig: RigPreset, rng: np.random.Generator, areas_m2: np.ndarray, n_trials: int
+) -> dict[str, np.ndarray]:
+    """Steady pressure drop at each supply pressure for each device area column."""
+    supplies = np.asarray(rig.protocol.drop_supplies_pa)
+    n_dev = areas_m2.shape[0]
+    s_true = supplies[None, None, :] + rng.normal(
+        0, rig.scatter.supply_pa, (n_dev, n_trials, supplies.size)
+    )
+    s_true = np.where(supplies[None, None, :] > 0, s_true, 0.0)
+    drop = flow.steady_drop_pa(rig.supply, areas_m2[:, :, None], s_true)
+    s_meas = noise.gauge(rng, s_true, rig.noise.supply_gauge_pa)
+    d_meas = noise.gauge(rng, drop, rig.noise.differential_pa)
+    trials = np.broadcast_to(np.arange(1, n_trials + 1)[None, :, None], drop.shape)
+    return {
+        "trial": trials.ravel(),
+        "supply_kpa": s_meas.ravel() * 1e-3,
+        "drop_kpa": d_meas.ravel() * 1e-3,
+        "shape": np.asarray(drop.shape),
+    }
+
+
+def orifice_drop_table(rig: RigPreset, seed: int) -> dict[str, np.ndarray]:
+    rng = noise.stream(seed, "orifice_drop")
+    radii = np.asarray(rig.orifice.radii_m)
+    n = rig.protocol.drop_trials
+    area = flow.orifice_effective_area_m2(rig.orifice, radii)[:, None] * np.ones((1, n))
+    rows = _drop_rows(rig, rng, area, n)
+    shape = tuple(rows.pop("shape"))
+    rows["radius_mm"] = np.broadcast_to(radii[:, None, None] * 1e3, shape).ravel()
+    return rows
+
+
+def sofd_drop_angles_deg(rig: RigPreset) -> np.ndarray:
+    proto = rig.protocol
+    percents = sorted(set(proto.sofd_percent) | set(proto.sofd_drop_extra_percent))
+    return sofd_angles_deg(rig, tuple(percents))
+
+
+def sofd_drop_table(rig: RigPreset, seed: int) -> dict[str, np.ndarray]:
+    """The SOFD at each angle: the servo is re-commanded for every trial."""
+    rng = noise.stream(seed, "sofd_drop")
+    angles = sofd_drop_angles_deg(rig)
+    n = rig.protocol.drop_trials
+    true = angles[:, None] + rng.normal(0, rig.scatter.rack_deg, (angles.size, n))
+    leak = np.maximum(1.0 + rng.normal(0, rig.scatter.leak_area_rel, true.shape), 0.2)
+    area = flow.sofd_effective_area_m2(rig.sofd, true, leak)
+    rows = _drop_rows(rig, rng, area, n)
+    shape = tuple(rows.pop("shape"))
+    rows["angle_deg"] = np.broadcast_to(angles[:, None, None], shape).ravel()
+    return rows
+
+
+def build_runs(rig: RigPreset, effects: dict[str, float], seed: int, trials: int | None) -> Runs:
+    """Every dynamic run of the session with its physical scatter and effects."""
+    rng = noise.stream(seed, "runs")
+    sc = rig.scatter
+    proto = rig.protocol
+    n_con = trials or proto.contraction_trials
+    n_launch = trials or proto.launch_trials
+    runs = Runs()
+    seq = 0
+
+    def supply_at(pos: int) -> float:
+        droop = effects["supply_droop"] * 1e3 * (1.0 - 0.6**pos)
+        return rig.supply.pressure_pa - droop + rng.normal(0, sc.supply_pa)
+
+    def friction() -> float:
+        return rig.guide.coulomb_n * max(1.0 + rng.normal(0, sc.coulomb_rel), 0.1)
+
+    for radius in rig.orifice.radii_m:
+        area = float(flow.orifice_effective_area_m2(rig.orifice, radius))
+        for k in range(n_con):
+            seq += 1
+            runs.add(
+                kind="orifice",
+                setting=radius * 1e3,
+                trial=k + 1,
+                sequence=seq,
+                block_pos=k,
+                angle_true_deg=math.nan,
+                device_area_m2=area,
+                supply_pa=supply_at(k),
+                leak_scale=1.0,
+                coulomb_n=friction(),
+                prestretch_m=0.0,
+            )
+    for angle in sofd_angles_deg(rig, proto.sofd_percent):
+        for k in range(n_con):
+            seq += 1
+            true = angle + rng.normal(0, sc.rack_deg)
+            leak = max(1.0 + rng.normal(0, sc.leak_area_rel), 0.2)
+            runs.add(
+                kind="sofd",
+                setting=float(angle),
+                trial=k + 1,
+                sequence=seq,
+                block_pos=k,
+                angle_true_deg=true,
+                device_area_m2=float(flow.sofd_effective_area_m2(rig.sofd, true, leak)),
+                supply_pa=supply_at(k),
+                leak_scale=leak,
+                coulomb_n=friction(),
+                prestretch_m=0.0,
+            )
+    for angle in sofd_angles_deg(rig, proto.sofd_percent):
+        for k in range(n_launch):
+            seq += 1
+            true = angle + rng.normal(0, sc.rack_deg) + effects["rack_drift"] * k
+            leak = max(1.0 + rng.normal(0, sc.leak_area_rel), 0.2)
+            pre = abs(rng.normal(0, sc.prestretch_m)) + effects["payload_prestretch"] * 1e-3
+            runs.add(
+                kind="launch",
+                setting=float(angle),
+                trial=k + 1,
+                sequence=seq,
+                block_pos=k,
+                angle_true_deg=true,
+                device_area_m2=float(flow.sofd_effective_area_m2(rig.sofd, true, leak)),
+                supply_pa=supply_at(k),
+                leak_scale=leak,
+                coulomb_n=friction(),
+                prestretch_m=pre,
+            )
+    # Scatter-free, effect-free launches: the truth the diagnosis tests compare to.
+    for angle in sofd_angles_deg(rig, proto.sofd_percent):
+        runs.add(
+            kind="nominal",
+            setting=float(angle),
+            trial=0,
+            sequence=0,
+            block_pos=0,
+            angle_true_deg=float(angle),
+            device_area_m2=float(flow.sofd_effective_area_m2(rig.sofd, angle)),
+            supply_pa=rig.supply.pressure_pa,
+            leak_scale=1.0,
+            coulomb_n=rig.guide.coulomb_n,
+            prestretch_m=0.0,
+        )
+    return runs
+
+
+@dataclass
+class DynamicResult:
+    runs: Runs
+    n_sequence: int
+    result: dynamics.Result
+    x0_m: np.ndarray
+    stiffness_scale: np.ndarray
+
+
+def run_dynamic(rig: RigPreset, runs: Runs, effects: dict[str, float]) -> DynamicResult:
+    """Integrate every run of the session in one vectorised batch."""
+    kind = np.asarray(runs.kind)
+    launch = (kind == "launch") | (kind == "nominal")
+    nominal = kind == "nominal"
+    sofd_like = kind != "orifice"
+    seq = np.asarray(runs.sequence, dtype=float)
+    n_seq = max(int(seq.max()), 1)
+    cat, gd, ch, tb = rig.catapult, rig.guide, rig.chamber, rig.tube
+    r = cat.travel_ratio
+    g = G_M_PER_S2
+
+    soft = np.where(nominal, 0.0, effects["softening"] / 100.0 * seq / n_seq)
+    stiffness = 1.0 - soft
+    m_att = np.where(
+        launch, gd.moving_mass_kg + r * r * (cat.plate_kg + cat.payload_kg), gd.moving_mass_kg
+    )
+    m_free = np.where(launch, gd.moving_mass_kg + r * r * cat.plate_kg, gd.moving_mass_kg)
+    # Launch rig: the actuator stands vertical, so the end cap, plate and payload
+    # weigh on it; the contraction runs lie horizontal on the guide rods.
+    load_att = np.where(launch, (gd.moving_mass_kg + r * (cat.plate_kg + cat.payload_kg)) * g, 0)
+    load_free = np.where(launch, (gd.moving_mass_kg + r * cat.plate_kg) * g, 0)
+    viscous = gd.viscous_n_s_per_m + np.where(launch, r * r * cat.plate_viscous_n_s_per_m, 0)
+    coulomb = np.asarray(runs.coulomb_n)
+    supply = np.asarray(runs.supply_pa)
+    params = dynamics.RunParams(
+        mass_attached_kg=m_att,
+        mass_free_kg=m_free,
+        load_attached_n=load_att,
+        load_free_n=load_free,
+        payload_kg=np.where(launch, cat.payload_kg, 0.0),
+        viscous_n_s_per_m=viscous,
+        coulomb_n=coulomb,
+        stiffness_scale=stiffness,
+        supply_abs_pa=supply + P_ATM_PA,
+        travel_ratio=r,
+    )
+    force = np.maximum(supply * tb.bore_area_m2 + load_att - coulomb, 0.0)
+    x0 = tube.static_extension_m(tb, force, stiffness) + np.asarray(runs.prestretch_m)
+    state0 = dynamics.initial_state(rig, supply, x0)
+
+    device = np.asarray(runs.device_area_m2)
+    delay = np.where(nominal, 0.0, effects["valve_delay"] * 1e-3)
+    blocked = np.where(nominal, 0.0, effects["exhaust_restriction"])
+    restriction = np.where(blocked > 0, (1.0 - blocked) * tb.bore_area_m2, 1.0)
+    blast = np.where(sofd_like & ~nominal, effects["blast_leak"] * 1e-6 / 100e3, 0.0)
+    fixed = flow.series_area_m2(ch.valve_area_m2, restriction)
+    zeros = np.zeros(len(runs))
+    has_blast = bool(np.any(blast > 0))
+    opening = ch.valve_opening_s
+
+    def areas(t: float, p_abs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        gate = np.clip((t - delay) / opening, 0.0, 1.0)
+        dev = device + blast * np.maximum(p_abs - P_ATM_PA, 0.0) if has_blast else device
+        return zeros, gate * flow.series_area_m2(dev, fixed) + ch.seal_leak_area_m2
+
+    dt = 1.0 / (rig.noise.frame_rate_hz * STEPS_PER_FRAME)
+    t_end = rig.protocol.contraction_record_s + float(delay.max())
+    result = dynamics.simulate(rig, params, state0, areas, t_end, dt)
+    return DynamicResult(runs, n_seq, result, x0, stiffness)
+
+
+def contraction_table(rig: RigPreset, dyn: DynamicResult, seed: int) -> dict[str, np.ndarray]:
+    """Tracked displacement of every contraction run at 960 fps."""
+    rng = noise.stream(seed, "tracking")
+    cols: dict[str, list[np.ndarray]] = {
+        k: [] for k in ("valve", "setting", "trial", "time_s", "displacement_mm", "sequence")
+    }
+    res = dyn.result
+    nz = rig.noise
+    for j, kind in enumerate(dyn.runs.kind):
+        if kind not in ("orifice", "sofd"):
+            continue
+        t, x = noise.track(
+            rng,
+            res.t_s,
+            res.x_m[:, j],
+            nz.frame_rate_hz,
+            rig.protocol.contraction_record_s,
+            nz.marker_jitter_m,
+            nz.dropped_frame_prob,
+        )
+        n = t.size
+        cols["valve"].append(np.full(n, 0 if kind == "orifice" else 1))
+        cols["setting"].append(np.full(n, dyn.runs.setting[j]))
+        cols["trial"].append(np.full(n, dyn.runs.trial[j]))
+        cols["sequence"].append(np.full(n, dyn.runs.sequence[j]))
+        cols["time_s"].append(t)
+        cols["displacement_mm"].append(x * 1e3)
+    return {k: np.concatenate(v) for k, v in cols.items()}
+
+
+def launch_table(rig: RigPreset, dyn: DynamicResult, seed: int) -> dict[str, np.ndarray]:
+    rng = noise.stream(seed, "launch_gauge")
+    sel = np.asarray(dyn.runs.kind) == "launch"
+    height = dyn.result.height_m()[sel]
+    supply = np.asarray(dyn.runs.supply_pa)[sel]
+    return {
+        "angle_deg": np.asarray(dyn.runs.setting)[sel],
+        "trial": np.asarray(dyn.runs.trial)[sel],
+        "height_mm": height * 1e3,
+        "sequence": np.asarray(dyn.runs.sequence)[sel],
+        "supply_kpa": noise.gauge(rng, supply, rig.noise.supply_gauge_pa) * 1e-3,
+        "payload_g": np.full(int(sel.sum()), rig.catapult.payload_kg * 1e3),
+    }

@@ -1,0 +1,59 @@
+"""The tube's elastic force and the guide friction.
+
+Extension (x > 0): the fibre wrap stops the tube from bulging, so the wall is
+stretched axially with its circumference held (pure-shear kinematics:
+lambda_1 = lambda, lambda_2 = 1, lambda_3 = 1/lambda). A Gent material gives the
+nominal axial stress mu (lambda - lambda^-3) / (1 - (I1 - 3)/Jm): linear at small
+strain and stiffening towards the locking stretch, as latex does.
+
+Contraction past rest length (x < 0): the thin wall cannot carry compression,
+so it buckles and folds on itself with a small stiffness, until the end cap
+meets the housing (a stiff contact). That low branch is what lets a fast stroke
+overshoot its rest length (the paper's Fig. 16).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from host.bench.rig import Guide, Tube
+
+
+def elastic_force_n(
+    tube: Tube, x_m: np.ndarray, stiffness_scale: np.ndarray | float = 1.0
+) -> np.ndarray:
+    """Force the tube pulls its end cap back with (positive when extended)."""
+    x = np.asarray(x_m, dtype=float)
+    lam = 1.0 + np.maximum(x, 0.0) / tube.rest_length_m
+    i1_minus_3 = lam * lam + 1.0 / (lam * lam) - 2.0
+    denominator = np.maximum(1.0 - i1_minus_3 / tube.gent_jm, 0.02)
+    gent = tube.shear_modulus_pa * (lam - lam**-3) / denominator * tube.wall_area_m2
+    folded = tube.buckle_stiffness_n_per_m * np.minimum(x, 0.0)
+    contact = tube.fold_contact_n_per_m * np.minimum(x - tube.fold_limit_m, 0.0)
+    return np.asarray(stiffness_scale) * (gent + folded) + contact
+
+
+def friction_n(
+    guide: Guide, v_m_s: np.ndarray, viscous: np.ndarray | float, coulomb: np.ndarray | float
+) -> np.ndarray:
+    """Guide-rod friction opposing the velocity: viscous plus (smoothed) Coulomb."""
+    v = np.asarray(v_m_s, dtype=float)
+    return viscous * v + coulomb * np.tanh(v / guide.coulomb_smoothing_m_per_s)
+
+
+def static_extension_m(
+    tube: Tube,
+    net_force_n: np.ndarray,
+    stiffness_scale: np.ndarray | float = 1.0,
+) -> np.ndarray:
+    """Extension at which the elastic force balances ``net_force_n`` (bisection)."""
+    f = np.asarray(net_force_n, dtype=float)
+    scale = np.broadcast_to(np.asarray(stiffness_scale, dtype=float), f.shape)
+    lo = np.full(f.shape, tube.fold_limit_m * 1.5)
+    hi = np.full(f.shape, 3.0 * tube.rest_length_m)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        above = elastic_force_n(tube, mid, scale) > f
+        hi = np.where(above, mid, hi)
+        lo = np.where(above, lo, mid)
+    return 0.5 * (lo + hi)

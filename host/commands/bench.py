@@ -1,0 +1,80 @@
+"""``host bench``: run the virtual rig and write a measured dataset."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = "run the virtual bench (physics rig) and write a dataset + truth.json"
+
+DESCRIPTION = """\
+Run the source paper's whole experimental protocol on the virtual bench's
+physics model and write a dataset in the contract format:
+
+  OUT/rig.toml           nominal rig constants (what the rig's builder knows)
+  OUT/static.csv         displacement at held pressures 0..300 kPa, 3 trials
+  OUT/orifice_drop.csv   steady pressure drop of the 8 orifice meters
+  OUT/sofd_drop.csv      steady pressure drop of the SOFD at 11 angles
+  OUT/contraction.csv    tracked strokes at 250 kPa, 960 fps (orifices + SOFD)
+  OUT/launch.csv         catapult launch heights at 0..100 % open, 8 trials
+  OUT/truth.json         every hidden parameter (for tests only)
+
+Reads nothing. The same seed gives byte-identical files. The directory is
+written atomically (an existing OUT is replaced whole).
+
+Effects (off unless asked), as --effect NAME=MAGNITUDE:
+{effects}
+See docs/BENCH.md for the physics and each effect's signature.
+"""
+
+
+def _effects_text() -> str:
+    from host.bench.effects import EFFECTS
+
+    return "\n".join(
+        f"  {e.name:20s} {e.unit} (realistic {e.realistic[0]:g}..{e.realistic[1]:g})"
+        for e in EFFECTS.values()
+    )
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.description = DESCRIPTION.format(effects=_effects_text())
+    parser.add_argument("out", metavar="OUT", help="output dataset directory")
+    parser.add_argument("--preset", default="paper", help="rig preset (default: paper)")
+    parser.add_argument(
+        "--effect",
+        action="append",
+        default=[],
+        metavar="NAME=MAGNITUDE",
+        help="switch on a hidden effect (repeatable)",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument(
+        "--trials",
+        type=int,
+        default=None,
+        help="trials per contraction and launch setting (default: protocol's 5 and 8)",
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
+def run(args: argparse.Namespace) -> int:
+    from host.bench import effects, generate
+
+    chosen = effects.parse(args.effect)
+    session = generate(
+        args.out,
+        preset=args.preset,
+        effects=chosen,
+        seed=args.seed,
+        trials=args.trials,
+        progress=not args.quiet,
+    )
+    launch = session.launch
+    for angle in sorted(set(launch["angle_deg"].tolist())):
+        h = launch["height_mm"][launch["angle_deg"] == angle]
+        sd = float(h.std(ddof=1)) if h.size > 1 else 0.0
+        print(
+            f"angle {angle:6.1f} deg: launch height {h.mean():7.1f} mm (sd {sd:4.1f}, n={h.size})"
+        )
+    print(f"wrote {args.out}")
+    return 0
