@@ -104,6 +104,7 @@ def read_table(path: Path, columns: list[Column], *, label: str | None = None) -
     index: dict[str, int] = {}
     out: dict[str, list[object]] = {c.name: [] for c in columns}
     lines: list[int] = []
+    unterminated_last = 0 if text.endswith(("\n", "\r")) else _last_line(text)
     try:
         for row in rows:
             cells = [c.strip() for c in row]
@@ -114,10 +115,17 @@ def read_table(path: Path, columns: list[Column], *, label: str | None = None) -
                 index = _index_header(header, columns, name, header_line)
                 continue
             line = rows.line_num
-            short = len(cells) < len(header)
-            if short or (len(cells) > len(header) and any(cells[len(header) :])):
-                # A short row is a truncated one (a cut file, a lost write), even when
-                # only optional cells are missing: reject it rather than read None.
+            # A short final row with no line end is a file cut mid-write (a lost
+            # write, a full disk): reject it even when only optional cells are gone.
+            # Short rows elsewhere are lenient form (absent optional cells).
+            if len(cells) < len(header) and line == unterminated_last:
+                raise InputError(
+                    f"truncated row: expected {len(header)} cells as in the header, "
+                    f"found {len(cells)} and no line end (file cut short?)",
+                    file=name,
+                    line=line,
+                )
+            if len(cells) > len(header) and any(cells[len(header) :]):
                 raise InputError(
                     f"expected {len(header)} cells as in the header, found {len(cells)}",
                     file=name,
@@ -138,6 +146,11 @@ def read_table(path: Path, columns: list[Column], *, label: str | None = None) -
     if not lines:
         raise InputError("no data rows after the header", file=name, line=header_line)
     return Table(name, out, lines, frozenset(index))
+
+
+def _last_line(text: str) -> int:
+    """Physical number of the last line, counting CR, LF and CRLF as one end each."""
+    return len(text.replace("\r\n", "\n").replace("\r", "\n").split("\n"))
 
 
 def _index_header(header: list[str], columns: list[Column], name: str, line: int) -> dict[str, int]:
