@@ -1,0 +1,117 @@
+"""``host import kinovea``: tracked contractions from Kinovea exports -> contraction.csv."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+HELP = "import tracked contractions from Kinovea exports into a dataset"
+DESCRIPTION = """\
+Import tracked contractions from Kinovea exports into a dataset.
+
+Reads: each FILE (a Kinovea trajectory CSV, a kinematics-dialog CSV or an XLSX
+export with trajectory blocks; any locale), and DIR/rig.toml (frame rate, valve
+ranges), DIR/contraction.csv and DIR/imports.json when present.
+Writes: DIR/contraction.csv with one new trial per FILE appended (next free
+trial number per valve and setting), and DIR/imports.json (sha256 of every
+imported file, so a second import of the same file is refused unless --force).
+Both are replaced atomically; nothing is written on any error.
+
+Prints one line per FILE: trial number, frames kept/dropped, how time zero was
+found, units, axis and zero used, and the stroke in mm. See docs/KINOVEA.md.
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("source", choices=["kinovea"], help="the tool that wrote the files")
+    parser.add_argument(
+        "files", nargs="+", metavar="FILE", type=Path, help="export(s), one trial each"
+    )
+    parser.add_argument(
+        "--dataset", required=True, type=Path, metavar="DIR", help="dataset directory"
+    )
+    parser.add_argument("--valve", required=True, choices=["orifice", "sofd"])
+    parser.add_argument(
+        "--setting",
+        required=True,
+        type=float,
+        metavar="VALUE",
+        help="orifice radius in mm (orifice) or servo angle in degrees (sofd)",
+    )
+    parser.add_argument(
+        "--trial", type=int, metavar="N", help="trial number (N, N+1, ... for several files)"
+    )
+    parser.add_argument("--point", metavar="NAME", help="tracked point, when the file has several")
+    units = parser.add_mutually_exclusive_group()
+    units.add_argument(
+        "--scale-mm-per-unit",
+        type=float,
+        metavar="S",
+        help="mm per file unit, for pixel or unit-less coordinates",
+    )
+    units.add_argument(
+        "--calibrated", action="store_true", help="the coordinates are already in mm"
+    )
+    parser.add_argument(
+        "--zero",
+        choices=["rest", "first"],
+        default="rest",
+        help="displacement zero: the settled rest position at the end (default) or the first "
+        "frame (only when tracking starts at rest)",
+    )
+    parser.add_argument(
+        "--axis",
+        choices=["x", "y", "-x", "-y"],
+        help="actuator axis in image coordinates, pointing toward extension "
+        "(default: the principal direction of motion)",
+    )
+    when = parser.add_mutually_exclusive_group()
+    when.add_argument(
+        "--exhaust-frame",
+        type=int,
+        metavar="N",
+        help="frame of the exhaust command (N / frame rate)",
+    )
+    when.add_argument(
+        "--exhaust-time",
+        metavar="T",
+        help="time of the exhaust command on the file's axis: seconds or [h:][mm:]ss.xx",
+    )
+    parser.add_argument(
+        "--time-unit",
+        choices=["s", "ms", "us", "frames", "timecode"],
+        help="override the time column's unit",
+    )
+    parser.add_argument("--decimal", choices=[".", ","], help="override the sniffed decimal mark")
+    parser.add_argument(
+        "--retime",
+        action="store_true",
+        help="rebuild times as frame index / rig frame rate (export timed at the playback rate)",
+    )
+    parser.add_argument("--force", action="store_true", help="import a file already imported")
+    parser.add_argument("--dry-run", action="store_true", help="check and print, write nothing")
+
+
+def run(args: argparse.Namespace) -> int:
+    from host.importers.kinovea import Options, import_kinovea
+
+    opts = Options(
+        valve=args.valve,
+        setting=args.setting,
+        trial=args.trial,
+        point=args.point,
+        scale_mm_per_unit=args.scale_mm_per_unit,
+        calibrated=args.calibrated,
+        zero=args.zero,
+        axis=args.axis or "auto",
+        exhaust_frame=args.exhaust_frame,
+        exhaust_time=args.exhaust_time,
+        time_unit=args.time_unit,
+        decimal=args.decimal,
+        retime=args.retime,
+        force=args.force,
+        dry_run=args.dry_run,
+    )
+    for line in import_kinovea(list(args.files), args.dataset, opts):
+        print(line)
+    return 0
