@@ -21,6 +21,9 @@ SCHEMA = "ipam-calibration"
 SCHEMA_VERSION = 1
 _STAMP_TEXT = re.compile(r"^[A-Za-z0-9_.+-]{1,24}$")
 """Strings stamped into C source must be short and need no escaping."""
+_MAX_MAGNITUDE = 1e6
+"""Every number codegen reads is a mm, deg, kPa or g of a bench rig; far beyond this
+is a corrupt file, and would overflow the table's integer arithmetic."""
 
 
 @dataclass(frozen=True)
@@ -53,6 +56,10 @@ def calibration_load(path: str | Path) -> Calibration:
         doc = json.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise InputError(f"not valid JSON: {exc}", file=path) from None
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+        raise InputError(f"not valid JSON: {exc}", file=path) from None
+    except RecursionError:
+        raise InputError("not valid JSON: nested too deeply", file=path) from None
     return calibration_parse(doc, sha256=hashlib.sha256(raw).hexdigest(), file=path)
 
 
@@ -70,8 +77,12 @@ def calibration_parse(doc: Any, *, sha256: str, file: str | Path | None = None) 
     def number(value: Any, key: str) -> float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise fail(key, f"expected a number, got {type(value).__name__}")
+        if isinstance(value, int) and abs(value) > _MAX_MAGNITUDE:
+            raise fail(key, f"expected a number within +-{_MAX_MAGNITUDE:g}")
         if not math.isfinite(value):
             raise fail(key, "expected a finite number")
+        if abs(value) > _MAX_MAGNITUDE:
+            raise fail(key, f"expected a number within +-{_MAX_MAGNITUDE:g}")
         return float(value)
 
     def text(value: Any, key: str) -> str:
