@@ -15,9 +15,11 @@
  *   - logs simulated-time stamps (microseconds since simulation start):
  *       RESET <us>                  the CPU was reset (client connected)
  *       PIN <us> <name> <0|1>       edges of VALVE (PD7) and LED (PB5)
- *       PWM <us> <width_us> <src>   a servo pulse on OC1A/PB1 whose width
- *                                   differs from the previous one (src T =
- *                                   timer compare output, P = port pin)
+ *       PWM <us> <width_us> <src>   the servo pulse on OC1A/PB1 settled at a
+ *                                   new width (two pulses agree); <us> is the
+ *                                   first one's rising edge (src T = timer
+ *                                   compare output, P = port pin)
+ *       OCR1A <us> <value>          the firmware wrote OCR1A
  *   - runs at --speed times real time (0 = as fast as the host can).
  *
  * Usage: rig [--speed X] [--log FILE] [--link PATH] [--mcu NAME] [--freq HZ] ELF
@@ -51,8 +53,9 @@
 
 typedef struct {
     uint8_t level;
-    uint64_t rise;
-    uint64_t last_width; /* cycles; 0 = none yet */
+    uint64_t rise, prev_rise;
+    uint64_t prev_width; /* width of the previous pulse, cycles */
+    uint64_t last_width; /* last logged width, cycles; 0 = none yet */
     char src;
 } pwm_track_t;
 
@@ -114,18 +117,24 @@ static void on_pin(struct avr_irq_t *irq, uint32_t value, void *param) {
     log_line("PIN %llu %s %u\n", (unsigned long long)sim_us(), which ? "LED" : "VALVE", level);
 }
 
+static int same_width(uint64_t a, uint64_t b) { return a + 2 >= b && a <= b + 2; }
+
+/* A width is logged once two pulses in a row agree: a new OCR1A value applied
+ * mid-pulse stretches exactly one pulse, and that one is not a servo command. */
 static void pwm_edge(pwm_track_t *t, uint8_t level) {
     if (level == t->level) return;
     t->level = level;
     if (level) {
+        t->prev_rise = t->rise;
         t->rise = avr->cycle;
         return;
     }
     uint64_t width = avr->cycle - t->rise;
-    /* +-2 cycles is simavr's instruction-boundary jitter, not a new width */
-    if (t->last_width && width + 2 >= t->last_width && width <= t->last_width + 2) return;
+    int settled = t->prev_width && same_width(width, t->prev_width);
+    t->prev_width = width;
+    if (!settled || (t->last_width && same_width(width, t->last_width))) return;
     t->last_width = width;
-    log_line("PWM %llu %.3f %c\n", (unsigned long long)(t->rise * 1000000ull / avr->frequency),
+    log_line("PWM %llu %.3f %c\n", (unsigned long long)(t->prev_rise * 1000000ull / avr->frequency),
              (double)width * 1e6 / avr->frequency, t->src);
 }
 
@@ -186,6 +195,7 @@ static void on_reset_state(void) {
     xoff = 0;
     pwm_timer.level = pwm_pin.level = 0;
     pwm_timer.last_width = pwm_pin.last_width = 0;
+    pwm_timer.prev_width = pwm_pin.prev_width = 0;
 }
 
 /* Read from the host and write to it without blocking; returns 1 on hangup. */
