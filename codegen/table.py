@@ -8,9 +8,12 @@ and points are chosen greedily: each segment is stretched as far as the exact
 integer lookup (:func:`codegen.lookup.table_lookup`) keeps within tolerance.
 
 Interpolation error at ``t`` is ``|h(lookup(t)) - h(ideal(t))|`` in mm, where
-``ideal(t)`` is the exact smallest reaching angle rounded to the 0.1 deg command
-resolution: it isolates what the table adds, since no table can beat the
-command resolution. The end-to-end error ``|h(lookup(t)) - t|`` is reported too.
+``ideal(t)`` is the exact smallest reaching angle rounded (half up) to the
+0.1 deg command resolution: it isolates what the table adds. It must stay within
+0.5 mm, except where the lookup is within one command step of the ideal: on
+steep parts (> 5 mm/deg) one 0.1 deg step alone moves the apex more than 0.5 mm
+and no table can do better. The end-to-end error ``|h(lookup(t)) - t|`` is
+reported too.
 """
 
 from __future__ import annotations
@@ -39,6 +42,8 @@ class BuiltTable:
     table: JumpTable
     worst_interp_mm: float
     worst_interp_at_tenths: int
+    worst_excess_mm: float
+    """Worst error where the lookup is more than one step off (bounded by the tolerance)."""
     worst_total_mm: float
 
 
@@ -75,18 +80,23 @@ def inverse_sample(grid_deg: np.ndarray, grid_mm: np.ndarray) -> _Inverse:
     rising = h1 > h0
     frac = np.where(rising, (target - h0) / np.where(rising, h1 - h0, 1.0), 1.0)
     angle = np.where(target <= grid_mm[0], grid_deg[0], a0 + np.clip(frac, 0.0, 1.0) * (a1 - a0))
-    ideal = np.rint(angle * 10.0).astype(np.int64)
+    ideal = np.floor(angle * 10.0 + 0.5).astype(np.int64)  # half up, as the lookup rounds
     return _Inverse(grid_deg, grid_mm, t_lo, np.maximum.accumulate(ideal))
 
 
+def _excess(got: np.ndarray, want: np.ndarray, inv: _Inverse) -> np.ndarray:
+    """Height error (mm) where the lookup is more than one command step off, else 0."""
+    error = np.abs(inv.height_mm(got) - inv.height_mm(want))
+    return np.where(np.abs(got - want) > 1, error, 0.0)
+
+
 def _segment_error(inv: _Inverse, s: int, e: int) -> float:
-    """Worst interpolation error (mm) of the integer lookup over samples s..e."""
+    """Worst excess error (mm) of the integer lookup over samples s..e."""
     d_angle = int(inv.ideal[e] - inv.ideal[s])
     slope = slope_compute(e - s, d_angle)
     steps = np.arange(e - s + 1, dtype=np.int64)
     got = inv.ideal[s] + ((steps * slope + SLOPE_HALF) >> SLOPE_SHIFT)
-    want = inv.ideal[s : e + 1]
-    return float(np.max(np.abs(inv.height_mm(got) - inv.height_mm(want))))
+    return float(np.max(_excess(got, inv.ideal[s : e + 1], inv)))
 
 
 def _place(inv: _Inverse, tolerance: float) -> list[int]:
@@ -139,6 +149,7 @@ def _measure(inv: _Inverse, table: JumpTable) -> BuiltTable:
         table=table,
         worst_interp_mm=float(interp[worst]),
         worst_interp_at_tenths=int(targets[worst]),
+        worst_excess_mm=float(np.max(_excess(got, inv.ideal, inv))),
         worst_total_mm=float(np.max(np.abs(height - targets / 10.0))),
     )
 
@@ -180,9 +191,9 @@ def table_build(
             lo = mid
     if len(best.table.apex) > points:
         raise TableError(f"the curve cannot be covered with {points} points")
-    if best.worst_interp_mm > TOLERANCE_MM:
+    if best.worst_excess_mm > TOLERANCE_MM:
         raise TableError(
-            f"{points} points leave {best.worst_interp_mm:.2f} mm interpolation error "
+            f"{points} points leave {best.worst_excess_mm:.2f} mm interpolation error "
             f"(> {TOLERANCE_MM} mm); allow more points"
         )
     return best

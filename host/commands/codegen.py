@@ -72,8 +72,8 @@ def _summarise(gen: Generated) -> None:
     )
     print(
         f"worst interpolation error {built.worst_interp_mm:.3f} mm at apex "
-        f"{built.worst_interp_at_tenths / 10:.1f} mm (end-to-end incl. 0.1 deg resolution "
-        f"{built.worst_total_mm:.3f} mm)"
+        f"{built.worst_interp_at_tenths / 10:.1f} mm; beyond one 0.1 deg step "
+        f"{built.worst_excess_mm:.3f} mm; end-to-end incl. resolution {built.worst_total_mm:.3f} mm"
     )
     print(
         f"margin {gen.margin_tenths / 10:.1f} mm ({gen.margin_source}); clearable obstacles "

@@ -18,7 +18,6 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[2]
 FIRMWARE = REPO / "firmware"
 CACHE = REPO / "build" / "host-sim"
-TABLE_FILES = ("jump_table.c", "jump_table.h")
 CFLAGS = (
     "-shared",
     "-fPIC",
@@ -45,13 +44,18 @@ def _sources(table_dir: Path | None) -> tuple[list[Path], list[Path]]:
     if table_dir is None:
         core.append(FIRMWARE / "src" / "jump_table.c")
     else:
-        table_dir = Path(table_dir)
-        for name in TABLE_FILES:
-            if not (table_dir / name).is_file():
-                raise BuildError(f"{table_dir} has no {name}")
-        core.append(table_dir / "jump_table.c")
-        includes.insert(0, table_dir)  # its jump_table.h shadows the shipped one
+        c_file, h_dir = _table_pair(Path(table_dir))
+        core.append(c_file)
+        includes.insert(0, h_dir)  # its jump_table.h shadows the shipped one
     return core + sorted((FIRMWARE / "hal" / "host").glob("*.c")), includes
+
+
+def _table_pair(table_dir: Path) -> tuple[Path, Path]:
+    """(jump_table.c, dir of jump_table.h): a flat pair, or ``host codegen -o`` output."""
+    for c_dir, h_dir in ((table_dir, table_dir), (table_dir / "src", table_dir / "include")):
+        if (c_dir / "jump_table.c").is_file() and (h_dir / "jump_table.h").is_file():
+            return c_dir / "jump_table.c", h_dir
+    raise BuildError(f"{table_dir} holds no jump_table.c/jump_table.h pair")
 
 
 def _compiler() -> str:
@@ -62,7 +66,11 @@ def _compiler() -> str:
 
 
 def library_build(table_dir: str | Path | None = None, extra_flags: tuple[str, ...] = ()) -> Path:
-    """Path of the shared library for the shipped table or the pair in ``table_dir``."""
+    """Path of the shared library for the shipped table or the one in ``table_dir``.
+
+    ``table_dir`` holds ``jump_table.c`` and ``jump_table.h`` side by side, or is
+    a ``host codegen -o`` output dir (``src/jump_table.c``, ``include/jump_table.h``).
+    """
     cc = _compiler()
     sources, includes = _sources(None if table_dir is None else Path(table_dir))
     flags = [*CFLAGS, *extra_flags, *(f"-I{d}" for d in includes)]

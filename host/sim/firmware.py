@@ -88,6 +88,8 @@ class FirmwareSim:
         lib.sim_eeprom_peek.restype = ctypes.c_uint8
         lib.sim_eeprom_poke.argtypes = [ctypes.c_uint16, ctypes.c_uint8]
         lib.sim_eeprom_size.restype = ctypes.c_uint16
+        lib.table_lookup.argtypes = [ctypes.c_uint16]
+        lib.table_lookup.restype = ctypes.c_uint16
 
     # -- stimulus --------------------------------------------------------------
     def reset(self, watchdog: bool = False) -> None:
@@ -138,11 +140,16 @@ class FirmwareSim:
         return int(self._lib.sim_lost())
 
     def eeprom_read(self, addr: int) -> int:
+        """One byte of the simulated EEPROM."""
         return int(self._lib.sim_eeprom_peek(addr))
 
     def eeprom_write(self, addr: int, value: int) -> None:
         """Change the simulated EEPROM directly (e.g. to corrupt the settings)."""
         self._lib.sim_eeprom_poke(addr, value)
+
+    def table_lookup(self, target_tenths: int) -> int:
+        """The firmware's own ``table_lookup()``: angle (0.1 deg) for an apex (0.1 mm)."""
+        return int(self._lib.table_lookup(target_tenths))
 
     def _drain(self) -> None:
         buf = (ctypes.c_uint8 * 4096)()
