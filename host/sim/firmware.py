@@ -45,7 +45,8 @@ class Sample:
 
 
 class FirmwareSim:
-    """One simulated board running the firmware core (power-on reset at start).
+    """One simulated board running the firmware core: a new board (erased EEPROM,
+    clock at 0) that has just powered on.
 
     ``table_dir`` selects a generated ``jump_table.c``/``.h`` pair other than
     the shipped one; ``library`` a prebuilt library (see
@@ -68,7 +69,8 @@ class FirmwareSim:
         """Every line received from the firmware so far (consumed by ``read_lines``)."""
         self.timeline: list[Sample] = []
         """Every output change since construction (never consumed)."""
-        self.reset()
+        self._lib.sim_init()
+        self._drain()
 
     def _declare(self) -> None:
         lib = self._lib

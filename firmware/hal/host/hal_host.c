@@ -30,7 +30,6 @@ static struct {
     sim_sample_t outputs;
     uint32_t lost;
     uint8_t eeprom[EEPROM_SIZE];
-    bool eeprom_ready;
 } rig;
 
 static void outputs_record(void)
@@ -105,12 +104,15 @@ void hal_watchdog_kick(void) { rig.kicked = rig.now; }
 bool hal_reset_was_watchdog(void) { return rig.watchdog_reset; }
 void hal_test_hang(void) { rig.hung = true; }
 
+void sim_init(void)
+{
+    memset(&rig, 0, sizeof rig);
+    memset(rig.eeprom, 0xFF, sizeof rig.eeprom); /* an erased part */
+    sim_reset(false);
+}
+
 void sim_reset(bool watchdog)
 {
-    if (!rig.eeprom_ready) {
-        memset(rig.eeprom, 0xFF, sizeof rig.eeprom); /* an erased part */
-        rig.eeprom_ready = true;
-    }
     rig.rx_head = rig.rx_tail = 0;
     rig.abort_flag = false;
     rig.hung = false;

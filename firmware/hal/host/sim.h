@@ -21,6 +21,9 @@ typedef struct {
 
 #define SIM_WATCHDOG_MS 500u /* same period as the AVR build (WDTO_500MS) */
 
+/* A new board: erased EEPROM, clock at 0, empty queues, then power-on reset. */
+void sim_init(void);
+
 /* Reset the MCU: power-on (watchdog false) or watchdog reset. EEPROM, the
  * clock and already transmitted bytes survive; the receive queue does not. */
 void sim_reset(bool watchdog);

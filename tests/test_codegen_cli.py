@@ -1,0 +1,157 @@
+"""`host codegen`: stamps, determinism, --check, margins and bad input."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+from pathlib import Path
+
+import pytest
+
+from codegen.lookup import table_crc32, table_make
+from host.cli import main
+
+REPO = Path(__file__).resolve().parents[1]
+PROVISIONAL = REPO / "codegen" / "provisional_calibration.json"
+
+
+def calibration(**changes) -> dict:
+    doc = json.loads(PROVISIONAL.read_text())
+    doc.update(changes)
+    return doc
+
+
+def write(tmp_path: Path, doc: dict, name: str = "calibration.json") -> Path:
+    path = tmp_path / name
+    path.write_text(json.dumps(doc))
+    return path
+
+
+def generated(out: Path) -> tuple[str, str]:
+    return (out / "include" / "jump_table.h").read_text(), (
+        out / "src" / "jump_table.c"
+    ).read_text()
+
+
+def define(header: str, name: str) -> str:
+    found = re.search(rf"#define {name} (\S+)", header)
+    assert found is not None, name
+    return found[1]
+
+
+def arrays(source: str) -> dict[str, list[int]]:
+    return {
+        name: [int(v) for v in re.findall(r"(\d+)U?L?u?,", body)]
+        for name, body in re.findall(r"const \w+ (\w+)\[[^]]*\] FLASH_ATTR = \{([^}]*)\}", source)
+    }
+
+
+def test_shipped_table_is_what_the_provisional_calibration_generates(capsys):
+    assert main(["codegen", str(PROVISIONAL), "-o", str(REPO / "firmware"), "--check"]) == 0
+    assert "matches" in capsys.readouterr().out
+
+
+def test_output_is_byte_identical_and_stamped(tmp_path, capsys):
+    cal = write(tmp_path, calibration())
+    assert main(["codegen", str(cal), "-o", str(tmp_path / "a")]) == 0
+    assert main(["codegen", str(cal), "-o", str(tmp_path / "b")]) == 0
+    first, second = generated(tmp_path / "a"), generated(tmp_path / "b")
+    assert first == second
+    header, source = first
+    assert "DO NOT EDIT" in header and "DO NOT EDIT" in source
+    sha = hashlib.sha256(cal.read_bytes()).hexdigest()
+    assert define(header, "JUMP_TABLE_CAL_SHA256") == f'"{sha[:12]}"'
+    assert define(header, "JUMP_TABLE_MODEL") == '"paper"'
+    assert define(header, "JUMP_TABLE_HOST_VERSION") == '"0.1.0"'
+    assert define(header, "JUMP_TABLE_SUPPLY_KPA_TENTHS") == "2500u"
+    assert define(header, "JUMP_TABLE_PAYLOAD_G_TENTHS") == "1000u"
+    cols = arrays(source)
+    table = table_make(cols["jump_table_apex"], cols["jump_table_angle"])
+    assert list(table.slope) == cols["jump_table_slope"]
+    assert define(header, "JUMP_TABLE_CRC32") == f"0x{table_crc32(table):08x}UL"
+    margin = int(define(header, "JUMP_TABLE_MARGIN_TENTHS").rstrip("u"))
+    assert margin == 60  # no launch sd measured: 2 x the model's 3.0 mm sd
+    low = int(define(header, "JUMP_TABLE_MIN_OBSTACLE_TENTHS").rstrip("u"))
+    high = int(define(header, "JUMP_TABLE_MAX_OBSTACLE_TENTHS").rstrip("u"))
+    assert (low, high) == (table.apex[0] - margin, table.apex[-1] - margin)
+    assert "worst interpolation error" in capsys.readouterr().out
+
+
+def test_check_reports_stale_and_missing_files(tmp_path, capsys):
+    cal = write(tmp_path, calibration())
+    out = tmp_path / "fw"
+    assert main(["codegen", str(cal), "-o", str(out), "--check"]) == 1
+    assert "missing" in capsys.readouterr().out
+    assert main(["codegen", str(cal), "-o", str(out)]) == 0
+    assert main(["codegen", str(cal), "-o", str(out), "--check"]) == 0
+    c_file = out / "src" / "jump_table.c"
+    c_file.write_text(c_file.read_text().replace("300u", "301u", 1))
+    before = c_file.read_bytes()
+    capsys.readouterr()
+    assert main(["codegen", str(cal), "-o", str(out), "--check"]) == 1
+    report = capsys.readouterr().out
+    assert "out of date" in report and "line(s) differ" in report
+    assert c_file.read_bytes() == before  # --check writes nothing
+
+
+def test_auto_margin_uses_measured_launch_scatter(tmp_path):
+    doc = calibration()
+    doc["launch_table"][1]["measured_sd_mm"] = 4.04
+    doc["launch_table"][2]["measured_sd_mm"] = 2.0
+    assert main(["codegen", str(write(tmp_path, doc)), "-o", str(tmp_path / "fw")]) == 0
+    header, _ = generated(tmp_path / "fw")
+    assert define(header, "JUMP_TABLE_MARGIN_TENTHS") == "81u"  # 2 x 4.04 = 8.08, rounded up
+
+
+def test_given_margin_and_points(tmp_path):
+    cal = write(tmp_path, calibration())
+    argv = ["codegen", str(cal), "-o", str(tmp_path / "fw"), "--margin-mm", "12.5"]
+    assert main([*argv, "--points", "30"]) == 0
+    header, _ = generated(tmp_path / "fw")
+    assert define(header, "JUMP_TABLE_MARGIN_TENTHS") == "125u"
+    assert int(define(header, "JUMP_TABLE_POINTS").rstrip("u")) <= 30
+
+
+def without(doc: dict, *path: str) -> dict:
+    target = doc
+    for key in path[:-1]:
+        target = target[key]
+    del target[path[-1]]
+    return doc
+
+
+def curve_with(doc: dict, **changes) -> dict:
+    doc["height_curve"].update(changes)
+    return doc
+
+
+BAD = {
+    "missing rig": lambda: without(calibration(), "rig"),
+    "missing heights": lambda: without(calibration(), "height_curve", "height_mm"),
+    "wrong type": lambda: calibration(model=3),
+    "non-finite": lambda: curve_with(calibration(), height_mm=[math.nan] * 161),
+    "off grid": lambda: curve_with(
+        calibration(), angle_deg=[0.0, 1.0, 3.0] + [float(a) for a in range(3, 161)]
+    ),
+    "flat": lambda: curve_with(calibration(), height_mm=[50.0] * 161),
+    "no sd anywhere": lambda: without(calibration(), "height_curve", "height_sd_mm"),
+    "wrong schema": lambda: calibration(schema="other"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_calibration_exits_2_and_writes_nothing(tmp_path, capsys, case):
+    cal = write(tmp_path, BAD[case]())
+    assert main(["codegen", str(cal), "-o", str(tmp_path / "fw")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("host codegen: error:") and err.count("\n") == 1
+    assert not (tmp_path / "fw").exists()
+
+
+def test_bad_margin_and_missing_file(tmp_path):
+    cal = write(tmp_path, calibration())
+    assert main(["codegen", str(cal), "-o", str(tmp_path / "fw"), "--margin-mm", "-1"]) == 2
+    assert main(["codegen", str(tmp_path / "nope.json")]) == 2
+    assert main(["codegen", str(cal), "-o", str(tmp_path / "fw"), "--margin-mm", "500"]) == 2

@@ -1,0 +1,142 @@
+"""Line protocol of the firmware core, run on the host simulator (host/sim)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from codegen.calibration import calibration_parse
+from codegen.lookup import table_lookup
+from codegen.margin import margin_tenths
+from codegen.render import generate
+from host.sim import BuildError, FirmwareSim, library_build
+
+REPO = Path(__file__).resolve().parents[1]
+PROVISIONAL = REPO / "codegen" / "provisional_calibration.json"
+
+
+@pytest.fixture(scope="module")
+def library() -> Path:
+    try:
+        return library_build()
+    except BuildError as exc:
+        pytest.skip(f"no host C build: {exc}")
+
+
+@pytest.fixture
+def fw(library) -> FirmwareSim:
+    sim = FirmwareSim(library=library)
+    sim.read_lines()
+    return sim
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    cal = calibration_parse(json.loads(PROVISIONAL.read_text()), sha256="0" * 64)
+    return generate(cal, margin_tenths(cal, "auto"), None, "0.1.0")
+
+
+def replies(lines: list[str]) -> list[str]:
+    return [line for line in lines if line.startswith(("OK", "ERR"))]
+
+
+def test_banner_and_boot_event_on_a_blank_eeprom(library, shipped):
+    sim = FirmwareSim(library=library)
+    assert sim.read_lines() == [
+        f"READY ipam-sofd 0.1.0 TABLE {shipped.crc32:08x}",
+        "EVT 0 SETTINGS DEFAULTS",
+    ]
+
+
+def test_info_id_and_table_describe_the_flashed_table(fw, shipped):
+    crc = f"{shipped.crc32:08x}"
+    table = shipped.built.table
+    (info,) = fw.command("INFO?")
+    assert info == (
+        f"OK INFO ipam-sofd 0.1.0 TABLE {crc} POINTS {len(table.apex)} MIN 24.0 MAX 130.8 "
+        "MARGIN 6.0 SUPPLY 250.0 PAYLOAD 100.0"
+    )
+    assert fw.command("ID?")[0].startswith("OK ID MODEL paper CAL ")
+    rows = fw.command("TABLE?")
+    assert rows[-1] == f"OK TABLE {len(table.apex)} {crc}"
+    expected = [
+        f"ROW {i} {a / 10:.1f} {g / 10:.1f}"
+        for i, (a, g) in enumerate(zip(table.apex, table.angle, strict=True))
+    ]
+    assert rows[:-1] == expected
+
+
+def test_line_endings_case_blanks_and_control_characters(fw):
+    for raw in (b"status?\n", b"  Status?  \r\n", b"STATUS?\r", b"STA\x01TUS?\x7f\n"):
+        fw.write(raw)
+        fw.run(2)
+        assert fw.read_lines() == ["OK STATUS IDLE ANGLE 0.0 VALVE EXHAUST"], raw
+    fw.write(b"\n\r\n   \n")  # blank lines get no reply
+    fw.run(2)
+    assert fw.read_lines() == []
+
+
+def test_overlong_line_gives_one_error_and_the_next_line_works(fw):
+    fw.write(b"X" * 200 + b"\nSTATUS?\n")
+    fw.run(3)
+    assert fw.read_lines() == ["ERR TOO_LONG", "OK STATUS IDLE ANGLE 0.0 VALVE EXHAUST"]
+    assert fw.command("ANGLE " + "0" * 56 + "1") == ["OK ANGLE 0.1"]  # 63 characters: fine
+    assert fw.command("ANGLE " + "0" * 57 + "1") == ["ERR TOO_LONG"]  # 64: discarded
+
+
+@pytest.mark.parametrize(
+    ("line", "reply"),
+    [
+        ("JUMP 12.34", "ERR SYNTAX NUMBER"),
+        ("JUMP -5", "ERR SYNTAX NUMBER"),
+        ("JUMP +5", "ERR SYNTAX NUMBER"),
+        ("JUMP 1e2", "ERR SYNTAX NUMBER"),
+        ("JUMP .5", "ERR SYNTAX NUMBER"),
+        ("JUMP 5.", "ERR SYNTAX NUMBER"),
+        ("JUMP", "ERR SYNTAX ARGS"),
+        ("JUMP 50 60", "ERR SYNTAX ARGS"),
+        ("JUMP 10", "ERR RANGE 24.0 130.8"),
+        ("JUMP 130.9", "ERR RANGE 24.0 130.8"),
+        ("JUMP 99999999999", "ERR RANGE 24.0 130.8"),
+        ("ANGLE 160.1", "ERR RANGE 0.0 160.0"),
+        ("ANGLE 45.5", "OK ANGLE 45.5"),
+        ("FLY 3", "ERR UNKNOWN FLY"),
+        ("JUMP 1 2 3 4 5", "ERR SYNTAX ARGS"),
+        ("GET nothing", "ERR UNKNOWN nothing"),
+    ],
+)
+def test_replies_to_single_lines(fw, line, reply):
+    assert fw.command(line) == [reply]
+
+
+def test_jump_reply_uses_the_table_and_the_margin(fw, shipped):
+    lines = fw.command("jump 120")
+    angle = table_lookup(shipped.built.table, 1200 + 60)
+    assert lines[0] == f"OK JUMP 120.0 TARGET 126.0 ANGLE {angle / 10:.1f}"
+    assert [line.split()[2] for line in lines[1:]] == ["PRIME", "SERVO"]
+
+
+def test_c_lookup_is_bit_identical_to_the_python_reference(fw, shipped):
+    table = shipped.built.table
+    for target in [*range(0, 1500), 65535]:
+        assert fw.table_lookup(target) == table_lookup(table, target), target
+
+
+printable = st.text(st.characters(min_codepoint=0x20, max_codepoint=0x7E), max_size=70)
+
+
+@settings(
+    max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(st.lists(printable, min_size=1, max_size=6))
+def test_exactly_one_reply_per_line(fw, lines):
+    lines = [line for line in lines if line.strip() and line.split()[0].upper() != "HANG"]
+    for line in lines:
+        fw.write(line.encode() + b"\n")
+    fw.run(5)
+    assert len(replies(fw.read_lines())) == len(lines)
+    fw.command("ABORT", 100)  # leave the board idle for the next example
