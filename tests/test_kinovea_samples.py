@@ -210,7 +210,10 @@ def xlsx(
         body.append(f'<row r="{number}">{cells}</row>')
     ns = 'xmlns="http://schemas.openxmlformats.org/spreadsheetml/2006/main"'
     rel_ns = 'xmlns:r="http://schemas.openxmlformats.org/officeDocument/2006/relationships"'
-    sheet = f'<?xml version="1.0" encoding="UTF-8"?><worksheet {ns}><sheetData>{"".join(body)}</sheetData></worksheet>'
+    sheet = (
+        f'<?xml version="1.0" encoding="UTF-8"?><worksheet {ns}><sheetData>'
+        f"{''.join(body)}</sheetData></worksheet>"
+    )
     workbook = (
         f'<?xml version="1.0" encoding="UTF-8"?><workbook {ns} {rel_ns}><sheets>'
         '<sheet name="Kinovea" sheetId="1" r:id="rId1"/></sheets></workbook>'

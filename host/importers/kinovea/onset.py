@@ -9,7 +9,9 @@ The video rarely shows the command itself, so there are two ways to get it:
 - **Detected** from motion onset: the instant the marker leaves the primed
   plateau. Steps: find the half-way point of the main fall; walk back from it
   to the plateau (frames within 10 % of the travel of the top) and take its
-  level and jitter (standard deviation) from its earlier part; the onset is the
+  level and jitter (standard deviation) from its earlier part (it must be flat:
+  a fall of more than 2 % of the travel across it means tracking began after the
+  exhaust, and detection is refused); the onset is the
   first frame of a sustained departure (:data:`SUSTAIN` frames in a row) below
   the plateau by more than :data:`K_SIGMA` x the jitter, refined backwards to
   the first frame more than 2 x the jitter below, then interpolated between
@@ -89,7 +91,16 @@ def detect_onset(t: FloatArray, d: FloatArray) -> Onset:
         )
     window = d[a : a + max(MIN_PLATEAU, int(0.8 * run))]
     plateau = float(np.median(window))
-    jitter = max(float(np.std(window)), noise_sigma(d), 1e-6 * travel)
+    noise = noise_sigma(d)
+    jitter = max(float(np.std(window)), noise, 1e-6 * travel)
+    tw = t[a : a + window.size]
+    fall = -float(np.polyfit(tw, window, 1)[0]) * float(tw[-1] - tw[0])
+    if fall > max(K_SIGMA * noise, 0.02 * travel):
+        raise OnsetError(
+            "the track starts while the marker is already moving (no still frames before "
+            "the contraction); start tracking earlier, or pass --exhaust-frame N / "
+            "--exhaust-time T"
+        )
     threshold = plateau - K_SIGMA * jitter
     first = None
     for i in range(a, half + 1):
@@ -101,6 +112,11 @@ def detect_onset(t: FloatArray, d: FloatArray) -> Onset:
     j = first
     while j > a and d[j - 1] < plateau - 2.0 * jitter:
         j -= 1
+    if j <= a:
+        raise OnsetError(
+            "the contraction starts at the first tracked frame; start tracking earlier, "
+            "or pass --exhaust-frame N / --exhaust-time T"
+        )
     time = float(t[j])
     if j > 0:
         k = min(n, j + 3)

@@ -133,8 +133,9 @@ def check_frame_rate(
     High-speed video is usually stored at a playback rate (e.g. 30 fps) far below
     the capture rate; unless Kinovea's capture frame rate was set, its times are
     stretched by that factor and every time constant would be wrong. So the median
-    spacing must be a whole number of rig frames (tracking every k-th frame is
-    fine). ``retime`` instead rebuilds the times as frame index / frame rate.
+    spacing must be one rig frame (within 10 %); a whole-number ratio is not taken
+    as "every k-th frame tracked", because 960 Hz stored at 30 fps is exactly 32.
+    ``retime`` instead rebuilds the times as frame index / frame rate.
 
     Times rounded to whole milliseconds (the kinematics dialog) are snapped back
     onto the frame grid when the rounding is below half a frame.
@@ -157,19 +158,18 @@ def check_frame_rate(
         note = f"times rebuilt as frame index / {frame_rate_hz:g} Hz (--retime)"
         median = period
     ratio = median / period
-    stride = max(1, round(ratio))
-    if abs(ratio - stride) > 0.1 * stride:
+    if abs(ratio - 1.0) > 0.1:
         raise ValueError(
             f"frames are {median * 1e3:.4g} ms apart but rig.toml frame_rate_hz = "
             f"{frame_rate_hz:g} Hz means {period * 1e3:.4g} ms; set the capture frame rate "
             "in Kinovea (Video > Configure video timing) and export again, or pass --retime"
         )
     whole_ms = np.allclose(time_s * 1e3, np.round(time_s * 1e3), atol=1e-6)
-    if not retime and whole_ms and period > 1e-3 * (1 + 1e-9) and stride == 1:
+    if not retime and whole_ms and period > 1e-3 * (1 + 1e-9):
         frames = np.round(time_s * frame_rate_hz)
         if np.all(np.diff(frames) > 0):
             time_s = frames / frame_rate_hz
             note = f"ms-rounded times snapped to the {frame_rate_hz:g} Hz frame grid"
-    gaps = np.round(np.diff(time_s) / (stride * period)).astype(np.int64) - 1
+    gaps = np.round(np.diff(time_s) / period).astype(np.int64) - 1
     missing = int(np.sum(gaps[gaps > 0]))
     return time_s, missing, note
