@@ -84,7 +84,7 @@ def test_overlong_line_gives_one_error_and_the_next_line_works(fw):
     fw.write(b"X" * 200 + b"\nSTATUS?\n")
     fw.run(3)
     assert fw.read_lines() == ["ERR TOO_LONG", "OK STATUS IDLE ANGLE 0.0 VALVE EXHAUST"]
-    assert fw.command("ANGLE " + "0" * 56 + "1") == ["OK ANGLE 0.1"]  # 63 characters: fine
+    assert fw.command("ANGLE " + "0" * 56 + "1") == ["OK ANGLE 1.0"]  # 63 characters: fine
     assert fw.command("ANGLE " + "0" * 57 + "1") == ["ERR TOO_LONG"]  # 64: discarded
 
 
