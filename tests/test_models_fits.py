@@ -149,3 +149,13 @@ def test_sofd_effective_areas_invert_builder_slopes(tmp_path: Path) -> None:
     mid = 0.5 * (smap.area_m2[0] + smap.area_m2[1])
     assert float(smap.area_at(16.0)) == pytest.approx(mid)
     assert float(smap.area_at(-10.0)) == pytest.approx(smap.area_m2[0])
+
+
+def test_sofd_drop_line_interpolates_between_angles(tmp_path: Path) -> None:
+    ds = load_dataset(build_dataset(tmp_path / "d"))
+    ofits = fit_drops(ds.orifice_drop, file="orifice_drop.csv", label="orifice meter")
+    sfits = fit_drops(ds.sofd_drop, file="sofd_drop.csv", label="SOFD angle")
+    smap = sofd_map(sfits, fit_area_model(ofits, file="orifice_drop.csv"))
+    line = smap.line_at(48.0)  # halfway between 32 and 64 deg
+    assert line.slope_high == pytest.approx(0.9 - 0.004 * 48.0, rel=1e-6)
+    assert line.intercept_pa == pytest.approx(0.0, abs=1e-3)

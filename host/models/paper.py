@@ -97,14 +97,14 @@ class PaperModel:
             )
         return self._curves[key]
 
-    def area_curve(self, area_m2: float) -> QuasiStaticCurve:
-        """Co = 1 curve of any area, with the drop line the area quadratics give it."""
-        key = ("area", area_m2)
+    def sofd_curve(self, angle_deg: float) -> QuasiStaticCurve:
+        """Co = 1 curve through the SOFD at any angle: effective area, SOFD's drop line."""
+        key = ("sofd", float(angle_deg))
         if key not in self._curves:
             self._curves[key] = unit_curve(
                 self.static,
-                self.area_model.line(area_m2),
-                area_m2,
+                self.sofd.line_at(angle_deg),
+                float(self.sofd.area_at(angle_deg)),
                 self.rig.bore_area_m2,
                 self.rig.supply_pressure_pa,
             )
@@ -115,8 +115,8 @@ class PaperModel:
 
     def sofd_v1(self, angle_deg: np.ndarray) -> np.ndarray:
         """Peak speed for Co = 1 at each angle (v_max is exactly linear in Co)."""
-        areas = self.sofd.area_at(angle_deg)
-        return np.array([self.area_curve(float(a)).v_max_m_s(1.0) for a in np.atleast_1d(areas)])
+        angles = np.atleast_1d(np.asarray(angle_deg, float))
+        return np.array([self.sofd_curve(float(a)).v_max_m_s(1.0) for a in angles])
 
     # --- the ModelFit callables ----------------------------------------------------
     def contraction_m(self, valve: str, setting: float, time_s: np.ndarray) -> np.ndarray:
@@ -128,8 +128,7 @@ class PaperModel:
             )
             return self.orifice_curve(setting).at(co, time_s)
         if valve == "sofd":
-            area = float(self.sofd.area_at(setting))
-            return self.area_curve(area).at(float(self.sofd_co(setting)), time_s)
+            return self.sofd_curve(setting).at(float(self.sofd_co(setting)), time_s)
         raise ValueError(f"unknown valve {valve!r}")
 
     def height_m(self, angle_deg: np.ndarray) -> np.ndarray:

@@ -128,7 +128,9 @@ def drop_fits(dataset: Dataset, model: PaperModel, directory: Path) -> str:
             ax.plot(p_lo * KPA, f.line.slope_low * p_lo * KPA, "--", color=color, lw=1)
         ax.axvline(BREAKPOINT_PA * KPA, color="0.5", ls=":", lw=1)
         ax.set_xlabel("supply pressure [kPa gauge]")
-        ax.set_title(f"Pressure drop, {label} (solid: p ≥ 50 kPa line, dashed: slope-only)")
+        ax.set_title(
+            f"Pressure drop, {label}\n(solid: line at p ≥ 50 kPa, dashed: slope-only below)"
+        )
         ax.legend(loc="upper left", ncol=1)
     axes[0].set_ylabel("pressure drop [kPa]")
     return _save(fig, directory, "drop_fits.png")
