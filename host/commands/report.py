@@ -32,6 +32,21 @@ def _progress(message: str) -> None:
     print(f"report: {message}", file=sys.stderr, flush=True)
 
 
+def _warn_if_stale(stored: dict, fresh: dict) -> None:
+    """Say so when re-fitting does not reproduce the stored predictions (other host version)."""
+    old = [r.get("predicted_mm") for r in stored.get("launch_table", [])]
+    new = [r.get("predicted_mm") for r in fresh["launch_table"]]
+    same = len(old) == len(new) and all(
+        a is not None and b is not None and abs(a - b) <= 1e-6 * max(1.0, abs(b))
+        for a, b in zip(old, new, strict=False)
+    )
+    if not same:
+        _progress(
+            "warning: re-fitting does not reproduce the calibration's stored predictions "
+            f"(calibration from host {stored.get('host_version')}); the report shows the re-fit"
+        )
+
+
 def run(args: argparse.Namespace) -> int:
     from host.atomic import directory, write_text
     from host.calibrate.api import fit_model
@@ -53,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
     fit = fit_model(dataset, options, _progress)
     paper = fit.details.get("paper_model") or build(dataset, options.co_fit, lambda _m: None)
     fresh = build_document(dataset, options, fit)
+    _warn_if_stale(doc, fresh)
     with directory(out) as stage:
         figures = {
             "static_fit": plots.static_fit(dataset, paper, stage),

@@ -37,6 +37,7 @@ from host.models.sofd import SofdMap, sofd_map
 from host.models.static_fit import fit_static
 
 MODEL_ID = "paper"
+MAX_CACHED_CURVES = 512
 
 
 @dataclass
@@ -101,6 +102,8 @@ class PaperModel:
         """Co = 1 curve through the SOFD at any angle: effective area, SOFD's drop line."""
         key = ("sofd", float(angle_deg))
         if key not in self._curves:
+            if len(self._curves) > MAX_CACHED_CURVES:
+                self._curves.clear()  # callers may sweep fine angle grids; stay bounded
             self._curves[key] = unit_curve(
                 self.static,
                 self.sofd.line_at(angle_deg),
