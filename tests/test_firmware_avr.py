@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import shutil
 import subprocess
 import sys
@@ -10,8 +11,9 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-TOOLS = ("avr-gcc", "avr-size", "simavr", "pio")
+TOOLS = ("avr-gcc", "avr-size", "simavr", "cc")
 missing = [tool for tool in TOOLS if shutil.which(tool) is None]
+missing += [mod for mod in ("platformio", "SCons") if importlib.util.find_spec(mod) is None]
 needs_avr = pytest.mark.skipif(bool(missing), reason=f"AVR toolchain missing: {missing}")
 pytestmark = [pytest.mark.avr, needs_avr]
 

@@ -17,6 +17,7 @@ Usage: python firmware/pio-offline/build.py [-e ENV ...] [--core-dir DIR] [-- PI
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import shutil
@@ -74,10 +75,11 @@ def build(envs: tuple[str, ...], core_dir: Path, pio_args: list[str]) -> dict[st
     scons_package_prepare(core_dir)
     environ = {**os.environ, "PLATFORMIO_CORE_DIR": str(core_dir)}
     build_dir = REPO / ".pio" / "build"
-    cmd = ["pio", "run", "-d", str(REPO), "-c", str(CONFIG)]
+    pio = [sys.executable, "-m", "platformio"]  # the PlatformIO next to this Python
+    if importlib.util.find_spec("platformio") is None:
+        pio = [shutil.which("pio") or "pio"]
+    cmd = [*pio, "run", "-d", str(REPO), "-c", str(CONFIG)]
     cmd += [arg for env in envs for arg in ("-e", env)] + pio_args
-    if shutil.which("pio") is None:
-        cmd = [sys.executable, "-m", "platformio", *cmd[1:]]
     result = subprocess.run(cmd, cwd=REPO, env=environ)
     if result.returncode != 0:
         raise SystemExit(f"offline PlatformIO build failed (exit {result.returncode})")

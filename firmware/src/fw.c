@@ -24,8 +24,8 @@ static void boot_event(const char *flash_text)
 
 void fw_init(void)
 {
-    bool settings_valid = settings_load();
-    sequencer_init(); /* safe state first: no supply, gate at minimum flow */
+    bool settings_valid = settings_load(); /* the servo limits come from here */
+    sequencer_init(); /* no supply (the platform drove it LOW at reset), minimum-flow gate */
     protocol_init();
     bool table_valid = table_init();
     fmt_str(FSTR("READY " FW_NAME " " FW_VERSION " TABLE "));
