@@ -10,7 +10,7 @@ grid search. If the 2nd- and 3rd-best coincide the second pass spans one
 first-pass step either side of them.
 
 The alternative (``--co-fit lsq``) minimises the sum of squared distances to
-the band mean over Co in (0, 1], starting from the best grid value.
+the band mean over Co in (0, 1] by nested grid refinement.
 
 Both searches evaluate all candidates at once: the model's time axis scales as
 1/Co, so one Co = 1 curve serves every candidate (see
@@ -23,7 +23,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from host.models.band import Band
 from host.models.contraction import QuasiStaticCurve
@@ -31,6 +30,7 @@ from host.models.polyfit import PolyFit, polyfit
 
 SEARCH_POINTS = 1000
 CO_DEGREE = 5
+LSQ_REFINEMENTS = 4
 
 
 @dataclass(frozen=True)
@@ -94,25 +94,29 @@ class CoLsq:
 
 
 def lsq_search(curve: QuasiStaticCurve, band: Band) -> CoLsq:
-    """Co minimising the squared distance of the model to the band mean."""
+    """Co minimising the squared distance of the model to the band mean.
+
+    A 1000-value grid over (0, 1], then nested grids of 101 values spanning the
+    best value's neighbours (four refinements: resolution ~1e-10). Every level
+    is one vectorised evaluation, and it avoids importing an optimiser (scipy's
+    import alone costs more than the whole fit).
+    """
     grid = np.linspace(1e-4, 1.0, SEARCH_POINTS)
-    _, sse = _score(curve, band, grid)
-    i = int(np.argmin(sse))
-    step = grid[1] - grid[0]
-    lo, hi = max(grid[i] - step, 1e-6), min(grid[i] + step, 1.0)
-
-    def cost(c: float) -> float:
-        return float(np.sum((curve.at(c, band.time_s) - band.mean_m) ** 2))
-
-    res = minimize_scalar(cost, bounds=(lo, hi), method="bounded", options={"xatol": 1e-9})
-    co = float(res.x) if res.fun <= sse[i] else float(grid[i])
+    for _ in range(1 + LSQ_REFINEMENTS):
+        _, sse = _score(curve, band, grid)
+        i = int(np.argmin(sse))
+        best, best_sse = float(grid[i]), float(sse[i])
+        lo = float(grid[max(i - 1, 0)])
+        hi = float(grid[min(i + 1, grid.size - 1)])
+        grid = np.linspace(lo, hi, 101)
     n = band.time_s.size
-    sse_best = cost(co)
-    h = max(1e-6, 1e-4 * co)
-    jac = (curve.at(co + h, band.time_s) - curve.at(co - h, band.time_s)) / (2 * h)
+    h = max(1e-6, 1e-4 * best)
+    jac = (curve.at(best + h, band.time_s) - curve.at(max(best - h, 0.0), band.time_s)) / (
+        best + h - max(best - h, 0.0)
+    )
     jj = float(jac @ jac)
-    stderr = float(np.sqrt(sse_best / (n - 1) / jj)) if n > 1 and jj > 0 else None
-    return CoLsq(co=co, stderr=stderr, rmse_m=float(np.sqrt(sse_best / n)), n_points=int(n))
+    stderr = float(np.sqrt(best_sse / (n - 1) / jj)) if n > 1 and jj > 0 else None
+    return CoLsq(co=best, stderr=stderr, rmse_m=float(np.sqrt(best_sse / n)), n_points=int(n))
 
 
 def fit_co_vs_radius(radius_m: np.ndarray, co: np.ndarray) -> PolyFit:

@@ -82,7 +82,7 @@ def static_fit(dataset: Dataset, model: PaperModel, directory: Path) -> str:
         "-",
         color="crimson",
         lw=2,
-        label=f"fit: {c0 * MM:.3g} + {c1 * MM / KPA:.4g} p + {c2 * MM / KPA**2:.3g} p²"
+        label=f"fit [mm, kPa]: {c0 * MM:.3g} + {c1 * MM / KPA:.4g} p + {c2 * MM / KPA**2:.3g} p²"
         f"  (R² {model.static.r2 or 0:.4f})",
     )
     ax.axvline(dataset.rig.supply_pressure_pa * KPA, color="0.4", ls=":", lw=1)
