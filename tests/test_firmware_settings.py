@@ -98,10 +98,11 @@ def test_servo_limits_and_pulse_scale(fw):
     assert fw.command("JUMP 120")[0].startswith("ERR LIMIT ")
 
 
-def scratch_table(tmp_path: Path, **rig) -> Path:
+def scratch_table(tmp_path: Path, offset_mm: float = 0.0, **rig) -> Path:
     doc = json.loads(PROVISIONAL.read_text())
     doc["rig"].update(rig)
-    doc["height_curve"]["height_mm"] = [h * 0.5 for h in doc["height_curve"]["height_mm"]]
+    heights = doc["height_curve"]["height_mm"]
+    doc["height_curve"]["height_mm"] = [h * 0.5 + offset_mm for h in heights]
     cal = tmp_path / "calibration.json"
     cal.write_text(json.dumps(doc))
     out = tmp_path / "fw"
@@ -116,6 +117,13 @@ def test_firmware_builds_against_a_scratch_table(tmp_path):
     info = sim.command("INFO?")[0]
     assert " MARGIN 4.0 SUPPLY 300.0 " in info and " MIN 11.0 " in info
     assert sim.command("GET servo_max_deg") == ["OK GET servo_max_deg 150"]
+
+
+def test_a_curve_starting_below_zero_gives_a_zero_minimum(tmp_path):
+    sim = FirmwareSim(table_dir=scratch_table(tmp_path, offset_mm=-30.0))
+    sim.read_lines()
+    assert " MIN 0.0 " in sim.command("INFO?")[0]
+    assert sim.command("JUMP 0")[0].startswith("OK JUMP 0.0 TARGET 4.0 ANGLE ")
 
 
 def test_a_table_that_fails_its_crc_refuses_jump(tmp_path):

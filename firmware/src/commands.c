@@ -89,8 +89,9 @@ static void command_jump(uint8_t argc, char **argv)
         reply_error(FSTR("TABLE CRC"));
         return;
     }
-    if (obstacle < JUMP_TABLE_MIN_OBSTACLE_TENTHS || obstacle > JUMP_TABLE_MAX_OBSTACLE_TENTHS) {
-        reply_range(JUMP_TABLE_MIN_OBSTACLE_TENTHS, JUMP_TABLE_MAX_OBSTACLE_TENTHS, true);
+    const uint32_t lowest = JUMP_TABLE_MIN_OBSTACLE_TENTHS; /* may be 0: no constant compare */
+    if (obstacle < lowest || obstacle > JUMP_TABLE_MAX_OBSTACLE_TENTHS) {
+        reply_range(lowest, JUMP_TABLE_MAX_OBSTACLE_TENTHS, true);
         return;
     }
     if (sequencer_state() != SEQ_IDLE) {
