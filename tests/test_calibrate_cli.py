@@ -48,6 +48,10 @@ def test_writes_schema_fields(dataset: Path, tmp_path: Path, capsys) -> None:
     assert "static.c2" in doc["parameters"]
     assert "co_vs_radius.paper.c0" in doc["parameters"]
     assert "co_vs_radius.lsq.c0" in doc["parameters"]
+    # 5 radii: a quintic is impossible, the fit falls back to degree 4 and says so.
+    assert doc["statistics"]["co_vs_radius_degree"] == 4
+    assert doc["parameters"]["co_vs_radius.paper.c4"]["degree"] == 4
+    assert "co_vs_radius.paper.c5" not in doc["parameters"]
     table = doc["launch_table"]
     assert [r["angle_deg"] for r in table] == [0.0, 32.0, 64.0, 96.0, 128.0, 160.0]
     row = table[2]
