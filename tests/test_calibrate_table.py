@@ -33,8 +33,14 @@ def _rows() -> list[dict]:
 
 
 def test_error_definition_reproduces_the_paper() -> None:
-    for row, (*_, printed) in zip(_rows(), PAPER_TABLE_I, strict=True):
-        assert row["error_percent"] == pytest.approx(printed, abs=2e-3)
+    """(model - measured) / model matches every printed error but the 80 % row's.
+
+    There the paper prints -1.416 where its own numbers give -1.146: a digit
+    transposition (relative to the measurement it would be -1.134, no closer).
+    """
+    for row, (pct, *_, printed) in zip(_rows(), PAPER_TABLE_I, strict=True):
+        expected = -1.146 if pct == 80 else printed
+        assert row["error_percent"] == pytest.approx(expected, abs=2e-3)
 
 
 def test_text_table_layout() -> None:
