@@ -20,6 +20,8 @@
  *                                   first one's rising edge (src T = timer
  *                                   compare output, P = port pin)
  *       OCR1A <us> <value>          the firmware wrote OCR1A
+ *       TICK <us>                   every 10 ms of simulated time, so a reader
+ *                                   knows how far the simulation has got
  *   - runs at --speed times real time (0 = as fast as the host can).
  *
  * Usage: rig [--speed X] [--log FILE] [--link PATH] [--mcu NAME] [--freq HZ] ELF
@@ -314,7 +316,7 @@ int main(int argc, char **argv) {
 
     const uint64_t cycles_per_byte = (uint64_t)freq * 10u / 115200u;
     int connected = 0;
-    uint64_t next_feed = 0, wall0 = 0, cyc0 = 0, last_cycle = 0;
+    uint64_t next_feed = 0, wall0 = 0, cyc0 = 0, last_cycle = 0, next_tick_us = 0;
     int status = 0;
     while (!stop_requested) {
         if (!connected) {
@@ -329,6 +331,7 @@ int main(int argc, char **argv) {
             wall0 = wall_us();
             cyc0 = avr->cycle;
             last_cycle = avr->cycle;
+            next_tick_us = 0;
             log_line("RESET %llu\n", (unsigned long long)sim_us());
         }
         for (int i = 0; i < BATCH; i++) {
@@ -360,6 +363,10 @@ int main(int argc, char **argv) {
             log_line("RESET %llu\n", (unsigned long long)sim_us());
         }
         last_cycle = avr->cycle;
+        if (sim_us() >= next_tick_us) {
+            log_line("TICK %llu\n", (unsigned long long)sim_us());
+            next_tick_us = sim_us() - sim_us() % 10000u + 10000u;
+        }
         int wait_ms = 0;
         if (speed > 0) {
             double ahead_us = (double)(avr->cycle - cyc0) * 1e6 / freq / speed -

@@ -224,6 +224,10 @@ class Board:
             raise CommandFailed(line, reply.raw)
         return reply
 
+    def forget_events(self) -> None:
+        """Drop events not yet consumed by :meth:`wait_event` (before starting a sequence)."""
+        self._pending.clear()
+
     def wait_event(self, names: Iterable[str], timeout: float = JUMP_TIMEOUT_S) -> Evt:
         """Next event whose name is in ``names`` (earlier other events are skipped)."""
         wanted = tuple(names)

@@ -28,6 +28,15 @@ class GeneratedTable:
     min_obstacle_tenths: int
     max_obstacle_tenths: int
     source: str
+    model: str = ""
+    cal_sha: str = ""
+    servo_min_deg: int = 0
+    servo_max_deg: int = 180
+
+
+def _text_define(header: str, name: str) -> str:
+    m = re.search(rf'#define\s+{name}\s+"([^"]*)"', header)
+    return m.group(1) if m else ""
 
 
 def _define(header: str, name: str, path: Path) -> int:
@@ -71,4 +80,8 @@ def load_generated(firmware_dir: Path = FIRMWARE_DIR) -> GeneratedTable:
         _define(header, "JUMP_TABLE_MIN_OBSTACLE_TENTHS", h_path),
         _define(header, "JUMP_TABLE_MAX_OBSTACLE_TENTHS", h_path),
         str(h_path),
+        _text_define(header, "JUMP_TABLE_MODEL"),
+        _text_define(header, "JUMP_TABLE_CAL_SHA256"),
+        _define(header, "JUMP_TABLE_SERVO_MIN_DEG", h_path),
+        _define(header, "JUMP_TABLE_SERVO_MAX_DEG", h_path),
     )

@@ -22,6 +22,8 @@ class RigTrace:
     """(us of the rising edge, width us) whenever the OC1A pulse width changed."""
     ocr: list[tuple[int, int]] = field(default_factory=list)
     halted: str | None = None
+    now: int = 0
+    """Latest simulated time the log reached (us), from any stamped line."""
 
     def last_reset(self) -> int:
         return self.resets[-1] if self.resets else 0
@@ -50,6 +52,10 @@ def parse_trace(text: str) -> RigTrace:
         words = line.split()
         try:
             kind = words[0]
+            if len(words) > 1 and words[1].isdigit():
+                trace.now = max(trace.now, int(words[1]))
+            if kind == "TICK":
+                continue
             if kind == "RESET":
                 trace.resets.append(int(words[1]))
             elif kind == "PIN" and words[2] in ("VALVE", "LED"):

@@ -1,0 +1,100 @@
+"""``host hil``: the conformance suite against a real board or the simavr rig."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from host.board import Board, BoardError
+from host.board.generated import FIRMWARE_DIR, load_generated
+from host.errors import InputError
+
+HELP = "run the hardware-in-loop conformance suite (real board or simavr rig)"
+DESCRIPTION = """\
+Runs the same conformance checks against a real board (--port) or the firmware's
+AVR build under the simavr rig (--sim): banner, INFO/ID, TABLE dump vs the
+generated table, every command and error, JUMP timing from the EVT stamps,
+BUSY, ABORT, garbage/NUL/overlong/10 kB burst; on the rig also servo pulse
+widths and valve edges in simulated time. Exit 1 if any check fails.
+With --record-launch DATASET (real rig) it then fires JUMPs and asks the
+operator for each measured height, appending them to DATASET/launch.csv.
+See docs/HIL.md.
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``host hil``."""
+    where = parser.add_mutually_exclusive_group(required=True)
+    where.add_argument("--port", help="serial port of a real board (e.g. /dev/ttyACM0)")
+    where.add_argument("--sim", action="store_true", help="build and run the simavr rig")
+    parser.add_argument("--junit", type=Path, help="write JUnit XML here")
+    parser.add_argument("--no-reset", action="store_true", help="do not pulse DTR on open")
+    parser.add_argument("--elf", type=Path, help="(--sim) use this ELF instead of building")
+    parser.add_argument(
+        "--speed", type=float, default=1.0, help="(--sim) times real time (default 1)"
+    )
+    parser.add_argument(
+        "--firmware-dir", type=Path, default=FIRMWARE_DIR, help="where the generated table is"
+    )
+    parser.add_argument("-k", dest="select", help="run only checks whose name contains this")
+    parser.add_argument("--record-launch", type=Path, metavar="DATASET")
+    parser.add_argument(
+        "--obstacles", default="", help="(--record-launch) comma-separated obstacle heights, mm"
+    )
+    parser.add_argument("--trials", type=int, default=1, help="(--record-launch) per obstacle")
+
+
+def _suite(board: Board, args: argparse.Namespace, rig: object | None, target: str) -> int:
+    from host.hil.context import HilContext
+    from host.hil.junit import write_junit
+    from host.hil.runner import failed, run_checks, summary
+
+    ctx = HilContext(board, load_generated(args.firmware_dir), rig)  # type: ignore[arg-type]
+    results = run_checks(ctx, select=args.select)
+    print(summary(results, target))
+    if args.junit:
+        write_junit(args.junit, results, "sim" if args.sim else "board")
+        print(f"wrote {args.junit}")
+    if args.record_launch and not failed(results):
+        _record(board, args)
+    return 1 if failed(results) else 0
+
+
+def _record(board: Board, args: argparse.Namespace) -> None:
+    from host.board.protocol import ProtocolError, parse_tenths
+    from host.hil.launches import record_launches
+
+    try:
+        obstacles = [parse_tenths(x.strip()) for x in args.obstacles.split(",") if x.strip()]
+    except ProtocolError as exc:
+        raise InputError(f"--obstacles: {exc}") from None
+    if not obstacles:
+        raise InputError("--record-launch needs --obstacles, e.g. --obstacles 40,80,120")
+    n = record_launches(board, args.record_launch, obstacles, args.trials, input)
+    print(f"appended {n} launches to {args.record_launch / 'launch.csv'}")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the suite; 0 all passed, 1 a check failed."""
+    try:
+        if args.sim:
+            return _run_sim(args)
+        with Board.open(args.port, reset=not args.no_reset) as board:
+            return _suite(board, args, None, args.port)
+    except BoardError as exc:
+        print(f"host hil: {exc}", file=sys.stderr)
+        return 1
+
+
+def _run_sim(args: argparse.Namespace) -> int:
+    from host.rig import Rig, RigUnavailable
+    from host.rig.firmware import firmware_elf
+
+    try:
+        elf = args.elf or firmware_elf()
+        with Rig(elf, speed=args.speed) as rig, Board.open(rig.port) as board:
+            return _suite(board, args, rig, f"simavr rig ({elf}, speed {args.speed:g})")
+    except RigUnavailable as exc:
+        print(f"host hil: the simavr rig is unavailable: {exc}", file=sys.stderr)
+        return 1

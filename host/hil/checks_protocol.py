@@ -1,0 +1,191 @@
+"""Conformance checks of the command surface: banner, INFO, TABLE, settings,
+every error code, line handling and abuse (garbage, NULs, overlong lines, a
+10 kB burst). Each restores the board to IDLE with the valve exhausted."""
+
+from __future__ import annotations
+
+import random
+
+from codegen.lookup import table_crc32
+from host.board.protocol import Err, Ok, format_tenths, parse_info, parse_status
+from host.hil.context import SETTING_KEYS, HilContext, Skip, expect
+
+FIRMWARE_NAME = "ipam-sofd"
+LINE_MAX = 63
+
+
+def check_banner(ctx: HilContext) -> str:
+    """READY banner after reset names the firmware and the generated table's CRC."""
+    ready = ctx.board.ready
+    if ready is None:
+        raise Skip("opened without reset (--no-reset): no banner to check")
+    expect(ready.name == FIRMWARE_NAME, f"banner names {ready.name!r}, expected {FIRMWARE_NAME}")
+    expect(
+        ready.crc == ctx.generated.crc,
+        f"banner TABLE {ready.crc:08x} != generated {ctx.generated.crc:08x}",
+    )
+    expect(not ctx.board.noise, f"unparseable lines around the banner: {ctx.board.noise[:3]}")
+    return f"READY {ready.name} {ready.version} TABLE {ready.crc:08x}"
+
+
+def check_info(ctx: HilContext) -> str:
+    """INFO? matches the generated header: CRC, points, MIN/MAX/MARGIN."""
+    info = parse_info(ctx.ok("INFO?", "INFO"))
+    g = ctx.generated
+    expect(info.name == FIRMWARE_NAME, f"INFO names {info.name!r}")
+    expect(info.crc == g.crc, f"INFO TABLE {info.crc:08x} != generated {g.crc:08x}")
+    expect(info.points == len(g.table.apex), f"INFO POINTS {info.points} != {len(g.table.apex)}")
+    expect(
+        (info.min_tenths, info.max_tenths, info.margin_tenths)
+        == (g.min_obstacle_tenths, g.max_obstacle_tenths, g.margin_tenths),
+        f"INFO MIN/MAX/MARGIN {info.min_tenths}/{info.max_tenths}/{info.margin_tenths} (0.1 mm)"
+        f" != generated {g.min_obstacle_tenths}/{g.max_obstacle_tenths}/{g.margin_tenths}",
+    )
+    lo, hi = format_tenths(info.min_tenths), format_tenths(info.max_tenths)
+    return f"{info.points} points, obstacles {lo}..{hi} mm"
+
+
+def check_id(ctx: HilContext) -> str:
+    """ID? names the model and the calibration the table came from."""
+    got = ctx.ok("ID?", "ID")
+    kv = dict(zip(got.args[::2], got.args[1::2], strict=False))
+    expect({"MODEL", "CAL", "HOST"} <= kv.keys(), f"ID? -> {got.raw!r}")
+    g = ctx.generated
+    if g.model:
+        expect(kv["MODEL"] == g.model, f"ID MODEL {kv['MODEL']} != generated {g.model}")
+    if g.cal_sha:
+        expect(kv["CAL"] == g.cal_sha, f"ID CAL {kv['CAL']} != generated {g.cal_sha}")
+    return got.raw
+
+
+def check_table_dump(ctx: HilContext) -> str:
+    """TABLE? equals the generated table row for row, and its CRC."""
+    dump = ctx.board.table()
+    t = ctx.generated.table
+    rows = [(r.index, r.apex_tenths, r.angle_tenths) for r in dump.rows]
+    want = [(i, a, g) for i, (a, g) in enumerate(zip(t.apex, t.angle, strict=True))]
+    for got_row, want_row in zip(rows, want, strict=False):
+        expect(got_row == want_row, f"ROW {got_row} != generated {want_row}")
+    expect(len(rows) == len(want), f"{len(rows)} rows, generated table has {len(want)}")
+    expect(dump.count == len(want), f"OK TABLE count {dump.count} != {len(want)}")
+    expect(dump.crc == ctx.generated.crc, f"OK TABLE crc {dump.crc:08x}")
+    expect(table_crc32(t) == dump.crc, "CRC of the dumped rows differs")
+    return f"{len(rows)} rows identical, CRC {dump.crc:08x}"
+
+
+def check_status_idle(ctx: HilContext) -> str:
+    """STATUS? at rest: IDLE, valve EXHAUST."""
+    st = parse_status(ctx.ok("STATUS?", "STATUS"))
+    expect(st.state == "IDLE" and st.valve == "EXHAUST", f"at rest: {st}")
+    return f"IDLE at {format_tenths(st.angle_tenths)} deg"
+
+
+def check_settings(ctx: HilContext) -> str:
+    """GET every key, SET round trip, SAVE, and the errors of bad SET/GET."""
+    for key in SETTING_KEYS:
+        ctx.setting(key)
+    key = "exhaust_ms"
+    value = ctx.setting(key)
+    ctx.ok(f"SET {key} {value + 1}", "SET")
+    got = ctx.ok(f"GET {key}", "GET")
+    expect(got.args[-1] == str(value + 1), f"after SET {key} {value + 1}: {got.raw!r}")
+    ctx.ok(f"SET {key} {value}", "SET")
+    ctx.ok("SAVE", "SAVE")
+    for bad in ("GET nosuchkey", "SET nosuchkey 1"):
+        got_bad = ctx.reply(bad)
+        expect(isinstance(got_bad, Err), f"{bad!r} -> {got_bad.raw!r}, expected ERR")
+    ctx.err(f"SET {key} x", "SYNTAX")
+    return ", ".join(f"{k}={ctx.settings[k]}" for k in SETTING_KEYS)
+
+
+def check_errors(ctx: HilContext) -> str:
+    """ERR UNKNOWN / SYNTAX / RANGE for the contract's bad inputs."""
+    ctx.err("FROB", "UNKNOWN")
+    for line in ("JUMP", "JUMP abc", "JUMP 1.23", "JUMP 12 13", "ANGLE", "ANGLE x"):
+        ctx.err(line, "SYNTAX")
+    g = ctx.generated
+    lo, hi = format_tenths(g.min_obstacle_tenths), format_tenths(g.max_obstacle_tenths)
+    for obstacle in (g.min_obstacle_tenths - 1, g.max_obstacle_tenths + 1):
+        got = ctx.err(f"JUMP {format_tenths(obstacle)}", "RANGE")
+        expect(got.detail.split() == [lo, hi], f"{got.raw!r}: expected ERR RANGE {lo} {hi}")
+    top = ctx.setting("servo_max_deg")
+    ctx.err(f"ANGLE {top + 1}", "RANGE")
+    got = ctx.reply("ANGLE -1")  # no sign in the grammar, or below the limit: both in contract
+    expect(isinstance(got, Err) and got.code in ("SYNTAX", "RANGE"), f"'ANGLE -1' -> {got.raw!r}")
+    return "UNKNOWN, SYNTAX x6, RANGE x4"
+
+
+def check_too_long(ctx: HilContext) -> str:
+    """A line over 63 characters is ERR TOO_LONG; 63 is parsed; the next line is normal."""
+    ctx.err("X" * (LINE_MAX + 1), "TOO_LONG")
+    ctx.err("X" * LINE_MAX, "UNKNOWN")
+    ctx.err("STATUS? " + "Y" * 200, "TOO_LONG")
+    ctx.ok("STATUS?", "STATUS")
+    return "64 -> TOO_LONG, 63 -> parsed"
+
+
+def check_line_endings(ctx: HilContext) -> str:
+    """CR, LF, CRLF end a line; commands are case-insensitive; blanks are trimmed."""
+    b = ctx.board
+    for raw in (b"status?\r", b"StAtUs?\r\n", b"   STATUS?   \n", b"\r\n\n\rSTATUS?\n"):
+        b.write(raw)
+        got = ctx.next_reply(raw)
+        expect(isinstance(got, Ok) and got.word == "STATUS", f"{raw!r} -> {got.raw!r}")
+    return "CR, LF, CRLF, case, blanks"
+
+
+def check_garbage(ctx: HilContext) -> str:
+    """Random bytes and NULs give exactly one reply per line and lose nothing after."""
+    rng = random.Random(1234)
+    forbidden = {0x0A, 0x0D, 0x18}
+    replies = 0
+    for _ in range(20):
+        junk = bytes(b for b in rng.randbytes(40) if b not in forbidden) + b"Z\n"
+        ctx.board.write(junk)
+        got = ctx.next_reply(junk)
+        expect(isinstance(got, Err), f"garbage {junk[:20]!r} -> {got.raw!r}, expected an ERR")
+        replies += 1
+    ctx.board.write(b"\x00STA\x00TUS?\x00\n")
+    got = ctx.next_reply(b"NUL-laced STATUS?")
+    expect(isinstance(got, Ok | Err), "no reply to a NUL-laced line")
+    ctx.ok("STATUS?", "STATUS")
+    extra = ctx.board.drain(0.2)
+    stray = [ln for ln in extra if isinstance(ln, Ok | Err)]
+    expect(not stray, f"more replies than lines: {stray[:3]}")
+    return f"{replies} garbage lines, {replies} replies; NUL line -> {got.raw}"
+
+
+def check_burst(ctx: HilContext) -> str:
+    """A 10 kB burst of overlong lines and garbage: one ERR TOO_LONG per line, none lost."""
+    rng = random.Random(99)
+    lines = []
+    size = 0
+    while size < 10 * 1024:
+        # printable, so the firmware's drop of control bytes cannot shorten it below 64
+        body = b"B" + bytes(rng.choice(b"ABCDEFGH ") for _ in range(77)) + b"E"
+        lines.append(body + b"\n")
+        size += 80
+    ctx.board.write(b"".join(lines))
+    for i in range(len(lines)):
+        got = ctx.next_reply(lines[i])
+        expect(
+            isinstance(got, Err) and got.code == "TOO_LONG",
+            f"burst line {i}: {got.raw!r}, expected ERR TOO_LONG",
+        )
+    ctx.ok("STATUS?", "STATUS")
+    return f"{size} bytes, {len(lines)} lines, {len(lines)} replies"
+
+
+CHECKS = [
+    ("banner", check_banner),
+    ("info", check_info),
+    ("id", check_id),
+    ("table_dump", check_table_dump),
+    ("status_idle", check_status_idle),
+    ("settings", check_settings),
+    ("errors", check_errors),
+    ("too_long", check_too_long),
+    ("line_endings", check_line_endings),
+    ("garbage", check_garbage),
+    ("burst_10k", check_burst),
+]

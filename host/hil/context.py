@@ -1,0 +1,125 @@
+"""What every conformance check gets: the board, the expected table, the rig.
+
+A check is a plain function ``check(ctx) -> str | None`` (an optional note for
+the report). It fails by raising :class:`CheckFailed` through :func:`expect`,
+and skips with :class:`Skip` (e.g. pin checks without the simavr rig). The
+same checks run against a real board and the rig; only ``ctx.rig`` differs.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from host.board import Board
+from host.board.generated import GeneratedTable
+from host.board.protocol import Err, Ok, Ready
+from host.rig import Rig, RigTrace
+
+SETTING_KEYS = (
+    "prime_ms",
+    "prime_timeout_ms",
+    "settle_base_ms",
+    "settle_ms_per_deg",
+    "exhaust_ms",
+    "servo_min_us",
+    "servo_max_us",
+    "servo_min_deg",
+    "servo_max_deg",
+)
+TIMING_TOL_MS = 1
+"""EVT stamps are whole ms; a deadline met on the next tick is one ms late."""
+EDGE_TOL_MS = 1.0
+PULSE_TOL_US = 10.0
+
+
+class CheckFailed(AssertionError):
+    """A conformance check found the board out of contract."""
+
+
+class Skip(Exception):
+    """The check does not apply here (no rig for pin checks, no operator...)."""
+
+
+def expect(condition: object, message: str) -> None:
+    """Fail the running check with ``message`` unless ``condition`` holds."""
+    if not condition:
+        raise CheckFailed(message)
+
+
+@dataclass
+class HilContext:
+    """State shared by the checks of one run."""
+
+    board: Board
+    generated: GeneratedTable
+    rig: Rig | None = None
+    settings: dict[str, int] = field(default_factory=dict)
+
+    def reply(self, line: str, timeout: float | None = None) -> Ok | Err:
+        return self.board.command(line, timeout)
+
+    def ok(self, line: str, word: str | None = None) -> Ok:
+        """Send ``line``; fail the check unless the reply is ``OK [word]``."""
+        got = self.board.command(line)
+        want = word or line.split()[0].upper()
+        expect(isinstance(got, Ok), f"{line!r} -> {got.raw!r}, expected OK {want}")
+        assert isinstance(got, Ok)
+        expect(got.word == want, f"{line!r} -> {got.raw!r}, expected OK {want}")
+        return got
+
+    def err(self, line: str, code: str) -> Err:
+        """Send ``line``; fail the check unless the reply is ``ERR <code>``."""
+        got = self.board.command(line)
+        expect(
+            isinstance(got, Err) and got.code == code,
+            f"{line!r} -> {got.raw!r}, expected ERR {code}",
+        )
+        assert isinstance(got, Err)
+        return got
+
+    def next_reply(self, sent: bytes) -> Ok | Err:
+        """The next OK/ERR after bytes already sent with ``Board.write`` (events go aside)."""
+        while True:
+            line = self.board.next_line(self.board.timeout, f"the reply to {sent[:30]!r}")
+            if isinstance(line, Ok | Err):
+                return line
+            if isinstance(line, Ready):
+                raise CheckFailed(f"the board reset after {sent[:30]!r}")
+
+    def setting(self, key: str) -> int:
+        """A firmware setting, read once with ``GET`` and cached for the run."""
+        if key not in self.settings:
+            got = self.ok(f"GET {key}", "GET")
+            expect(len(got.args) == 2 and got.args[1].isdigit(), f"GET {key} -> {got.raw!r}")
+            self.settings[key] = int(got.args[1])
+        return self.settings[key]
+
+    def settle_ms(self, travel_tenths: int) -> int:
+        """The firmware's settle time for a servo travel (docs: settle_base + per_deg * |d|)."""
+        per_deg = self.setting("settle_ms_per_deg")
+        return self.setting("settle_base_ms") + (per_deg * travel_tenths + 9) // 10
+
+    def pulse_us(self, angle_tenths: int) -> float:
+        """Expected servo pulse: servo_min_us at 0 deg to servo_max_us at 180 deg."""
+        lo, hi = self.setting("servo_min_us"), self.setting("servo_max_us")
+        return lo + (hi - lo) * angle_tenths / 1800.0
+
+    def need_rig(self) -> Rig:
+        if self.rig is None:
+            raise Skip("pin-level check: needs the simavr rig (--sim)")
+        return self.rig
+
+    def wait_trace(self, ok: Callable[[RigTrace], bool], seconds: float = 10.0) -> RigTrace:
+        """Poll the rig log until ``ok(trace)`` (simulated time must catch up first)."""
+        rig = self.need_rig()
+        deadline = time.monotonic() + seconds
+        while True:
+            trace = rig.trace()
+            if ok(trace) or time.monotonic() > deadline:
+                return trace
+            time.sleep(0.02)
+
+
+Check = Callable[[HilContext], "str | None"]

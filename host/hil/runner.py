@@ -1,0 +1,91 @@
+"""Run the checks in order, time each, and never let one failure stop the rest.
+
+A check that leaves the board mid-sequence would poison every later check, so
+after a failure the runner sends ABORT and drains the line before moving on.
+"""
+
+from __future__ import annotations
+
+import time
+import traceback
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from host.board import BoardError
+from host.board.protocol import ProtocolError
+from host.hil.checks_protocol import CHECKS as PROTOCOL_CHECKS
+from host.hil.checks_sequence import CHECKS as SEQUENCE_CHECKS
+from host.hil.checks_sequence import FINAL
+from host.hil.context import Check, CheckFailed, HilContext, Skip
+
+ALL_CHECKS: list[tuple[str, Check]] = [*PROTOCOL_CHECKS, *SEQUENCE_CHECKS, *FINAL]
+"""The suite in run order: the abuse checks sit before the final sanity JUMP."""
+
+
+@dataclass(frozen=True)
+class Result:
+    """Outcome of one check: ``status`` is pass, fail, error or skip."""
+
+    name: str
+    status: str
+    message: str
+    seconds: float
+    doc: str = ""
+
+
+def _recover(ctx: HilContext) -> None:
+    """Best effort back to the safe state after a failed check."""
+    try:
+        ctx.board.write(b"\n\x18ABORT\n")
+        time.sleep(0.05)
+        ctx.board.drain(0.5)
+        ctx.board.forget_events()
+    except BoardError:
+        pass
+
+
+def run_checks(
+    ctx: HilContext, checks: Sequence[tuple[str, Check]] = ALL_CHECKS, select: str | None = None
+) -> list[Result]:
+    """Run ``checks`` (or those whose name contains ``select``) and return the results."""
+    results = []
+    for name, check in checks:
+        if select and select not in name:
+            continue
+        doc = (check.__doc__ or "").strip().splitlines()[0] if check.__doc__ else ""
+        start = time.monotonic()
+        try:
+            note = check(ctx) or ""
+            status = "pass"
+        except Skip as exc:
+            status, note = "skip", str(exc)
+        except (CheckFailed, ProtocolError) as exc:
+            status, note = "fail", str(exc)
+        except BoardError as exc:
+            status, note = "fail", f"{type(exc).__name__}: {exc}"
+        except Exception as exc:  # a bug in a check must not hide the other results
+            status = "error"
+            note = f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=4)}"
+        if status in ("fail", "error"):
+            _recover(ctx)
+        results.append(Result(name, status, note, time.monotonic() - start, doc))
+    return results
+
+
+def summary(results: Sequence[Result], target: str) -> str:
+    """Readable report: one line per check, then the totals."""
+    lines = [f"HIL conformance against {target}"]
+    for r in results:
+        mark = {"pass": "PASS", "fail": "FAIL", "error": "ERROR", "skip": "skip"}[r.status]
+        first = r.message.splitlines()[0] if r.message else ""
+        lines.append(f"  {mark:5} {r.name:18} {r.seconds:6.2f} s  {first}")
+    counts = {s: sum(r.status == s for r in results) for s in ("pass", "fail", "error", "skip")}
+    lines.append(
+        f"{counts['pass']} passed, {counts['fail']} failed, {counts['error']} errors, "
+        f"{counts['skip']} skipped"
+    )
+    return "\n".join(lines)
+
+
+def failed(results: Sequence[Result]) -> bool:
+    return any(r.status in ("fail", "error") for r in results)
