@@ -140,3 +140,22 @@ def test_exactly_one_reply_per_line(fw, lines):
     fw.run(5)
     assert len(replies(fw.read_lines())) == len(lines)
     fw.command("ABORT", 100)  # leave the board idle for the next example
+
+
+def test_bytes_are_delivered_in_order_around_a_realtime_abort(fw):
+    fw.write(b"JUMP 50\n\x18")
+    fw.run(400)
+    lines = fw.read_lines()
+    assert lines[0].startswith("OK JUMP 50.0 ")
+    assert lines[-1].endswith("ABORTED")  # the jump started, then the byte aborted it
+
+
+def test_back_to_back_lines_at_line_rate_all_get_replies(fw):
+    fw.set_baud(115200)
+    fw.write(b"STATUS?\n" * 200)
+    fw.run(100)
+    early = replies(fw.read_lines())
+    assert 50 < len(early) < 200  # 1600 bytes need ~139 ms at 115200
+    fw.run(100)
+    assert early + replies(fw.read_lines()) == ["OK STATUS IDLE ANGLE 0.0 VALVE EXHAUST"] * 200
+    assert fw.lost == 0

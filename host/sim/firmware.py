@@ -1,8 +1,11 @@
 """``FirmwareSim``: the real firmware core on a virtual rig with a virtual clock.
 
 Feed it lines or raw bytes, advance time, read the reply lines and the
-timeline of outputs. Nothing happens between calls: ``run(ms)`` polls the
-core once per virtual millisecond (a few more times while input is waiting).
+timeline of outputs. Nothing happens between calls: ``run(ms)`` hands the
+waiting bytes to the emulated UART interrupt one at a time, polling the core
+after each, and polls it at least once per virtual millisecond. By default all
+waiting bytes arrive in the current millisecond; ``set_baud(115200)`` paces
+them as a real line would (and lets the 64-byte receive ring overflow).
 
 Each loaded library holds one firmware instance (C statics), so a second
 ``FirmwareSim`` on the same library gets a private copy of the file.
@@ -79,6 +82,7 @@ class FirmwareSim:
         lib.sim_rx_push.argtypes = [ctypes.c_char_p, ctypes.c_uint32]
         lib.sim_rx_push.restype = ctypes.c_uint32
         lib.sim_run.argtypes = [ctypes.c_uint32]
+        lib.sim_set_baud.argtypes = [ctypes.c_uint32]
         lib.sim_tx_take.argtypes = [u8p, ctypes.c_uint32]
         lib.sim_tx_take.restype = ctypes.c_uint32
         lib.sim_timeline_take.argtypes = [ctypes.POINTER(_Sample), ctypes.c_uint32]
@@ -100,10 +104,14 @@ class FirmwareSim:
         self._drain()
 
     def write(self, data: bytes) -> None:
-        """Bytes as they arrive at the UART; 0x18 is the realtime abort."""
+        """Bytes sent to the board; ``run`` delivers them in order, 0x18 = realtime abort."""
         accepted = self._lib.sim_rx_push(data, len(data))
         if accepted != len(data):
-            raise OverflowError("simulated receive queue full")
+            raise OverflowError("simulated wire full: run() before writing more")
+
+    def set_baud(self, baud: int) -> None:
+        """Deliver received bytes at ``baud`` (8N1) instead of all within one ms (0)."""
+        self._lib.sim_set_baud(baud)
 
     def send(self, line: str) -> None:
         """One command line (newline added)."""

@@ -1,6 +1,11 @@
 /*
  * The host HAL: a virtual 1 ms clock, byte queues for the UART, an in-memory
  * EEPROM, a software watchdog and a timeline of every output change.
+ *
+ * Received bytes wait on a "wire" and reach the firmware one at a time, as the
+ * UART interrupt would deliver them: 0x18 raises the abort flag, any other
+ * byte enters a 64-byte ring like the AVR's, and the core is polled after
+ * each byte, so the order of lines and realtime aborts is kept.
  */
 #include <string.h>
 
@@ -9,7 +14,9 @@
 #include "servo.h"
 #include "sim.h"
 
-#define RX_SIZE 4096u
+#define WIRE_SIZE 4096u
+#define RX_SIZE 64u /* as hal/avr/uart.c */
+#define BITS_PER_BYTE 10u /* 8N1 */
 #define TX_SIZE 65536u
 #define TIMELINE_SIZE 8192u
 #define EEPROM_SIZE 1024u
@@ -21,6 +28,10 @@ static struct {
     bool hung;
     bool watchdog_reset;
     volatile bool abort_flag;
+    uint8_t wire[WIRE_SIZE];
+    uint32_t wire_head, wire_tail;
+    uint32_t baud;   /* 0: every waiting byte arrives in the current ms */
+    uint32_t credit; /* bit times accumulated towards the next byte */
     uint8_t rx[RX_SIZE];
     uint32_t rx_head, rx_tail;
     uint8_t tx[TX_SIZE];
@@ -114,6 +125,8 @@ void sim_init(void)
 void sim_reset(bool watchdog)
 {
     rig.rx_head = rig.rx_tail = 0;
+    rig.wire_head = rig.wire_tail = 0;
+    rig.credit = 0;
     rig.abort_flag = false;
     rig.hung = false;
     rig.watchdog_reset = watchdog;
@@ -124,23 +137,67 @@ void sim_reset(bool watchdog)
     fw_init();
 }
 
+void sim_set_baud(uint32_t baud)
+{
+    rig.baud = baud;
+    rig.credit = 0;
+}
+
 uint32_t sim_rx_push(const uint8_t *data, uint32_t length)
 {
     uint32_t accepted = 0;
     for (; accepted < length; accepted++) {
-        if (data[accepted] == 0x18u) {
-            rig.abort_flag = true;
-            continue;
-        }
-        uint32_t next = (rig.rx_head + 1u) % RX_SIZE;
-        if (next == rig.rx_tail) {
-            rig.lost += length - accepted;
+        uint32_t next = (rig.wire_head + 1u) % WIRE_SIZE;
+        if (next == rig.wire_tail) {
             break;
         }
-        rig.rx[rig.rx_head] = data[accepted];
-        rig.rx_head = next;
+        rig.wire[rig.wire_head] = data[accepted];
+        rig.wire_head = next;
     }
     return accepted;
+}
+
+/* What the receive interrupt does with one byte. */
+static void rx_interrupt(uint8_t byte)
+{
+    if (byte == 0x18u) {
+        rig.abort_flag = true;
+        return;
+    }
+    uint32_t next = (rig.rx_head + 1u) % RX_SIZE;
+    if (next == rig.rx_tail) {
+        rig.lost++;
+        return;
+    }
+    rig.rx[rig.rx_head] = byte;
+    rig.rx_head = next;
+}
+
+static void poll(void)
+{
+    if (!rig.hung) {
+        fw_poll();
+    }
+}
+
+/* Deliver the bytes that arrive during this millisecond, polling after each. */
+static void wire_deliver(void)
+{
+    if (rig.baud != 0u) {
+        rig.credit += rig.baud / 1000u;
+    }
+    while (rig.wire_tail != rig.wire_head &&
+           (rig.baud == 0u || rig.credit >= BITS_PER_BYTE)) {
+        if (rig.baud != 0u) {
+            rig.credit -= BITS_PER_BYTE;
+        }
+        rx_interrupt(rig.wire[rig.wire_tail]);
+        rig.wire_tail = (rig.wire_tail + 1u) % WIRE_SIZE;
+        poll();
+    }
+    if (rig.wire_tail == rig.wire_head) {
+        rig.credit = 0; /* an idle line banks no time */
+    }
 }
 
 void sim_run(uint32_t ms)
@@ -149,8 +206,9 @@ void sim_run(uint32_t ms)
         if (rig.now - rig.kicked >= SIM_WATCHDOG_MS) {
             sim_reset(true);
         }
-        for (uint32_t n = 0; !rig.hung && n < POLLS_PER_MS_MAX; n++) {
-            fw_poll();
+        wire_deliver();
+        for (uint32_t n = 0; n < POLLS_PER_MS_MAX; n++) {
+            poll();
             if (rig.rx_head == rig.rx_tail && !rig.abort_flag) {
                 break;
             }

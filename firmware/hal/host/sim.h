@@ -28,9 +28,14 @@ void sim_init(void);
  * clock and already transmitted bytes survive; the receive queue does not. */
 void sim_reset(bool watchdog);
 
-/* Queue received bytes as the UART interrupt would; 0x18 raises the
- * realtime abort instead. Returns how many bytes were accepted. */
+/* Put bytes on the wire towards the board; sim_run() delivers them to the
+ * UART interrupt (0x18 raises the realtime abort). Returns how many bytes
+ * fitted (the wire holds 4095). */
 uint32_t sim_rx_push(const uint8_t *data, uint32_t length);
+
+/* Pace delivery at `baud` (8N1, 10 bit times per byte); 0 (the default)
+ * delivers every waiting byte within the current millisecond. */
+void sim_set_baud(uint32_t baud);
 
 /* Advance virtual time by `ms`, polling the core every millisecond. */
 void sim_run(uint32_t ms);
