@@ -9,6 +9,8 @@ or a kill at any point leaves either the old file or the new one, never a mix.
 from __future__ import annotations
 
 import contextlib
+import ctypes
+import errno
 import os
 import shutil
 import tempfile
@@ -38,14 +40,45 @@ def write_text(path: str | Path, text: str) -> None:
     write_bytes(path, text.encode("utf-8"))
 
 
+_AT_FDCWD = -100
+_RENAME_EXCHANGE = 2
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two existing paths in one step (Linux ``renameat2(RENAME_EXCHANGE)``).
+
+    Two plain renames (old away, new in) leave a moment with no ``b`` at all, and a
+    SIGKILL there loses the output (tests/test_kill_write.py found it). Returns False
+    where the call does not exist, so the caller can fall back.
+    """
+    try:
+        renameat2 = ctypes.CDLL(None, use_errno=True).renameat2
+    except (OSError, AttributeError):
+        return False
+    renameat2.argtypes = [
+        ctypes.c_int,
+        ctypes.c_char_p,
+        ctypes.c_int,
+        ctypes.c_char_p,
+        ctypes.c_uint,
+    ]
+    if renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.ENOSYS, errno.EINVAL, errno.EOPNOTSUPP):
+        return False
+    raise OSError(err, os.strerror(err), str(b))
+
+
 @contextlib.contextmanager
 def directory(path: str | Path) -> Iterator[Path]:
     """Build a whole output directory, then swap it into place in one rename.
 
     Yields a fresh staging directory next to ``path``. On normal exit the staging
-    directory replaces ``path`` (an existing ``path`` is moved aside first and
-    removed after the swap); on an exception it is deleted and ``path`` is
-    untouched.
+    directory replaces ``path``: an existing ``path`` is exchanged with it in one
+    atomic step where the OS can (Linux), else moved aside first; the old content is
+    removed after the swap. On an exception the staging directory is deleted and
+    ``path`` is untouched.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -55,6 +88,11 @@ def directory(path: str | Path) -> Iterator[Path]:
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
+    if path.is_dir() and not path.is_symlink() and _exchange(staging, path):
+        shutil.rmtree(staging, ignore_errors=True)  # now holds the old directory
+        return
+    # No atomic exchange on this system: two renames, with a short window in which
+    # ``path`` is absent (its old content is then in the ``.old`` directory).
     old: Path | None = None
     if path.exists():
         old = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".old", dir=path.parent))
