@@ -5,6 +5,12 @@
  */
 #include "jump_table.h"
 
+/* The header and this file are written one after the other; a run killed between
+ * the two leaves a mixed pair, which must never build (tests/test_kill_write.py). */
+#if JUMP_TABLE_CRC32 != 0x4ab10da3UL
+#error "jump_table.h and jump_table.c are from different host codegen runs: regenerate"
+#endif
+
 const uint16_t jump_table_apex[JUMP_TABLE_POINTS] FLASH_ATTR = {
     300u,
     436u,
