@@ -18,7 +18,7 @@ from host.errors import InputError
 MARGIN_MAX_MM = 1000.0
 
 
-def margin_tenths(cal: Calibration, requested: str) -> tuple[int, str]:
+def margin_choose(cal: Calibration, requested: str) -> tuple[int, str]:
     """Margin in 0.1 mm and a phrase saying where it came from."""
     if requested != "auto":
         try:

@@ -45,7 +45,7 @@ def _tenths(value: float) -> int:
     return math.floor(value * 10 + 0.5)
 
 
-def generate(
+def render_tables(
     cal: Calibration, margin: tuple[int, str], points: int | None, host_version: str
 ) -> Generated:
     """Build the table for ``cal`` and render both files."""

@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 
 from codegen.calibration import calibration_parse
 from codegen.lookup import table_lookup
-from codegen.margin import margin_tenths
-from codegen.render import generate
+from codegen.margin import margin_choose
+from codegen.render import render_tables
 from host.sim import BuildError, FirmwareSim, library_build
 
 REPO = Path(__file__).resolve().parents[1]
@@ -37,7 +37,7 @@ def fw(library) -> FirmwareSim:
 @pytest.fixture(scope="module")
 def shipped():
     cal = calibration_parse(json.loads(PROVISIONAL.read_text()), sha256="0" * 64)
-    return generate(cal, margin_tenths(cal, "auto"), None, "0.1.0")
+    return render_tables(cal, margin_choose(cal, "auto"), None, "0.1.0")
 
 
 def replies(lines: list[str]) -> list[str]:

@@ -7,8 +7,8 @@ import difflib
 from pathlib import Path
 
 from codegen.calibration import calibration_load
-from codegen.margin import margin_tenths
-from codegen.render import Generated, generate
+from codegen.margin import margin_choose
+from codegen.render import Generated, render_tables
 from codegen.table import TOLERANCE_MM, TableError
 from host import __version__
 from host.atomic import write_text
@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
     """Generate (or check) the table files; 0 ok, 1 check failed."""
     cal = calibration_load(args.calibration)
     try:
-        gen = generate(cal, margin_tenths(cal, args.margin_mm), args.points, __version__)
+        gen = render_tables(cal, margin_choose(cal, args.margin_mm), args.points, __version__)
     except TableError as exc:
         raise InputError(str(exc), file=args.calibration) from None
     if args.check:
