@@ -49,10 +49,17 @@ class FakeState:
 class FakeBoard:
     """Runs the fake firmware in a thread; ``port`` is the slave pty path to open."""
 
-    def __init__(self, table: JumpTable, margin_tenths: int = 60, name: str = "ipam-sofd"):
+    def __init__(
+        self,
+        table: JumpTable,
+        margin_tenths: int = 60,
+        name: str = "ipam-sofd",
+        cal_sha: str = "000000000000",
+    ):
         self.table = table
         self.margin = margin_tenths
         self.name = name
+        self.cal_sha = cal_sha
         self.crc = table_crc32(table)
         self._master, slave = os.openpty()
         tty.setraw(slave)
@@ -128,6 +135,8 @@ class FakeBoard:
         if b == 0x18:
             self._abort()
             return
+        if b in (0x0A, 0x0D) and not self._line and not self._overlong:
+            return
         if b in (0x0A, 0x0D):
             if self._overlong:
                 self._send("ERR TOO_LONG")
@@ -156,7 +165,7 @@ class FakeBoard:
             "STATUS?": self._status,
             "INFO?": self._info,
             "TABLE?": self._table,
-            "ID?": lambda a: self._send("OK ID MODEL paper CAL 000000000000 HOST 0.1.0"),
+            "ID?": lambda a: self._send(f"OK ID MODEL paper CAL {self.cal_sha} HOST 0.1.0"),
             "SET": self._set,
             "GET": self._get,
             "SAVE": lambda a: self._send("OK SAVE"),
@@ -198,25 +207,31 @@ class FakeBoard:
         )
         st = self.s.settings
         delta = abs(angle - self.s.angle)
-        settle = st["settle_base_ms"] + (st["settle_ms_per_deg"] * delta + 5) // 10
+        settle = self._settle(delta)
         now = self._ms()
         self.s.angle, self.s.valve, self.s.state = angle, "SUPPLY", "PRIMING"
         self.s.phase_end = now + max(st["prime_ms"], settle)
         self._send(f"EVT {now} PRIME")
         self._send(f"EVT {now} SERVO {format_tenths(angle)}")
 
+    def _settle(self, travel_tenths: int) -> int:
+        st = self.s.settings
+        return st["settle_base_ms"] + (st["settle_ms_per_deg"] * travel_tenths + 9) // 10
+
     def _tick(self) -> None:
         if self.s.state == "IDLE" or self._ms() < self.s.phase_end:
             return
         now = self.s.phase_end
-        if self.s.state in ("PRIMING", "SETTLING"):
+        if getattr(self, "_aborting", False):
+            self.s.valve, self.s.state, self._aborting = "EXHAUST", "IDLE", False
+            self._send(f"EVT {now} ABORTED")
+        elif self.s.state in ("PRIMING", "SETTLING"):
             self.s.valve, self.s.state = "EXHAUST", "EXHAUSTING"
             self.s.phase_end = now + self.s.settings["exhaust_ms"]
             self._send(f"EVT {now} EXHAUST")
         elif self.s.state == "EXHAUSTING":
             self.s.state = "IDLE"
-            self._send(f"EVT {now} {'ABORTED' if getattr(self, '_aborting', False) else 'DONE'}")
-            self._aborting = False
+            self._send(f"EVT {now} DONE")
 
     def _abort(self, reply: bool = False) -> None:
         if reply:
@@ -226,12 +241,9 @@ class FakeBoard:
         delta = abs(self.s.angle - st["servo_min_deg"] * 10)
         self.s.angle = st["servo_min_deg"] * 10
         self._aborting = True
-        if self.s.valve == "SUPPLY":
-            settle = st["settle_base_ms"] + (st["settle_ms_per_deg"] * delta + 5) // 10
-            self.s.state, self.s.phase_end = "SETTLING", now + settle
-        else:
-            self.s.state, self.s.phase_end = "EXHAUSTING", now
-        self._send(f"EVT {now} SERVO {format_tenths(self.s.angle)}")
+        # gate to min flow at once; SUPPLY only for that travel's settle, then vent
+        settle = self._settle(delta) if self.s.valve == "SUPPLY" else 0
+        self.s.state, self.s.phase_end = "SETTLING", now + settle
 
     def _angle(self, args: list[str]) -> None:
         deg = self._tenths(args[0]) if len(args) == 1 else None

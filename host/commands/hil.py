@@ -50,7 +50,8 @@ def _suite(board: Board, args: argparse.Namespace, rig: object | None, target: s
     from host.hil.junit import write_junit
     from host.hil.runner import failed, run_checks, summary
 
-    ctx = HilContext(board, load_generated(args.firmware_dir), rig)  # type: ignore[arg-type]
+    speed = args.speed if args.sim and args.speed > 0 else 1.0
+    ctx = HilContext(board, load_generated(args.firmware_dir), rig, speed=speed)  # type: ignore[arg-type]
     results = run_checks(ctx, select=args.select)
     print(summary(results, target))
     if args.junit:

@@ -5,6 +5,8 @@ against the events, in simulated time."""
 
 from __future__ import annotations
 
+import time
+
 from codegen.lookup import table_lookup
 from host.board import JumpResult
 from host.board.protocol import Err, Evt, Ok, format_tenths, parse_status, parse_tenths
@@ -154,16 +156,21 @@ def _abort(ctx: HilContext, how: bytes) -> str:
     reply = ctx.reply(f"JUMP {format_tenths(g.max_obstacle_tenths)}")
     expect(isinstance(reply, Ok), f"JUMP -> {reply.raw!r}")
     prime = ctx.board.wait_event(("PRIME",))
+    seen = time.monotonic()
     ctx.board.write(how)
+    lag_ms = (time.monotonic() - seen) * 1000 * ctx.speed
     if how != b"\x18":
         got = ctx.next_reply(how)
         expect(isinstance(got, Ok) and got.word == "ABORT", f"ABORT -> {got.raw!r}")
     aborted = ctx.board.wait_event(("ABORTED", "DONE"))
     expect(aborted.name == "ABORTED", "the sequence ran to DONE despite ABORT")
-    expect(
-        aborted.ms - prime.ms < ctx.setting("prime_ms"),
-        f"ABORTED {aborted.ms - prime.ms} ms after PRIME: not 'at once'",
-    )
+    # "at once": the gate's settle time for its travel back, plus how late we sent it
+    # and USB-serial latency (up to ~16 ms per direction on FTDI parts, so 50 ms);
+    # a loose bound that still catches an ABORT left waiting for the sequence's
+    # end. On the rig the pins give the exact figure (see _abort_pins).
+    took = aborted.ms - prime.ms
+    bound = ctx.settle_ms(abs(travel_from - ctx.setting("servo_min_deg") * 10)) + lag_ms + 50
+    expect(took <= bound, f"ABORTED {took} ms after PRIME; expected <= {bound:.0f} ms")
     st = parse_status(ctx.ok("STATUS?", "STATUS"))
     low = ctx.setting("servo_min_deg") * 10
     expect(

@@ -56,6 +56,8 @@ class HilContext:
     generated: GeneratedTable
     rig: Rig | None = None
     settings: dict[str, int] = field(default_factory=dict)
+    speed: float = 1.0
+    """Firmware ms per wall ms (the rig's --speed; 1 for a real board)."""
 
     def reply(self, line: str, timeout: float | None = None) -> Ok | Err:
         return self.board.command(line, timeout)
