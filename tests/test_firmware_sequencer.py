@@ -210,3 +210,13 @@ def test_supply_never_outlasts_the_timeout_and_aborts_always_vent(fw, script):
     assert not fw.timeline[-1].supply
     fw.command("ABORT", 1)
     fw.timeline.clear()
+
+
+def test_run_until_waits_for_the_end_of_a_jump(fw):
+    fw.send("JUMP 90")
+    lines = fw.run_until("EVT", 10)
+    assert lines[0].startswith("OK JUMP 90.0 ")
+    done = fw.run_until("EVT") + fw.run_until("EVT")
+    assert done[-1].split()[2] == "DONE"
+    with pytest.raises(TimeoutError):
+        fw.run_until("EVT", 50)

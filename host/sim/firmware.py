@@ -128,6 +128,20 @@ class FirmwareSim:
         self.run(ms)
         return self.read_lines()
 
+    def run_until(self, prefix: str, limit_ms: int = 5000) -> list[str]:
+        """Run 1 ms at a time until a line starting with ``prefix`` arrives.
+
+        Returns (and consumes) every line up to and including it; raises
+        TimeoutError after ``limit_ms``.
+        """
+        lines: list[str] = []
+        for _ in range(limit_ms):
+            self.run(1)
+            lines += self.read_lines()
+            if any(line.startswith(prefix) for line in lines):
+                return lines
+        raise TimeoutError(f"no line starting with {prefix!r} within {limit_ms} ms: {lines}")
+
     # -- observation -----------------------------------------------------------
     def read_lines(self) -> list[str]:
         """Complete lines received since the last call."""
