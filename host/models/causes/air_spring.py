@@ -18,7 +18,7 @@ def _apply(runs: RunInputs, v: dict[str, float]) -> None:
 CAUSE = Cause(
     name="air_spring",
     params=(
-        Param("dead_volume_m3", "cm3", 0.0, 60e-6, 0.0, 8e-6, 1e6, "m3"),
+        Param("dead_volume_m3", "cm3", 0.0, 100e-6, 0.0, 25e-6, 1e6, "m3"),
         Param("polytropic_index", "-", 1.0, 1.4, 1.0, 1.2, 1.0, "-"),
     ),
     acts_on="both",

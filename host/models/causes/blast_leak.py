@@ -16,8 +16,14 @@ CAUSE = Cause(
     name="blast_leak",
     params=(
         Param(
-            "blast_leak_m2_per_pa", "mm2 per 100 kPa", 0.0, 10e-6 * PER_100KPA, 0.0,
-            0.2e-6 * PER_100KPA, 1e6 / PER_100KPA, "m2/Pa",
+            "blast_leak_m2_per_pa",
+            "mm2 per 100 kPa",
+            0.0,
+            10e-6 * PER_100KPA,
+            0.0,
+            0.2e-6 * PER_100KPA,
+            1e6 / PER_100KPA,
+            "m2/Pa",
         ),
     ),
     acts_on="both",

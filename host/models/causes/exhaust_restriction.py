@@ -12,9 +12,7 @@ def _apply(runs: RunInputs, v: dict[str, float]) -> None:
 
 CAUSE = Cause(
     name="exhaust_restriction",
-    params=(
-        Param("restriction_frac", "fraction of the bore area", 0.0, 0.97, 0.0, 0.3, 1.0, "-"),
-    ),
+    params=(Param("restriction_frac", "fraction of the bore area", 0.0, 0.97, 0.0, 0.3, 1.0, "-"),),
     acts_on="both",
     explanation="A muffler or fitting in the exhaust path, absent when the restrictions were "
     "characterised, throttles the stroke in series with the valve and the SOFD.",

@@ -104,7 +104,15 @@ def _library() -> ctypes.CDLL:
     lib = ctypes.CDLL(str(lib_path))
     dp = ctypes.POINTER(ctypes.c_double)
     lib.simulate.argtypes = [
-        dp, dp, dp, ctypes.c_int, ctypes.c_double, ctypes.c_int, ctypes.c_int, dp, dp
+        dp,
+        dp,
+        dp,
+        ctypes.c_int,
+        ctypes.c_double,
+        ctypes.c_int,
+        ctypes.c_int,
+        dp,
+        dp,
     ]
     lib.simulate.restype = ctypes.c_int
     _LIB = lib
@@ -145,9 +153,7 @@ class SimResult:
 
     def height_m(self, travel_ratio: float) -> np.ndarray:
         """Flight height above the plate's final position (DATASET.md, eq. 3's form)."""
-        h = self.v_sep_up_m_s**2 / (2 * G_M_PER_S2) - travel_ratio * (
-            self.x_sep_m - self.x_final_m
-        )
+        h = self.v_sep_up_m_s**2 / (2 * G_M_PER_S2) - travel_ratio * (self.x_sep_m - self.x_final_m)
         return np.where(self.separated, h, 0.0)
 
 
@@ -199,17 +205,27 @@ def simulate(
     x_out = np.zeros((n_out, n_runs))
     ev = np.zeros((n_runs, 4))
     dp = ctypes.POINTER(ctypes.c_double)
-    rc = lib.simulate(
-        g.ctypes.data_as(dp),
-        force.ctypes.data_as(dp),
-        runs.ctypes.data_as(dp),
-        n_runs,
-        dt_s,
-        n_steps,
-        stride,
-        x_out.ctypes.data_as(dp),
-        ev.ctypes.data_as(dp),
-    )
+
+    def chunk(rows: slice) -> int:
+        sub = np.ascontiguousarray(runs[rows])
+        xo = np.zeros((n_out, sub.shape[0]))
+        eo = np.zeros((sub.shape[0], 4))
+        rc = lib.simulate(
+            g.ctypes.data_as(dp),
+            force.ctypes.data_as(dp),
+            sub.ctypes.data_as(dp),
+            sub.shape[0],
+            dt_s,
+            n_steps,
+            stride,
+            xo.ctypes.data_as(dp),
+            eo.ctypes.data_as(dp),
+        )
+        x_out[:, rows] = xo
+        ev[rows] = eo
+        return int(rc)
+
+    rc = chunk(slice(0, n_runs))
     return SimResult(
         t_s=np.arange(n_out) * dt_s * stride,
         x_m=x_out,

@@ -19,10 +19,11 @@ typedef struct {
     double a_bore, l0, v_dead, n_poly, visc, coulomb, coulomb_v, k_buckle;
     double p_atm, r_gas, t_amb, gamma, crit, lin_ratio, psi_lin, grav, ratio;
     double ex_min, ex_step; int ex_n; const double *ex_force;
-    double x_fold, k_contact;
+    double x_fold, k_contact, psi_crit;
 } Glob;
 
 static double psi(const Glob *g, double r) {
+    if (r <= g->crit && g->psi_crit > 0) return g->psi_crit;
     if (r < g->crit) r = g->crit;
     if (r > g->lin_ratio) return g->psi_lin * (1.0 - r) / (1.0 - g->lin_ratio);
     double a = pow(r, 2.0 / g->gamma) - pow(r, (g->gamma + 1.0) / g->gamma);
@@ -90,6 +91,7 @@ int simulate(const double *glob, const double *ex_force, const double *runs, int
     g.ex_force = ex_force;
     g.x_fold = glob[19]; g.k_contact = glob[20];
     g.psi_lin = 0; g.psi_lin = psi(&g, g.lin_ratio - 1e-12);
+    g.psi_crit = -1.0; g.psi_crit = psi(&g, g.crit);
     int n_out = n_steps / stride + 1;
     for (int j = 0; j < n_runs; j++) {
         const double *rp = runs + (long)j * NP;
@@ -134,6 +136,15 @@ int simulate(const double *glob, const double *ex_force, const double *runs, int
             if (m < 1e-12) m = 1e-12;
             if (!isfinite(x) || !isfinite(v)) return 1;
             if (x < x_min) x_min = x;
+            /* a contraction run that has come to rest at atmospheric pressure
+             * stays there: hold the trace (saves most of the record at large
+             * openings) */
+            if (!launch && t > rp[5] + rp[6] + 0.02 && fabs(v) < 1e-4 && fabs(a1) < 0.05 &&
+                fabs(rp[1] * pow(m / (g.a_bore * (g.l0 + x) + g.v_dead) / rp[13], g.n_poly)
+                     - g.p_atm) < 30.0) {
+                for (; k < n_out; k++) x_out[(long)k * n_runs + j] = x;
+                break;
+            }
             if (separated && !stopped && v >= 0.0) {
                 double vp = v_prev + 0.0, xp = x_prev;
                 /* x_prev/v_prev hold the state at the start of this step */

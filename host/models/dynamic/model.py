@@ -20,31 +20,35 @@ from host.models.causes import CATALOGUE, INHERENT, Param, RunInputs
 from host.models.dynamic import integrate
 from host.models.dynamic.rigging import Rigging
 
-DT_S = 2.5e-4
+DT_S = 5e-4
 """Fixed RK4 step. Fastest dynamics: the exhaust empties the chamber in ~4 ms at
-full opening and the tube's free oscillation has a period of ~40 ms."""
-STRIDE = 2
-"""Output every second step (0.5 ms), finer than the 960 Hz frames."""
+full opening, the tube's free oscillation has a period of ~40 ms and the fold
+contact ~5 ms. Halving the step changes the fitted trajectories by < 0.15 mm
+(max) and launch heights by < 0.05 mm (checked in tests/test_dynamic_model.py)."""
+STRIDE = 1
+"""Output every step (0.5 ms), finer than the 960 Hz frames."""
 
 BASE_PARAMS: tuple[Param, ...] = (
-    Param("flow_ref_area_m2", "mm2", 0.2e-6, 200e-6, 0.0, 8e-6, 1e6, "m2"),
-    Param("moving_mass_kg", "g", 0.004, 0.3, 0.0, 0.026, 1e3, "kg"),
+    Param("cd_small", "-", 0.3, 1.0, 0.0, 0.7, 1.0, "-"),
+    Param("cd_large", "-", 0.3, 1.0, 0.0, 0.65, 1.0, "-"),
+    Param("moving_mass_kg", "g", 0.004, 0.3, 0.0, 0.03, 1e3, "kg"),
     Param("viscous_n_s_per_m", "N s/m", 0.0, 30.0, 0.0, 0.5, 1.0, "N s/m"),
     Param("coulomb_n", "N", 0.0, 3.0, 0.0, 0.1, 1.0, "N"),
-    Param("valve_port_frac", "x bore area", 0.4, 20.0, 0.0, 1.0, 1.0, "-"),
     Param("valve_open_s", "ms", 0.0, 0.005, 0.0, 0.002, 1e3, "s"),
-    Param("plate_mass_kg", "g", 0.0, 0.4, 0.0, 0.04, 1e3, "kg"),
-    Param("plate_viscous_n_s_per_m", "N s/m", 0.0, 10.0, 0.0, 0.3, 1.0, "N s/m"),
+    Param("plate_mass_kg", "g", 0.0, 0.4, 0.0, 0.05, 1e3, "kg"),
 )
 """Base parameters of the dynamic model (beyond the causes).
 
-``flow_ref_area_m2`` is the drop test's reference restriction; every device's
-effective area is its drop-test ratio times it. ``valve_port_frac`` is the
-3/2 valve's exhaust port, in series during strokes but not in the drop tests;
-its lower bound (0.4 x bore) is the assumption that the valve is sized not to
-throttle the actuator, which is what separates it from an uncharacterised
-restriction (docs/DYNAMIC_MODEL.md). Launch-only: the plate's mass and its
-guide friction, which no contraction run sees.
+``cd_small``/``cd_large`` are the orifice meters' discharge coefficients at the
+smallest radius and at the bore radius, linear in radius between; every device's
+effective area is Cd x pi r_eq^2 of its equivalent meter radius from the drop
+tests (:meth:`Rigging.equivalent_radius_m`). The 3/2 valve's own exhaust port
+is not a separate parameter: at the rig's openings its series effect is a few
+per cent and the linear Cd(radius) absorbs it (a separate port area was found
+inseparable from Cd and from an uncharacterised restriction). Launch-only: the
+plate's mass (plate and linkage, which no contraction run sees); the plate's
+guide friction is lumped into the viscous term (the two were inseparable from
+six launch heights, |r| > 0.97).
 """
 
 
@@ -158,7 +162,22 @@ class DynamicModel:
         return [p.name for p in self.params]
 
     def start(self) -> np.ndarray:
-        return np.array([p.start for p in self.params])
+        """Start values; two come from the data, so the optimiser starts in the right basin.
+
+        The fold limit starts just below the most negative tracked displacement
+        (the folded tube cannot go further than the deepest point it reached),
+        and the moving mass at rig.toml's value when it is given.
+        """
+        th = np.array([p.start for p in self.params])
+        names = self.names
+        ds = self.rigging.dataset
+        if "fold_limit_m" in names:
+            deepest = min(float(t.displacement_m.min()) for t in ds.contraction.trials)
+            p = self.params[names.index("fold_limit_m")]
+            th[names.index("fold_limit_m")] = float(np.clip(deepest - 1e-3, p.lower, p.upper))
+        if ds.rig.moving_mass_kg:
+            th[names.index("moving_mass_kg")] = ds.rig.moving_mass_kg
+        return th
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         return np.array([p.lower for p in self.params]), np.array([p.upper for p in self.params])
@@ -183,7 +202,10 @@ class DynamicModel:
         )
 
     def simulate_runs(
-        self, theta: np.ndarray, template: dict[str, np.ndarray], p0: np.ndarray,
+        self,
+        theta: np.ndarray,
+        template: dict[str, np.ndarray],
+        p0: np.ndarray,
         payload_kg: np.ndarray,
     ) -> tuple[integrate.SimResult, np.ndarray, np.ndarray]:
         """Simulate distinct runs; returns (result, index of each run's column, x0)."""
@@ -200,18 +222,20 @@ class DynamicModel:
         # effective device areas from the drop-test ratios
         sofd = inp.valve == "sofd"
         angle = np.clip(inp.setting + inp.angle_offset_deg, rig.servo_min_deg, rig.servo_max_deg)
-        ratio_dev = np.where(
-            sofd, self.rigging.sofd.at(angle), self.rigging.orifice.at(inp.setting)
+        r_eq = np.where(
+            sofd, self.rigging.equivalent_radius_m(self.rigging.sofd.at(angle)), inp.setting
         )
-        area = ratio_dev * values["flow_ref_area_m2"]
-        inv2 = inp.inv_series_area2 + 1.0 / (values["valve_port_frac"] * a_bore) ** 2
-        series = 1.0 / np.sqrt(inv2)
+        area = self.discharge(values, r_eq) * np.pi * r_eq**2
+        inv2 = inp.inv_series_area2
+        series = np.where(inv2 > 0, 1.0 / np.sqrt(np.maximum(inv2, 1e-300)), 0.0)
         m_tube = values["moving_mass_kg"]
         m_plate = values["plate_mass_kg"]
         m_att = np.where(is_l, m_tube + ratio**2 * (m_plate + payload_kg), m_tube)
         m_free = np.where(is_l, m_tube + ratio**2 * m_plate, m_tube)
-        load_att = np.where(is_l, ratio * (m_plate + payload_kg) * G_M_PER_S2, 0.0)
-        load_free = np.where(is_l, ratio * m_plate * G_M_PER_S2, 0.0)
+        # launches: the actuator stands vertical, so the end cap, the plate and the
+        # payload weigh on it (contraction runs lie horizontal on the guide)
+        load_att = np.where(is_l, (m_tube + ratio * (m_plate + payload_kg)) * G_M_PER_S2, 0.0)
+        load_free = np.where(is_l, (m_tube + ratio * m_plate) * G_M_PER_S2, 0.0)
         force0 = (inp.p0_gauge_pa * a_bore + load_att) / inp.stiffness_scale
         x0 = self.rigging.elastic.extension_m(force0) + inp.x0_offset_m
         p0_abs = inp.p0_gauge_pa + P_ATM_PA
@@ -241,12 +265,19 @@ class DynamicModel:
         res = self._sim_split(glob_c, glob_l, uniq, is_lu)
         return res, inverse.ravel(), x0
 
-    def _globals(self, values: dict[str, float], g: dict[str, float], launch: bool) -> integrate.Globals:
+    def discharge(self, values: dict[str, float], radius_m: np.ndarray) -> np.ndarray:
+        """Orifice discharge coefficient, linear in radius between the meters' extremes."""
+        r_lo = float(self.rigging.orifice.setting.min())
+        r_hi = self.rigging.dataset.rig.orifice_bore_radius_m
+        u = (np.asarray(radius_m, float) - r_lo) / max(r_hi - r_lo, 1e-9)
+        return values["cd_small"] + (values["cd_large"] - values["cd_small"]) * u
+
+    def _globals(
+        self, values: dict[str, float], g: dict[str, float], launch: bool
+    ) -> integrate.Globals:
         rig = self.rigging.dataset.rig
         el = self.rigging.elastic
         visc = values["viscous_n_s_per_m"]
-        if launch:
-            visc += rig.plate_travel_per_stroke**2 * values["plate_viscous_n_s_per_m"]
         return integrate.Globals(
             bore_area_m2=rig.bore_area_m2,
             rest_length_m=rig.tube_length_m,
@@ -278,26 +309,45 @@ class DynamicModel:
             r = integrate.simulate(glob, uniq[mask], self.t_end_s, DT_S, STRIDE)
             x[: r.x_m.shape[0], mask] = r.x_m
             sep[mask], xs[mask], vs[mask], xf[mask] = (
-                r.separated, r.x_sep_m, r.v_sep_up_m_s, r.x_final_m,
+                r.separated,
+                r.x_sep_m,
+                r.v_sep_up_m_s,
+                r.x_final_m,
             )
             ok = ok and r.ok
             t = r.t_s
         return integrate.SimResult(t, x[: t.size], sep, xs, vs, xf, ok)
 
-    def predict(self, theta: np.ndarray) -> Prediction:
-        """Simulate every run of the dataset (contraction trials, then launches)."""
+    def predict(
+        self, theta: np.ndarray, *, contractions: bool = True, launches: bool = True
+    ) -> Prediction:
+        """Simulate the dataset's runs (contraction trials, then launches).
+
+        Skipped kinds come back as NaN, so a fit that uses only one kind does not
+        pay for simulating the other.
+        """
         runs = self.runs
         nc = runs.n_contraction
         p0 = np.concatenate(
             [np.full(nc, self.rigging.dataset.rig.supply_pressure_pa), runs.launch_p0_gauge_pa]
         )
         payload = np.concatenate([np.zeros(nc), runs.launch_payload_kg])
-        res, idx, _ = self.simulate_runs(theta, runs.inputs_template, p0, payload)
+        keep = np.concatenate([np.full(nc, contractions), np.full(runs.n_launch, launches)])
+        if not keep.all():
+            tpl = {k: v[keep] for k, v in runs.inputs_template.items()}
+            res, idx_k, _ = self.simulate_runs(theta, tpl, p0[keep], payload[keep])
+            idx = np.full(keep.size, -1)
+            idx[keep] = idx_k
+        else:
+            res, idx, _ = self.simulate_runs(theta, runs.inputs_template, p0, payload)
         curves = []
         for i, trial in enumerate(self.rigging.dataset.contraction.trials):
-            curves.append(np.interp(trial.time_s, res.t_s, res.x_m[:, idx[i]]))
+            if idx[i] < 0:
+                curves.append(np.full(trial.time_s.size, np.nan))
+            else:
+                curves.append(np.interp(trial.time_s, res.t_s, res.x_m[:, idx[i]]))
         ratio = self.rigging.dataset.rig.plate_travel_per_stroke
-        h_all = res.height_m(ratio)
+        h_all = np.append(res.height_m(ratio), np.nan)
         heights = h_all[idx[nc:]] if runs.n_launch else np.zeros(0)
         return Prediction(curves, heights, res.ok, res, idx)
 
@@ -319,12 +369,19 @@ class DynamicModel:
         a = np.atleast_1d(np.asarray(angle_deg, float))
         tpl = self._template("sofd", a, True)
         res, idx, _ = self.simulate_runs(
-            theta, tpl, np.full(a.size, rig.supply_pressure_pa), np.full(a.size, rig.payload_mass_kg)
+            theta,
+            tpl,
+            np.full(a.size, rig.supply_pressure_pa),
+            np.full(a.size, rig.payload_mass_kg),
         )
         return res.height_m(rig.plate_travel_per_stroke)[idx]
 
-    def contraction_at(self, theta: np.ndarray, valve: str, setting: float, time_s: np.ndarray) -> np.ndarray:
+    def contraction_at(
+        self, theta: np.ndarray, valve: str, setting: float, time_s: np.ndarray
+    ) -> np.ndarray:
         rig = self.rigging.dataset.rig
         tpl = self._template(valve, np.array([setting]), False)
-        res, idx, _ = self.simulate_runs(theta, tpl, np.array([rig.supply_pressure_pa]), np.zeros(1))
+        res, idx, _ = self.simulate_runs(
+            theta, tpl, np.array([rig.supply_pressure_pa]), np.zeros(1)
+        )
         return np.interp(np.asarray(time_s, float), res.t_s, res.x_m[:, idx[0]])

@@ -11,11 +11,11 @@ Two things come from the static and drop tests, with no free parameter:
   reference restriction and the chamber vents through the device; in steady
   state the two mass flows are equal. With the same compressible nozzle law the
   chamber model uses, each measured (supply, drop) pair fixes the ratio
-  ``A_device / A_ref``; it is fitted per device by least squares on the drop.
-  The absolute scale ``A_ref`` is then a single fitted parameter of the
-  dynamic model (the contraction trajectories fix it). This keeps the areas
-  consistent with the chamber's flow law, which a linear drop-slope mapping
-  is not near the choked regime.
+  ``A_device / A_ref`` in closed form; points are pooled per device with
+  inverse-variance weights. A device's ratio is then matched to the orifice
+  meters' ratios to give its *equivalent meter radius* (interpolation among
+  measured meters, so the flow law only matters for the ordering), and the
+  dynamic model turns that radius into an area with its fitted Cd(radius).
 """
 
 from __future__ import annotations
@@ -23,7 +23,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from host.constants import CRITICAL_PRESSURE_RATIO, GAMMA_AIR, P_ATM_PA
 from host.dataset import Dataset, DropData
@@ -48,38 +47,46 @@ def _flux(p_up: np.ndarray, p_down: np.ndarray) -> np.ndarray:
     return p_up * _psi(p_down / p_up)
 
 
-def drop_predicted_pa(area_ratio: float, supply_gauge_pa: np.ndarray) -> np.ndarray:
-    """Chamber gauge pressure of the drop test for a device of ``area_ratio`` x A_ref."""
-    p_s = np.asarray(supply_gauge_pa, float) + P_ATM_PA
-    lo = np.full(p_s.shape, P_ATM_PA)
-    hi = p_s.copy()
-    for _ in range(50):
-        mid = 0.5 * (lo + hi)
-        more = _flux(p_s, mid) > area_ratio * _flux(mid, np.full(mid.shape, P_ATM_PA))
-        lo = np.where(more, mid, lo)
-        hi = np.where(more, hi, mid)
-    return 0.5 * (lo + hi) - P_ATM_PA
+def point_log_ratios(supply_pa: np.ndarray, drop_pa: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per measured point: log(A_device / A_ref) and its sensitivity to the drop reading.
+
+    Equal mass flows through the reference restriction (supply -> chamber) and
+    the device (chamber -> atmosphere) give the ratio in closed form. The
+    sensitivity d(log ratio)/d(drop) says how much a drop-reading error moves
+    the ratio; it is large where either restriction sees almost no pressure
+    difference, and it sets each point's weight.
+    """
+    p_s = np.asarray(supply_pa, float) + P_ATM_PA
+    p_c = np.asarray(drop_pa, float) + P_ATM_PA
+
+    def log_ratio(pc: np.ndarray) -> np.ndarray:
+        pc = np.clip(pc, P_ATM_PA + 1.0, p_s - 1.0)
+        return np.log(_flux(p_s, pc)) - np.log(_flux(pc, np.full(pc.shape, P_ATM_PA)))
+
+    h = 50.0
+    lr = log_ratio(p_c)
+    sens = (log_ratio(p_c + h) - log_ratio(p_c - h)) / (2 * h)
+    return lr, sens
 
 
 def fit_area_ratio(supply_pa: np.ndarray, drop_pa: np.ndarray) -> tuple[float, float]:
-    """(ratio, relative sd) of one device from its drop points (least squares in log ratio)."""
-    use = supply_pa >= MIN_DROP_SUPPLY_PA
+    """(ratio, sd of log ratio) of one device: inverse-variance mean of its points.
+
+    Points must have both restrictions clearly open: supply above
+    ``MIN_DROP_SUPPLY_PA`` and the drop strictly between 0 and the supply.
+    """
+    s = np.asarray(supply_pa, float)
+    d = np.asarray(drop_pa, float)
+    use = (s >= MIN_DROP_SUPPLY_PA) & (d > 0.01 * s) & (d < 0.995 * s)
     if np.count_nonzero(use) < 2:
-        use = supply_pa > 0
-    s, d = supply_pa[use], drop_pa[use]
-
-    def cost(log_ratio: float) -> float:
-        return float(np.sum((drop_predicted_pa(np.exp(log_ratio), s) - d) ** 2))
-
-    res = minimize_scalar(cost, bounds=(np.log(1e-3), np.log(1e3)), method="bounded",
-                          options={"xatol": 1e-5})
-    lr = float(res.x)
-    h = 1e-3
-    curv = (cost(lr + h) - 2 * cost(lr) + cost(lr - h)) / h**2
-    dof = max(s.size - 1, 1)
-    s2 = cost(lr) / dof
-    sd = float(np.sqrt(2 * s2 / curv)) if curv > 0 else float("nan")
-    return float(np.exp(lr)), sd
+        use = (s > 0) & (d > 0) & (d < s)
+    if not np.any(use):
+        return float("nan"), float("nan")
+    lr, sens = point_log_ratios(s[use], d[use])
+    w = 1.0 / np.maximum(sens**2, 1e-30)
+    mean = float(np.sum(w * lr) / np.sum(w))
+    sd = float(np.sqrt(np.sum(w * (lr - mean) ** 2) / np.sum(w) / max(lr.size - 1, 1)))
+    return float(np.exp(mean)), sd
 
 
 @dataclass(frozen=True)
@@ -165,6 +172,25 @@ class Rigging:
     elastic: ElasticLaw
     orifice: AreaRatios
     sofd: AreaRatios
+
+    def equivalent_radius_m(self, ratio: np.ndarray) -> np.ndarray:
+        """Radius of the orifice meter whose drop curve matches a device's ratio.
+
+        Within the meters' range this is an interpolation among measured meters
+        (empirical, as the paper does with its drop slopes), so it does not
+        depend on the flow law where the drop test is least informative (tiny
+        devices, whose reference-restriction drop is a few hundred Pa). Above the
+        largest meter the flow-law ratio extrapolates: the area grows in
+        proportion, i.e. the radius with its square root.
+        """
+        r = np.asarray(ratio, float)
+        order = np.argsort(self.orifice.ratio)
+        rat = self.orifice.ratio[order]
+        rad = self.orifice.setting[order]
+        inside = np.interp(r, rat, rad)
+        above = rad[-1] * np.sqrt(np.maximum(r, 0) / rat[-1])
+        below = rad[0] * np.sqrt(np.maximum(r, 0) / rat[0])
+        return np.where(r > rat[-1], above, np.where(r < rat[0], below, inside))
 
 
 def rigging(dataset: Dataset) -> Rigging:

@@ -1,0 +1,327 @@
+"""Least-squares fit of the dynamic model to contraction trajectories and launches.
+
+Pooled over trials: every tracked frame of every contraction trial and every
+launch height is one residual. The two kinds have different scales (sub-mm
+tracking vs cm launch scatter), so each block is weighted by 1/sigma of its
+own residuals. Frames of one trajectory are strongly autocorrelated (the
+residual is model error, smooth in time), so the contraction block also gets an
+effective sample size from the residuals' lag-1 autocorrelation rho:
+``N_eff = N (1 - rho) / (1 + rho)``. The weights are set in two passes (start
+scales, then the residuals of the first fit). The BIC and the covariance use
+the same effective sample size, which is what keeps hundreds of correlated
+frames from passing for hundreds of independent observations.
+
+Uncertainty: ``cov = s^2 (J^T J)^-1`` from the weighted Jacobian at the optimum,
+with ``s^2 = sum(r^2) / (N_eff - k)``. Intervals are +-1.96 sd, clipped to
+bounds. Parameters are fitted in scaled units (each divided by a typical
+magnitude) so finite-difference steps make sense for m^2 and kg alike.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from host.models.dynamic.model import DynamicModel, Prediction
+
+START_SIGMA_CONTRACTION_M = 1.0e-3
+START_SIGMA_LAUNCH_M = 5e-3
+START_ESS_FRACTION = 0.02
+DIFF_STEP = 1e-3
+FRAME_STEP = 3
+"""Every third tracked frame (320 Hz) enters the fit: at 960 Hz neighbouring frames carry
+almost the same information (the effective sample size is a few % of N anyway)
+and a third of the residual vector is a third of the linear algebra per iteration."""
+POLISH_NFEV = 12
+
+
+@dataclass
+class Weights:
+    sigma_contraction_m: float
+    sigma_launch_m: float
+    ess_fraction: float  # contraction N_eff / N
+
+    def to_json(self) -> dict[str, float]:
+        return {
+            "sigma_contraction_mm": self.sigma_contraction_m * 1e3,
+            "sigma_launch_mm": self.sigma_launch_m * 1e3,
+            "contraction_ess_fraction": self.ess_fraction,
+        }
+
+
+@dataclass
+class Selection:
+    """Which data enter the fit (masks over contraction trials and launches)."""
+
+    trials: np.ndarray  # bool per contraction trial
+    launches: np.ndarray  # bool per launch
+
+    @staticmethod
+    def all(model: DynamicModel) -> Selection:
+        return Selection(
+            np.ones(model.runs.n_contraction, bool), np.ones(model.runs.n_launch, bool)
+        )
+
+
+@dataclass
+class FitResult:
+    model: DynamicModel
+    theta: np.ndarray
+    cov: np.ndarray | None
+    weights: Weights
+    prediction: Prediction
+    cost: float
+    n_contraction: int
+    n_launch: int
+    n_eff: float
+    jac: np.ndarray | None = None
+    residual: np.ndarray | None = None
+    nfev: int = 0
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def names(self) -> list[str]:
+        return self.model.names
+
+    def value(self, name: str) -> float:
+        return float(self.theta[self.names.index(name)])
+
+    def sd(self, name: str) -> float | None:
+        if self.cov is None:
+            return None
+        v = self.cov[self.names.index(name), self.names.index(name)]
+        return float(np.sqrt(v)) if np.isfinite(v) and v >= 0 else None
+
+    def ci95(self, name: str) -> tuple[float, float] | None:
+        sd = self.sd(name)
+        if sd is None:
+            return None
+        p = self.model.params[self.names.index(name)]
+        v = self.value(name)
+        return (max(p.lower, v - 1.96 * sd), min(p.upper, v + 1.96 * sd))
+
+    def correlation(self) -> np.ndarray | None:
+        if self.cov is None:
+            return None
+        d = np.sqrt(np.clip(np.diag(self.cov), 1e-300, None))
+        return self.cov / np.outer(d, d)
+
+    def confounded(self, limit: float = 0.95) -> list[tuple[str, str, float]]:
+        r = self.correlation()
+        if r is None:
+            return []
+        out = []
+        for i in range(len(self.names)):
+            for j in range(i + 1, len(self.names)):
+                if abs(r[i, j]) > limit:
+                    out.append((self.names[i], self.names[j], float(r[i, j])))
+        return out
+
+    def bic(self) -> float:
+        """BIC with effective sample sizes (Gaussian, sigma profiled per block)."""
+        return bic_of(self.prediction, self.model, self.weights, len(self.theta))
+
+
+def _scales(model: DynamicModel) -> np.ndarray:
+    return np.array([max(abs(p.start), 0.1 * (p.upper - p.lower), 1e-300) for p in model.params])
+
+
+def contraction_residuals(model: DynamicModel, pred: Prediction) -> list[np.ndarray]:
+    return [
+        pred.contraction_m[i] - t.displacement_m
+        for i, t in enumerate(model.rigging.dataset.contraction.trials)
+    ]
+
+
+def launch_residuals(model: DynamicModel, pred: Prediction) -> np.ndarray:
+    launch = model.rigging.dataset.launch
+    if launch is None:
+        return np.zeros(0)
+    return pred.height_m - launch.height_m
+
+
+def residual_vector(
+    model: DynamicModel, pred: Prediction, weights: Weights, sel: Selection
+) -> np.ndarray:
+    rc = contraction_residuals(model, pred)
+    wc = np.sqrt(weights.ess_fraction) / weights.sigma_contraction_m
+    parts = [r[::FRAME_STEP] * wc for r, keep in zip(rc, sel.trials, strict=True) if keep]
+    rl = launch_residuals(model, pred)[sel.launches] / weights.sigma_launch_m
+    return np.concatenate([*parts, rl])
+
+
+def lag1(residuals: list[np.ndarray]) -> float:
+    num = sum(float(np.dot(r[1:], r[:-1])) for r in residuals if r.size > 2)
+    den = sum(float(np.dot(r, r)) for r in residuals if r.size > 2)
+    return float(np.clip(num / den, 0.0, 0.999)) if den > 0 else 0.0
+
+
+def estimate_weights(model: DynamicModel, pred: Prediction, sel: Selection) -> Weights:
+    rc = [r for r, k in zip(contraction_residuals(model, pred), sel.trials, strict=True) if k]
+    allc = np.concatenate(rc) if rc else np.zeros(1)
+    rho = lag1(rc)
+    rl = launch_residuals(model, pred)[sel.launches]
+    sig_l = float(np.sqrt(np.mean(rl**2))) if rl.size else START_SIGMA_LAUNCH_M
+    return Weights(
+        sigma_contraction_m=max(float(np.sqrt(np.mean(allc**2))), 1e-5),
+        sigma_launch_m=max(sig_l, 0.5e-3),
+        ess_fraction=max((1 - rho) / (1 + rho), 1e-3),
+    )
+
+
+def bic_of(pred: Prediction, model: DynamicModel, weights: Weights, k: int) -> float:
+    rc = contraction_residuals(model, pred)
+    rc = [r[::FRAME_STEP] for r in rc]
+    n_c = sum(r.size for r in rc)
+    sse_c = sum(float(r @ r) for r in rc)
+    rl = launch_residuals(model, pred)
+    neff_c = n_c * weights.ess_fraction
+    total = neff_c * np.log(max(sse_c / max(n_c, 1), 1e-30))
+    n_eff = neff_c
+    if rl.size:
+        total += rl.size * np.log(max(float(rl @ rl) / rl.size, 1e-30))
+        n_eff += rl.size
+    return float(total + k * np.log(n_eff))
+
+
+def launch_only(model: DynamicModel) -> np.ndarray:
+    """Mask of parameters that only launches see (the plate, launch-only causes)."""
+    from host.models.causes import CATALOGUE
+
+    names = set()
+    for cause in model.causes:
+        if CATALOGUE[cause].acts_on == "launch":
+            names.update(p.name for p in CATALOGUE[cause].params)
+    names.add("plate_mass_kg")
+    return np.array([n in names for n in model.names])
+
+
+def _solve(
+    model: DynamicModel,
+    theta: np.ndarray,
+    free: np.ndarray,
+    sel: Selection,
+    w: Weights,
+    max_nfev: int,
+    tol: float,
+):
+    """Least squares over the ``free`` parameters, the others held at ``theta``."""
+    lo, hi = model.bounds()
+    scale = _scales(model)
+    use_c = bool(sel.trials.any())
+    use_l = bool(sel.launches.any())
+    fixed = theta.copy()
+
+    def full(z: np.ndarray) -> np.ndarray:
+        th = fixed.copy()
+        th[free] = z * scale[free]
+        return th
+
+    def fun(z: np.ndarray) -> np.ndarray:
+        pred = model.predict(full(z), contractions=use_c, launches=use_l)
+        r = residual_vector(model, pred, w, sel)
+        if not pred.ok or not np.all(np.isfinite(r)):
+            return np.full(r.size, 1e3)
+        return r
+
+    z0 = np.clip(theta[free] / scale[free], lo[free] / scale[free], hi[free] / scale[free])
+    res = least_squares(
+        fun,
+        z0,
+        bounds=(lo[free] / scale[free], hi[free] / scale[free]),
+        method="trf",
+        x_scale="jac",
+        diff_step=DIFF_STEP,
+        max_nfev=max_nfev,
+        xtol=tol,
+        ftol=tol,
+    )
+    return full(res.x), res
+
+
+def fit(
+    model: DynamicModel,
+    *,
+    theta0: np.ndarray | None = None,
+    weights: Weights | None = None,
+    selection: Selection | None = None,
+    max_nfev: int = 40,
+    staged: bool = True,
+) -> FitResult:
+    """Fit ``model``'s parameters to the selected data.
+
+    Staged, because each stage is cheap and well conditioned: (A) everything the
+    contraction runs see, on the contraction trajectories alone; (B) the
+    launch-only parameters (plate mass, launch-only causes) on the launch
+    heights; (C) a joint polish of all parameters on all data, whose Jacobian
+    also gives the covariance. Weights are fixed scales (``Weights``) so the
+    objective does not move under the optimiser; the residual scales and the
+    effective sample size are re-estimated afterwards for the covariance and
+    the BIC.
+    """
+    sel = selection or Selection.all(model)
+    lo, hi = model.bounds()
+    theta = model.start() if theta0 is None else np.clip(np.asarray(theta0, float), lo, hi)
+    w = weights or Weights(START_SIGMA_CONTRACTION_M, START_SIGMA_LAUNCH_M, START_ESS_FRACTION)
+    lmask = launch_only(model)
+    nfev = 0
+    no_l = Selection(sel.trials, np.zeros_like(sel.launches))
+    no_c = Selection(np.zeros_like(sel.trials), sel.launches)
+    if staged and sel.trials.any() and (~lmask).any():
+        theta, res = _solve(model, theta, ~lmask, no_l, w, max_nfev, 1e-5)
+        nfev += res.nfev
+    if staged and sel.launches.any() and lmask.any():
+        theta, res = _solve(model, theta, lmask, no_c, w, max_nfev, 1e-6)
+        nfev += res.nfev
+    everything = np.ones(theta.size, bool)
+    theta, res = _solve(
+        model, theta, everything, sel, w, max_nfev if not staged else POLISH_NFEV, 1e-5
+    )
+    nfev += res.nfev
+    scale = _scales(model)
+    pred = model.predict(theta)
+    w_est = estimate_weights(model, pred, sel)
+    rc = contraction_residuals(model, pred)
+    n_c = int(sum(r[::FRAME_STEP].size for r, k in zip(rc, sel.trials, strict=True) if k))
+    n_l = int(np.count_nonzero(sel.launches))
+    n_eff = n_c * w_est.ess_fraction + n_l
+    # covariance with the residual-based scales: rescale the Jacobian blocks
+    jac = res.jac / scale[None, :]
+    n_cr = int(sum(r[::FRAME_STEP].size for r, k in zip(rc, sel.trials, strict=True) if k))
+    fac = np.ones(jac.shape[0])
+    fac[:n_cr] = (np.sqrt(w_est.ess_fraction) / w_est.sigma_contraction_m) / (
+        np.sqrt(w.ess_fraction) / w.sigma_contraction_m
+    )
+    fac[n_cr:] = w.sigma_launch_m / w_est.sigma_launch_m
+    jac = jac * fac[:, None]
+    resid = res.fun * fac
+    k = theta.size
+    cov = None
+    try:
+        jtj = jac.T @ jac
+        s2 = float(resid @ resid) / max(n_eff - k, 1.0)
+        active = np.abs(res.active_mask) > 0
+        inv = np.linalg.pinv(jtj[np.ix_(~active, ~active)])
+        cov = np.full((k, k), np.nan)
+        cov[np.ix_(~active, ~active)] = s2 * inv
+        cov[active, :] = 0.0
+        cov[:, active] = 0.0
+    except np.linalg.LinAlgError:
+        cov = None
+    return FitResult(
+        model=model,
+        theta=theta,
+        cov=cov,
+        weights=w_est,
+        prediction=pred,
+        cost=float(res.cost),
+        n_contraction=n_c,
+        n_launch=n_l,
+        n_eff=float(n_eff),
+        jac=jac,
+        residual=resid,
+        nfev=nfev,
+        extra={"fit_weights": w.to_json()},
+    )

@@ -1,0 +1,124 @@
+"""``fit(dataset, options, progress) -> ModelFit``: the calibrate plug-in of the dynamic model."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from host.calibrate.api import CalibrateOptions, ModelFit, Progress
+from host.dataset import Dataset
+from host.models.causes import INHERENT
+from host.models.dynamic.fitting import FitResult
+from host.models.dynamic.fitting import fit as fit_model
+from host.models.dynamic.model import DynamicModel
+from host.models.dynamic.rigging import rigging
+
+MODEL_ID = "dynamic"
+
+
+def _json_float(v: float | None) -> float | None:
+    if v is None or not np.isfinite(v):
+        return None
+    return float(v)
+
+
+def parameters_json(result: FitResult) -> dict[str, Any]:
+    """Every parameter in its reported unit, with sd and 95 % interval (JSON-ready)."""
+    out: dict[str, Any] = {}
+    for p in result.model.params:
+        v = result.value(p.name)
+        sd = result.sd(p.name)
+        ci = result.ci95(p.name)
+        at_bound = bool(np.isclose(v, p.lower) or np.isclose(v, p.upper))
+        out[p.name] = {
+            "value": _json_float(v * p.scale),
+            "unit": p.unit,
+            "sd": _json_float(sd * p.scale) if sd is not None else None,
+            "ci95": [_json_float(ci[0] * p.scale), _json_float(ci[1] * p.scale)] if ci else None,
+            "bounds": [p.lower * p.scale, p.upper * p.scale],
+            "at_bound": at_bound,
+        }
+    return out
+
+
+def statistics_json(result: FitResult, wall_s: float) -> dict[str, Any]:
+    pred = result.prediction
+    ds = result.model.rigging.dataset
+    rc = np.concatenate(
+        [pred.contraction_m[i] - t.displacement_m for i, t in enumerate(ds.contraction.trials)]
+    )
+    stats: dict[str, Any] = {
+        "contraction_rmse_mm": float(np.sqrt(np.mean(rc**2)) * 1e3),
+        "bic": result.bic(),
+        "n_frames_fitted": result.n_contraction,
+        "n_launches_fitted": result.n_launch,
+        "n_effective": result.n_eff,
+        "weights": result.weights.to_json(),
+        "causes": list(result.model.causes),
+        "confounded": [{"a": a, "b": b, "r": r} for a, b, r in result.confounded()],
+        "uncertainty": "Jacobian covariance, residual variance over the effective sample "
+        "size (lag-1 autocorrelation of contraction residuals)",
+        "wall_time_s": wall_s,
+    }
+    if ds.launch is not None:
+        rl = pred.height_m - ds.launch.height_m
+        stats["launch_rmse_mm"] = float(np.sqrt(np.mean(rl**2)) * 1e3)
+        per = {}
+        for a in ds.launch.angles():
+            k = ds.launch.angle_deg == a
+            meas = float(ds.launch.height_m[k].mean())
+            model = float(pred.height_m[k].mean())
+            per[f"{a:g}"] = {
+                "measured_mm": meas * 1e3,
+                "model_mm": model * 1e3,
+                "error_percent": 100.0 * (model - meas) / meas if meas > 0 else None,
+            }
+        stats["launch_by_angle"] = per
+    return stats
+
+
+def model_fit(result: FitResult, wall_s: float) -> ModelFit:
+    model = result.model
+    theta = result.theta.copy()
+
+    def height_m(angle_deg: np.ndarray) -> np.ndarray:
+        a = np.asarray(angle_deg, float)
+        return model.height_at(theta, a.ravel()).reshape(a.shape)
+
+    def contraction_m(valve: str, setting: float, time_s: np.ndarray) -> np.ndarray:
+        return model.contraction_at(theta, valve, float(setting), np.asarray(time_s, float))
+
+    return ModelFit(
+        model=MODEL_ID,
+        parameters=parameters_json(result),
+        statistics=statistics_json(result, wall_s),
+        height_m=height_m,
+        contraction_m=contraction_m,
+        height_sd_m=None,
+        details={"fit": result},
+    )
+
+
+def fit(
+    dataset: Dataset,
+    options: CalibrateOptions | None = None,
+    progress: Progress | None = None,
+    *,
+    causes: tuple[str, ...] = INHERENT,
+) -> ModelFit:
+    """Fit the dynamic model (inherent dynamics plus ``causes``) to ``dataset``."""
+    say = progress or (lambda _msg: None)
+    t0 = time.perf_counter()
+    say("dynamic: characterisation (static curve, drop-test areas)")
+    rg = rigging(dataset)
+    model = DynamicModel(rg, tuple(dict.fromkeys((*INHERENT, *causes))))
+    say(
+        f"dynamic: least squares on {len(dataset.contraction.trials)} contraction trials"
+        + (f" and {dataset.launch.height_m.size} launches" if dataset.launch else "")
+    )
+    result = fit_model(model)
+    wall = time.perf_counter() - t0
+    say(f"dynamic: done in {wall:.1f} s")
+    return model_fit(result, wall)
