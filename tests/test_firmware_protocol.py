@@ -159,3 +159,50 @@ def test_back_to_back_lines_at_line_rate_all_get_replies(fw):
     fw.run(100)
     assert early + replies(fw.read_lines()) == ["OK STATUS IDLE ANGLE 0.0 VALVE EXHAUST"] * 200
     assert fw.lost == 0
+
+
+@settings(
+    max_examples=200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(st.integers(0, 99999), st.one_of(st.none(), st.integers(0, 9)))
+def test_numbers_with_at_most_one_decimal_parse_exactly(fw, whole, digit):
+    text = str(whole) if digit is None else f"{whole}.{digit}"
+    tenths = whole * 10 + (digit or 0)
+    (reply,) = fw.command(f"ANGLE {text}")
+    if tenths <= 1600:
+        assert reply == f"OK ANGLE {tenths // 10}.{tenths % 10}"
+    else:
+        assert reply == "ERR RANGE 0.0 160.0"
+
+
+@settings(
+    max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(st.from_regex(r"[0-9]*[.,eE+\- ]?[0-9a-z.]*", fullmatch=True))
+def test_malformed_numbers_are_syntax_errors(fw, text):
+    if " " in text.strip() or not text.strip():
+        return  # a second word or none: an ARGS error, covered elsewhere
+    text = text.strip()
+    valid = text.isdigit() or (
+        text.count(".") == 1
+        and text.split(".")[0].isdigit()
+        and len(text.split(".")[1]) == 1
+        and text.split(".")[1].isdigit()
+    )
+    (reply,) = fw.command(f"ANGLE {text}")
+    assert reply.startswith("ERR SYNTAX NUMBER") != valid
+
+
+@settings(
+    max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(st.binary(max_size=300))
+def test_any_bytes_give_only_well_formed_lines_and_leave_it_responsive(fw, data):
+    fw.write(data.replace(b"H", b"").replace(b"h", b""))  # no test-only HANG
+    fw.run(20)
+    fw.write(b"\nABORT\n")
+    fw.run(1200)
+    lines = fw.read_lines()
+    heads = ("OK ", "ERR ", "EVT ", "ROW ")
+    assert all(line.startswith(heads) for line in lines), lines
+    assert fw.command("STATUS?", 600)[-1].startswith("OK STATUS IDLE ")
