@@ -171,3 +171,33 @@ def test_planted_co_recovered_from_a_whole_dataset(tmp_path: Path) -> None:
     for r, co in planted.items():
         assert model2.co_paper[r].co == pytest.approx(co, abs=2e-3)
         assert model2.co_lsq[r].co == pytest.approx(co, rel=1e-3)
+
+
+@given(
+    c1=st.floats(0.02e-6, 0.3e-6),
+    c2=st.floats(0.0, 5e-13),
+    slope=st.floats(0.2, 0.99),
+    intercept_kpa=st.floats(-5.0, 5.0),
+    area_mm2=st.floats(0.3, 20.0),
+)
+@settings(max_examples=60, deadline=None)
+def test_curve_properties_for_any_monotone_static_curve(
+    c1: float, c2: float, slope: float, intercept_kpa: float, area_mm2: float
+) -> None:
+    static = PolyFit(coeffs=(0.0, c1, c2), stderr=None, r2=1.0, rmse=0.0, n=3, degree=2)
+    # A drop line continuous at 50 kPa: the paper's two pieces need not meet, and a
+    # jump there makes the speed jump too (see docs/PAPER_MODEL.md).
+    low = slope + intercept_kpa * 1e3 / 50_000.0
+    line = DropLine(slope_high=slope, intercept_pa=intercept_kpa * 1e3, slope_low=low)
+    c = unit_curve(static, line, area_mm2 * 1e-6, BORE_M2, 250_000.0)
+    finite = np.isfinite(c.time_s)
+    assert np.all(np.diff(c.time_s[finite]) > 0)
+    assert np.all(np.diff(c.displacement_m) < 0)
+    # Non-increasing speed: constant while choked (the volumetric flow of a choked
+    # orifice does not depend on the upstream pressure), falling once unchoked.
+    _, v = c.velocity_m_s()
+    # Tolerance 1e-6: eq. 1 peaks at the exact critical ratio 0.5283, a hair above
+    # the paper's 0.528, so just after unchoking the flow rises by ~1e-7 relative.
+    speed = np.abs(v)
+    assert np.all(np.diff(speed) <= 1e-6 * speed[0])
+    assert speed[0] == pytest.approx(speed.max(), rel=1e-6)

@@ -38,12 +38,13 @@ def launch_table(dataset: Dataset, fit: ModelFit) -> list[dict[str, Any]]:
     predicted x 100, i.e. relative to the *model* (that reproduces the paper's
     numbers, e.g. -28.4 % at 40 % open). Without launch.csv the rows are the
     measured SOFD contraction angles (or, lacking those, the SOFD drop angles)
-    with the measured fields null.
+    with the measured fields null; a launch.csv without rows counts as absent.
     """
     rig = dataset.rig
     rows = []
-    if dataset.launch is not None:
-        angles = dataset.launch.angles()
+    launch = dataset.launch if dataset.launch is not None and dataset.launch.angles() else None
+    if launch is not None:
+        angles = launch.angles()
     else:
         angles = dataset.contraction.settings("sofd") or dataset.sofd_drop.settings()
     predicted = fit.height_m(np.array(angles, float)) if angles else np.array([])
@@ -58,8 +59,8 @@ def launch_table(dataset: Dataset, fit: ModelFit) -> list[dict[str, Any]]:
             "predicted_mm": pred_mm,
             "error_percent": None,
         }
-        if dataset.launch is not None:
-            h = dataset.launch.heights_at(angle) * 1e3
+        if launch is not None:
+            h = launch.heights_at(angle) * 1e3
             mean = float(np.mean(h))
             row["n"] = int(h.size)
             row["measured_mean_mm"] = mean
