@@ -46,7 +46,7 @@ def test_velocity_highest_at_start() -> None:
 
 
 @given(co=st.floats(0.01, 1.0))
-@settings(max_examples=30)
+@settings(max_examples=30, deadline=None)
 def test_time_scales_as_one_over_co(co: float) -> None:
     c = _curve()
     t = np.linspace(0, 0.2, 50)

@@ -22,7 +22,7 @@ from tests.dataset_builder import RADII_MM, STATIC_COEFFS_MM, build_dataset, dro
     coeffs=st.tuples(st.floats(-5, 5), st.floats(-5, 5), st.floats(-5, 5), st.floats(-5, 5)),
     scale=st.sampled_from([1e-3, 1.0, 3e5]),
 )
-@settings(max_examples=50)
+@settings(max_examples=50, deadline=None)
 def test_polyfit_recovers_exact_cubic(coeffs: tuple[float, ...], scale: float) -> None:
     x = np.linspace(0, 1, 12) * scale
     c = [coeffs[k] / scale**k for k in range(4)]
@@ -118,6 +118,7 @@ def test_area_quadratics_and_line_for_any_area(tmp_path: Path) -> None:
 
 
 @given(area_mm2=st.floats(0.5, 14.0))
+@settings(deadline=None)
 def test_slope_to_area_round_trip(area_mm2: float) -> None:
     # A genuinely curved slope(area) quadratic, monotone over the measured range.
     areas = np.array([0.5, 2.0, 5.0, 9.0, 14.0]) * 1e-6

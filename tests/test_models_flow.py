@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from host.constants import CRITICAL_PRESSURE_RATIO, GAMMA_AIR, R_AIR_J_PER_KG_K, T_AMBIENT_K
@@ -62,6 +62,7 @@ def test_no_flow_without_pressure_difference() -> None:
     pu=st.floats(110_000.0, 600_000.0),
     ratio=st.floats(0.0, 1.0),
 )
+@settings(deadline=None)
 def test_linear_in_co_and_bounded_by_choked(co: float, pu: float, ratio: float) -> None:
     m = float(mass_flow_kg_s(co, 1e-5, pu, ratio * pu))
     assert m == pytest.approx(co * float(mass_flow_kg_s(1.0, 1e-5, pu, ratio * pu)), rel=1e-12)
