@@ -144,7 +144,7 @@ def test_exactly_one_reply_per_line(fw, lines):
 
 def test_bytes_are_delivered_in_order_around_a_realtime_abort(fw):
     fw.write(b"JUMP 50\n\x18")
-    fw.run(400)
+    fw.run(700)  # right after boot the gate may be anywhere: a full travel (530 ms) to close
     lines = fw.read_lines()
     assert lines[0].startswith("OK JUMP 50.0 ")
     assert lines[-1].endswith("ABORTED")  # the jump started, then the byte aborted it

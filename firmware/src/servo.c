@@ -4,6 +4,11 @@
 #include "settings.h"
 
 static uint16_t angle_now;
+/* Where the servo may physically be while a move has not settled: a move cut
+ * short by the next one leaves it anywhere between the angles commanded since it
+ * last settled, so travel times are taken from the far end of that span. */
+static uint16_t span_lo, span_hi;
+static uint32_t settled_at;
 
 uint16_t servo_min_angle(void) { return (uint16_t)(settings_get(SETTING_SERVO_MIN_DEG) * 10u); }
 uint16_t servo_max_angle(void) { return (uint16_t)(settings_get(SETTING_SERVO_MAX_DEG) * 10u); }
@@ -17,17 +22,40 @@ static uint16_t pulse_of(uint16_t angle)
     return (uint16_t)(lo + (span * angle + 900u) / 1800u);
 }
 
-uint32_t servo_move(uint16_t angle)
+static uint32_t settle_of(uint32_t travel)
 {
-    uint32_t travel = angle > angle_now ? angle - angle_now : angle_now - angle;
-    angle_now = angle;
-    hal_servo_write_us(pulse_of(angle));
     uint32_t per_deg = settings_get(SETTING_SETTLE_MS_PER_DEG);
     return settings_get(SETTING_SETTLE_BASE_MS) + (per_deg * travel + 9u) / 10u;
 }
 
+static uint32_t distance(uint16_t a, uint16_t b) { return a > b ? a - b : b - a; }
+
+uint32_t servo_move(uint16_t angle)
+{
+    uint32_t now = hal_millis();
+    if ((int32_t)(now - settled_at) >= 0) {
+        span_lo = span_hi = angle_now; /* the last move finished */
+    } else if (angle_now < span_lo) {
+        span_lo = angle_now;
+    } else if (angle_now > span_hi) {
+        span_hi = angle_now;
+    }
+    uint32_t from_lo = distance(angle, span_lo);
+    uint32_t from_hi = distance(angle, span_hi);
+    angle_now = angle;
+    hal_servo_write_us(pulse_of(angle));
+    uint32_t settle = settle_of(from_lo > from_hi ? from_lo : from_hi);
+    settled_at = now + settle;
+    return settle;
+}
+
+/* After a reset the servo is wherever it was last commanded (a watchdog reset
+ * can come mid-JUMP): anywhere within the limits until one full travel passed. */
 void servo_init(void)
 {
     angle_now = servo_min_angle();
+    span_lo = servo_min_angle();
+    span_hi = servo_max_angle();
     hal_servo_write_us(pulse_of(angle_now));
+    settled_at = hal_millis() + settle_of((uint32_t)(span_hi - span_lo));
 }
