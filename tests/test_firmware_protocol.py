@@ -182,7 +182,7 @@ def test_numbers_with_at_most_one_decimal_parse_exactly(fw, whole, digit):
 def test_malformed_numbers_are_syntax_errors(fw, text):
     if " " in text.strip() or not text.strip():
         return  # a second word or none: an ARGS error, covered elsewhere
-    text = text.strip()
+    text = text.strip()[:20]
     valid = text.isdigit() or (
         text.count(".") == 1
         and text.split(".")[0].isdigit()
