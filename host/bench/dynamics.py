@@ -33,8 +33,8 @@ from host.bench import flow, tube
 from host.bench.rig import RigPreset
 from host.constants import G_M_PER_S2, P_ATM_PA, R_AIR_J_PER_KG_K, T_AMBIENT_K
 
-Areas = Callable[[float, np.ndarray], tuple[np.ndarray, np.ndarray]]
-"""(t, p_abs) -> (fill area, exhaust area) per run, in m2."""
+Areas = Callable[[float, np.ndarray], tuple[np.ndarray | None, np.ndarray]]
+"""(t, p_abs) -> (fill area or None when no run fills, exhaust area) per run, in m2."""
 
 
 @dataclass
@@ -50,6 +50,8 @@ class RunParams:
     coulomb_n: np.ndarray
     stiffness_scale: np.ndarray
     supply_abs_pa: np.ndarray  # regulator pressure for fill flows
+    fold_limit_m: np.ndarray  # fold depth of this stroke (negative)
+    tilt_friction: np.ndarray  # guide friction per newton of tube tension, payload on
     travel_ratio: float = 1.0
 
 
@@ -130,18 +132,37 @@ def simulate(
     p_tr = np.empty((n_steps + 1, n_runs))
     m_tr = np.empty((n_steps + 1, n_runs))
 
-    def deriv(t, x, v, m, p, mass, load):
+    supply_abs = params.supply_abs_pa
+    zero = np.zeros(n_runs)
+    g_tube = rig.tube
+    fold = params.fold_limit_m
+    scale = params.stiffness_scale
+    viscous = params.viscous_n_s_per_m
+    eps = rig.guide.coulomb_smoothing_m_per_s
+
+    def deriv(t, x, v, m, p, mass, load, tilt):
         vol = a_bore * (l0 + x) + v_dead
         temp = p * vol / (m * r_gas)
         a_fill, a_exh = areas(t, p)
-        mdot_in = flow.mass_flow_kg_s(a_fill, params.supply_abs_pa, t_supply, p)
-        mdot_out = flow.mass_flow_kg_s(a_exh, p, temp, P_ATM_PA)
+        mdot_out, t_out = flow.mass_flow_kg_s(a_exh, p, temp, P_ATM_PA, t_supply)
+        if a_fill is None:
+            mdot_in, heat = zero, -t_out * mdot_out
+        else:
+            mdot_in, t_in = flow.mass_flow_kg_s(a_fill, supply_abs, t_supply, p, temp)
+            heat = t_in * mdot_in - t_out * mdot_out
         dm = mdot_in - mdot_out
-        dp = n_poly / vol * (r_gas * (t_supply * mdot_in - temp * mdot_out) - p * a_bore * v)
+        dp = n_poly / vol * (r_gas * heat - p * a_bore * v)
+        tension = tube.elastic_force_n(g_tube, x, scale, fold)
+        # An off-centre payload tilts the plate; the linkage tension then presses the
+        # guide bushes sideways, so that friction grows with the tension.
+        coulomb = params.coulomb_n + tilt * np.abs(tension)
+        folded = x < fold
         force = (
             (p - P_ATM_PA) * a_bore
-            - tube.elastic_force_n(rig.tube, x, params.stiffness_scale)
-            - tube.friction_n(rig.guide, v, params.viscous_n_s_per_m, params.coulomb_n)
+            - tension
+            - viscous * v
+            - coulomb * np.tanh(v / eps)
+            - np.where(folded, g_tube.fold_damping_n_s_per_m * v, 0.0)
             + load
         )
         return v, force / mass, dm, dp, mdot_in, mdot_out
@@ -151,7 +172,8 @@ def simulate(
         x_tr[i], p_tr[i], m_tr[i] = x, p, m
         mass = np.where(attached, params.mass_attached_kg, params.mass_free_kg)
         load = np.where(attached, params.load_attached_n, params.load_free_n)
-        k1 = deriv(t, x, v, m, p, mass, load)
+        tilt = np.where(attached, params.tilt_friction, 0.0)
+        k1 = deriv(t, x, v, m, p, mass, load, tilt)
         leaving = attached & (ratio * k1[1] > g)
         if leaving.any():
             attached &= ~leaving
@@ -161,13 +183,14 @@ def simulate(
             v_sep[leaving] = -ratio * v[leaving]
             mass = np.where(attached, params.mass_attached_kg, params.mass_free_kg)
             load = np.where(attached, params.load_attached_n, params.load_free_n)
-            k1 = deriv(t, x, v, m, p, mass, load)
+            tilt = np.where(attached, params.tilt_friction, 0.0)
+            k1 = deriv(t, x, v, m, p, mass, load, tilt)
         h2 = 0.5 * dt_s
         k2 = deriv(
-            t + h2, x + h2 * k1[0], v + h2 * k1[1], m + h2 * k1[2], p + h2 * k1[3], mass, load
+            t + h2, x + h2 * k1[0], v + h2 * k1[1], m + h2 * k1[2], p + h2 * k1[3], mass, load, tilt
         )
         k3 = deriv(
-            t + h2, x + h2 * k2[0], v + h2 * k2[1], m + h2 * k2[2], p + h2 * k2[3], mass, load
+            t + h2, x + h2 * k2[0], v + h2 * k2[1], m + h2 * k2[2], p + h2 * k2[3], mass, load, tilt
         )
         k4 = deriv(
             t + dt_s,
@@ -177,6 +200,7 @@ def simulate(
             p + dt_s * k3[3],
             mass,
             load,
+            tilt,
         )
         w = dt_s / 6.0
         x = x + w * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])

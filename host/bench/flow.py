@@ -28,31 +28,47 @@ _B = CRITICAL_PRESSURE_RATIO
 _LIN = 0.995  # pressure ratio above which the linear branch takes over
 
 
+_INV_G = 1.0 / _G
+_PSI_C = 2.0 * _G / (_G - 1.0)
+
+
 def _psi(ratio: np.ndarray) -> np.ndarray:
-    """Dimensionless flow function of the downstream/upstream pressure ratio."""
+    """Dimensionless flow function of the downstream/upstream pressure ratio.
+
+    psi = sqrt(2 g/(g-1) (r^(2/g) - r^((g+1)/g))), constant (choked) below the
+    critical ratio. Written with one power, r^(1/g), because this runs in the
+    integrator's inner loop.
+    """
     r = np.clip(ratio, _B, 1.0)
-    return np.sqrt(2.0 * _G / (_G - 1.0) * np.maximum(r ** (2.0 / _G) - r ** ((_G + 1.0) / _G), 0))
+    q = r**_INV_G
+    return np.sqrt(_PSI_C * np.maximum(q * (q - r), 0.0))
 
 
 _PSI_LIN = float(_psi(np.array(_LIN)))
+_LIN_SLOPE = _PSI_LIN / (1.0 - _LIN)
 
 
 def mass_flow_kg_s(
     area_m2: np.ndarray | float,
-    p_up_pa: np.ndarray | float,
-    t_up_k: np.ndarray | float,
-    p_down_pa: np.ndarray | float,
-) -> np.ndarray:
-    """Mass flow from p_up to p_down through ``area_m2`` (negative if reversed)."""
-    p_up = np.asarray(p_up_pa, dtype=float)
-    p_down = np.asarray(p_down_pa, dtype=float)
-    forward = p_up >= p_down
-    hi = np.where(forward, p_up, p_down)
-    lo = np.where(forward, p_down, p_up)
-    ratio = lo / np.maximum(hi, 1.0)
-    psi = np.where(ratio > _LIN, _PSI_LIN * (1.0 - ratio) / (1.0 - _LIN), _psi(ratio))
-    flow = np.asarray(area_m2) * hi * psi / np.sqrt(R_AIR_J_PER_KG_K * np.asarray(t_up_k))
-    return np.where(forward, flow, -flow)
+    p_a_pa: np.ndarray | float,
+    t_a_k: np.ndarray | float,
+    p_b_pa: np.ndarray | float,
+    t_b_k: np.ndarray | float = T_AMBIENT_K,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Mass flow from side a to side b (negative when it runs from b to a).
+
+    Returns (mass flow, temperature of the gas that flows): the upstream side's
+    temperature, which is what the energy equation needs (enthalpy carried).
+    """
+    p_a = np.asarray(p_a_pa, dtype=float)
+    p_b = np.asarray(p_b_pa, dtype=float)
+    forward = p_a >= p_b
+    hi = np.maximum(p_a, p_b)
+    ratio = np.minimum(p_a, p_b) / np.maximum(hi, 1.0)
+    psi = np.where(ratio > _LIN, _LIN_SLOPE * (1.0 - ratio), _psi(ratio))
+    t_up = np.where(forward, t_a_k, t_b_k)
+    flow = np.asarray(area_m2) * hi * psi / np.sqrt(R_AIR_J_PER_KG_K * t_up)
+    return np.where(forward, flow, -flow), t_up
 
 
 def series_area_m2(*areas_m2: np.ndarray | float) -> np.ndarray:
@@ -115,8 +131,8 @@ def steady_drop_pa(supply: Supply, area_m2: np.ndarray, supply_gauge_pa: np.ndar
     t = T_AMBIENT_K
     for _ in range(60):
         mid = 0.5 * (lo + hi)
-        inflow = mass_flow_kg_s(supply.drop_reference_area_m2, p_s, t, mid)
-        outflow = mass_flow_kg_s(area, mid, t, P_ATM_PA)
+        inflow = mass_flow_kg_s(supply.drop_reference_area_m2, p_s, t, mid)[0]
+        outflow = mass_flow_kg_s(area, mid, t, P_ATM_PA)[0]
         more = inflow > outflow
         lo = np.where(more, mid, lo)
         hi = np.where(more, hi, mid)

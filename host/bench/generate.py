@@ -35,7 +35,7 @@ class Session:
 
     def nominal_heights_mm(self) -> dict[str, float]:
         runs = self.dynamic.runs
-        h = self.dynamic.result.height_m()
+        h = self.dynamic.height_m
         return {
             f"{runs.setting[j]:g}": float(h[j] * 1e3)
             for j, kind in enumerate(runs.kind)
@@ -96,9 +96,8 @@ def _clean(value: object) -> object:
 def truth(session: Session) -> dict:
     """Every parameter, effect magnitude and hidden per-run value."""
     runs = session.dynamic.runs
-    res = session.dynamic.result
     real = [j for j, k in enumerate(runs.kind) if k != "nominal"]
-    h = res.height_m()
+    h = session.dynamic.height_m
     per_run = {
         "kind": [runs.kind[j] for j in real],
         "setting": [runs.setting[j] for j in real],
@@ -109,6 +108,8 @@ def truth(session: Session) -> dict:
         "supply_kpa": [runs.supply_pa[j] * 1e-3 for j in real],
         "coulomb_n": [runs.coulomb_n[j] for j in real],
         "prestretch_mm": [runs.prestretch_m[j] * 1e3 for j in real],
+        "tilt_friction": [runs.tilt_friction[j] for j in real],
+        "fold_limit_mm": [runs.fold_limit_m[j] * 1e3 for j in real],
         "stiffness_scale": [float(session.dynamic.stiffness_scale[j]) for j in real],
         "primed_extension_mm": [float(session.dynamic.x0_m[j]) * 1e3 for j in real],
         "height_mm": [float(h[j]) * 1e3 if runs.kind[j] == "launch" else None for j in real],

@@ -46,6 +46,8 @@ class Runs:
     leak_scale: list[float] = field(default_factory=list)
     coulomb_n: list[float] = field(default_factory=list)
     prestretch_m: list[float] = field(default_factory=list)
+    tilt_friction: list[float] = field(default_factory=list)
+    fold_limit_m: list[float] = field(default_factory=list)
 
     def add(self, **values: float | int | str) -> None:
         for key, value in values.items():
@@ -136,96 +138,82 @@ def build_runs(rig: RigPreset, effects: dict[str, float], seed: int, trials: int
     runs = Runs()
     seq = 0
 
-    def supply_at(pos: int) -> float:
-        droop = effects["supply_droop"] * 1e3 * (1.0 - 0.6**pos)
-        return rig.supply.pressure_pa - droop + rng.normal(0, sc.supply_pa)
+    def uniform(sd: float) -> float:
+        """Bounded scatter (a deadband, a clearance): uniform with standard deviation sd."""
+        return rng.uniform(-1.0, 1.0) * sd * math.sqrt(3.0)
 
-    def friction() -> float:
-        return rig.guide.coulomb_n * max(1.0 + rng.normal(0, sc.coulomb_rel), 0.1)
+    def common(pos: int, launch: bool) -> dict[str, float]:
+        droop = effects["supply_droop"] * 1e3 * (1.0 - 0.6**pos)
+        # The folded tube settles into one of two fold patterns (Fig. 16).
+        fold_mode = 1.0 if rng.uniform() < 0.5 else -1.0
+        # Payload off-centre by a point uniform on a disc: tilt friction grows with
+        # the offset's radius, sqrt(u) x the largest offset.
+        tilt = sc.tilt_friction * math.sqrt(rng.uniform()) if launch else 0.0
+        return {
+            "supply_pa": rig.supply.pressure_pa - droop + rng.normal(0, sc.supply_pa),
+            "coulomb_n": rig.guide.coulomb_n * max(1.0 + rng.normal(0, sc.coulomb_rel), 0.1),
+            "fold_limit_m": rig.tube.fold_limit_m + fold_mode * sc.fold_limit_m,
+            "tilt_friction": tilt,
+        }
+
+    def gate(angle: float, extra_deg: float) -> dict[str, float]:
+        true = angle + uniform(sc.rack_deg) + extra_deg
+        at_stop = angle <= rig.sofd.servo_min_deg + 0.5
+        rel = sc.leak_area_rel_closed if at_stop else sc.leak_area_rel
+        leak = max(1.0 + uniform(rel), 0.2)
+        area = float(flow.sofd_effective_area_m2(rig.sofd, true, leak))
+        return {"angle_true_deg": true, "leak_scale": leak, "device_area_m2": area}
 
     for radius in rig.orifice.radii_m:
         area = float(flow.orifice_effective_area_m2(rig.orifice, radius))
         for k in range(n_con):
             seq += 1
-            runs.add(
-                kind="orifice",
-                setting=radius * 1e3,
-                trial=k + 1,
-                sequence=seq,
-                block_pos=k,
-                angle_true_deg=math.nan,
-                device_area_m2=area,
-                supply_pa=supply_at(k),
-                leak_scale=1.0,
-                coulomb_n=friction(),
-                prestretch_m=0.0,
-            )
+            runs.add(kind="orifice", setting=radius * 1e3, trial=k + 1, sequence=seq,
+                     block_pos=k, angle_true_deg=math.nan, device_area_m2=area, leak_scale=1.0,
+                     prestretch_m=0.0, **common(k, False))  # fmt: skip
     for angle in sofd_angles_deg(rig, proto.sofd_percent):
         for k in range(n_con):
             seq += 1
-            true = angle + rng.normal(0, sc.rack_deg)
-            leak = max(1.0 + rng.normal(0, sc.leak_area_rel), 0.2)
-            runs.add(
-                kind="sofd",
-                setting=float(angle),
-                trial=k + 1,
-                sequence=seq,
-                block_pos=k,
-                angle_true_deg=true,
-                device_area_m2=float(flow.sofd_effective_area_m2(rig.sofd, true, leak)),
-                supply_pa=supply_at(k),
-                leak_scale=leak,
-                coulomb_n=friction(),
-                prestretch_m=0.0,
-            )
+            runs.add(kind="sofd", setting=float(angle), trial=k + 1, sequence=seq, block_pos=k,
+                     prestretch_m=0.0, **gate(angle, 0.0), **common(k, False))  # fmt: skip
     for angle in sofd_angles_deg(rig, proto.sofd_percent):
         for k in range(n_launch):
             seq += 1
-            true = angle + rng.normal(0, sc.rack_deg) + effects["rack_drift"] * k
-            leak = max(1.0 + rng.normal(0, sc.leak_area_rel), 0.2)
-            pre = abs(rng.normal(0, sc.prestretch_m)) + effects["payload_prestretch"] * 1e-3
-            runs.add(
-                kind="launch",
-                setting=float(angle),
-                trial=k + 1,
-                sequence=seq,
-                block_pos=k,
-                angle_true_deg=true,
-                device_area_m2=float(flow.sofd_effective_area_m2(rig.sofd, true, leak)),
-                supply_pa=supply_at(k),
-                leak_scale=leak,
-                coulomb_n=friction(),
-                prestretch_m=pre,
-            )
-    # Scatter-free, effect-free launches: the truth the diagnosis tests compare to.
+            pre = uniform(sc.prestretch_m) + effects["payload_prestretch"] * 1e-3
+            runs.add(kind="launch", setting=float(angle), trial=k + 1, sequence=seq, block_pos=k,
+                     prestretch_m=pre, **gate(angle, effects["rack_drift"] * k),
+                     **common(k, True))  # fmt: skip
+    # Scatter-free, effect-free launches (every scatter source at its mean): the
+    # truth the diagnosis tests compare to.
     for angle in sofd_angles_deg(rig, proto.sofd_percent):
-        runs.add(
-            kind="nominal",
-            setting=float(angle),
-            trial=0,
-            sequence=0,
-            block_pos=0,
-            angle_true_deg=float(angle),
-            device_area_m2=float(flow.sofd_effective_area_m2(rig.sofd, angle)),
-            supply_pa=rig.supply.pressure_pa,
-            leak_scale=1.0,
-            coulomb_n=rig.guide.coulomb_n,
-            prestretch_m=0.0,
-        )
+        runs.add(kind="nominal", setting=float(angle), trial=0, sequence=0, block_pos=0,
+                 angle_true_deg=float(angle),
+                 device_area_m2=float(flow.sofd_effective_area_m2(rig.sofd, angle)),
+                 supply_pa=rig.supply.pressure_pa, leak_scale=1.0,
+                 coulomb_n=rig.guide.coulomb_n, prestretch_m=0.0,
+                 tilt_friction=2.0 / 3.0 * sc.tilt_friction,  # the mean of sqrt(u)
+                 fold_limit_m=rig.tube.fold_limit_m)  # fmt: skip
     return runs
 
 
 @dataclass
 class DynamicResult:
+    """All runs of the session: launch outcomes and the contraction traces."""
+
     runs: Runs
     n_sequence: int
-    result: dynamics.Result
     x0_m: np.ndarray
     stiffness_scale: np.ndarray
+    height_m: np.ndarray  # nan for contraction runs
+    launch: dynamics.Result  # the launch + nominal runs, in ``launch_index`` order
+    launch_index: np.ndarray
+    contraction: dynamics.Result  # the contraction runs, in ``contraction_index`` order
+    contraction_index: np.ndarray
 
 
 def run_dynamic(rig: RigPreset, runs: Runs, effects: dict[str, float]) -> DynamicResult:
-    """Integrate every run of the session in one vectorised batch."""
+    """Integrate every run of the session, vectorised: one batch of contractions
+    (long records, for the slowest orifice) and one of launches (short)."""
     kind = np.asarray(runs.kind)
     launch = (kind == "launch") | (kind == "nominal")
     nominal = kind == "nominal"
@@ -236,8 +224,7 @@ def run_dynamic(rig: RigPreset, runs: Runs, effects: dict[str, float]) -> Dynami
     r = cat.travel_ratio
     g = G_M_PER_S2
 
-    soft = np.where(nominal, 0.0, effects["softening"] / 100.0 * seq / n_seq)
-    stiffness = 1.0 - soft
+    stiffness = 1.0 - np.where(nominal, 0.0, effects["softening"] / 100.0 * seq / n_seq)
     m_att = np.where(
         launch, gd.moving_mass_kg + r * r * (cat.plate_kg + cat.payload_kg), gd.moving_mass_kg
     )
@@ -259,6 +246,8 @@ def run_dynamic(rig: RigPreset, runs: Runs, effects: dict[str, float]) -> Dynami
         coulomb_n=coulomb,
         stiffness_scale=stiffness,
         supply_abs_pa=supply + P_ATM_PA,
+        fold_limit_m=np.asarray(runs.fold_limit_m),
+        tilt_friction=np.asarray(runs.tilt_friction),
         travel_ratio=r,
     )
     force = np.maximum(supply * tb.bore_area_m2 + load_att - coulomb, 0.0)
@@ -271,60 +260,83 @@ def run_dynamic(rig: RigPreset, runs: Runs, effects: dict[str, float]) -> Dynami
     restriction = np.where(blocked > 0, (1.0 - blocked) * tb.bore_area_m2, 1.0)
     blast = np.where(sofd_like & ~nominal, effects["blast_leak"] * 1e-6 / 100e3, 0.0)
     fixed = flow.series_area_m2(ch.valve_area_m2, restriction)
-    zeros = np.zeros(len(runs))
-    has_blast = bool(np.any(blast > 0))
-    opening = ch.valve_opening_s
-
-    def areas(t: float, p_abs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        gate = np.clip((t - delay) / opening, 0.0, 1.0)
-        dev = device + blast * np.maximum(p_abs - P_ATM_PA, 0.0) if has_blast else device
-        return zeros, gate * flow.series_area_m2(dev, fixed) + ch.seal_leak_area_m2
-
     dt = 1.0 / (rig.noise.frame_rate_hz * STEPS_PER_FRAME)
-    t_end = rig.protocol.contraction_record_s + float(delay.max())
-    result = dynamics.simulate(rig, params, state0, areas, t_end, dt)
-    return DynamicResult(runs, n_seq, result, x0, stiffness)
+
+    def batch(mask: np.ndarray, t_end: float) -> tuple[dynamics.Result, np.ndarray]:
+        idx = np.flatnonzero(mask)
+        sub = dynamics.RunParams(
+            **{k: (v[idx] if isinstance(v, np.ndarray) else v) for k, v in vars(params).items()}
+        )
+        dev, bl, fx, dl = device[idx], blast[idx], fixed[idx], delay[idx]
+        has_blast = bool(np.any(bl > 0))
+
+        def areas(t: float, p_abs: np.ndarray) -> tuple[None, np.ndarray]:
+            valve = np.clip((t - dl) / ch.valve_opening_s, 0.0, 1.0)
+            a_dev = dev + bl * np.maximum(p_abs - P_ATM_PA, 0.0) if has_blast else dev
+            return None, valve * flow.series_area_m2(a_dev, fx) + ch.seal_leak_area_m2
+
+        st = tuple(s[idx] for s in state0)
+        res = dynamics.simulate(rig, sub, st, areas, t_end + float(dl.max(initial=0.0)), dt)
+        return res, idx
+
+    launch_res, launch_idx = batch(launch, rig.protocol.launch_record_s)
+    con_res, con_idx = batch(~launch, rig.protocol.contraction_record_max_s)
+    height = np.full(len(runs), np.nan)
+    height[launch_idx] = launch_res.height_m()
+    return DynamicResult(
+        runs, n_seq, x0, stiffness, height, launch_res, launch_idx, con_res, con_idx
+    )
+
+
+def record_windows_s(rig: RigPreset, dyn: DynamicResult) -> dict[tuple[str, float], float]:
+    """How long each contraction setting is filmed: until its slowest trial has
+    vented (below 1 kPa) and come to rest, plus a margin; at least 0.25 s."""
+    res = dyn.contraction
+    runs = dyn.runs
+    out: dict[tuple[str, float], float] = {}
+    gauge = res.p_abs_pa - P_ATM_PA
+    for col, j in enumerate(dyn.contraction_index):
+        busy = (gauge[:, col] > 1e3) | (np.abs(np.gradient(res.x_m[:, col], res.t_s)) > 5e-3)
+        last = res.t_s[np.flatnonzero(busy)[-1]] if busy.any() else 0.0
+        need = min(max(0.25, math.ceil((last + 0.08) / 0.05) * 0.05), float(res.t_s[-1]))
+        key = (runs.kind[j], runs.setting[j])
+        out[key] = max(out.get(key, 0.0), need)
+    return out
 
 
 def contraction_table(rig: RigPreset, dyn: DynamicResult, seed: int) -> dict[str, np.ndarray]:
     """Tracked displacement of every contraction run at 960 fps."""
     rng = noise.stream(seed, "tracking")
-    cols: dict[str, list[np.ndarray]] = {
-        k: [] for k in ("valve", "setting", "trial", "time_s", "displacement_mm", "sequence")
-    }
-    res = dyn.result
+    names = ("valve", "setting", "trial", "time_s", "displacement_mm", "sequence")
+    cols: dict[str, list[np.ndarray]] = {k: [] for k in names}
+    res = dyn.contraction
+    runs = dyn.runs
     nz = rig.noise
-    for j, kind in enumerate(dyn.runs.kind):
-        if kind not in ("orifice", "sofd"):
-            continue
-        t, x = noise.track(
-            rng,
-            res.t_s,
-            res.x_m[:, j],
-            nz.frame_rate_hz,
-            rig.protocol.contraction_record_s,
-            nz.marker_jitter_m,
-            nz.dropped_frame_prob,
-        )
+    windows = record_windows_s(rig, dyn)
+    for col, j in enumerate(dyn.contraction_index):
+        kind = runs.kind[j]
+        duration = windows[(kind, runs.setting[j])]
+        t, x = noise.track(rng, res.t_s, res.x_m[:, col], nz.frame_rate_hz, duration,
+                           nz.marker_jitter_m, nz.dropped_frame_prob)  # fmt: skip
         n = t.size
         cols["valve"].append(np.full(n, 0 if kind == "orifice" else 1))
-        cols["setting"].append(np.full(n, dyn.runs.setting[j]))
-        cols["trial"].append(np.full(n, dyn.runs.trial[j]))
-        cols["sequence"].append(np.full(n, dyn.runs.sequence[j]))
+        cols["setting"].append(np.full(n, runs.setting[j]))
+        cols["trial"].append(np.full(n, runs.trial[j]))
+        cols["sequence"].append(np.full(n, runs.sequence[j]))
         cols["time_s"].append(t)
         cols["displacement_mm"].append(x * 1e3)
     return {k: np.concatenate(v) for k, v in cols.items()}
 
 
 def launch_table(rig: RigPreset, dyn: DynamicResult, seed: int) -> dict[str, np.ndarray]:
+    """Launch heights (no added noise: the scatter is physical) and supply readings."""
     rng = noise.stream(seed, "launch_gauge")
     sel = np.asarray(dyn.runs.kind) == "launch"
-    height = dyn.result.height_m()[sel]
     supply = np.asarray(dyn.runs.supply_pa)[sel]
     return {
         "angle_deg": np.asarray(dyn.runs.setting)[sel],
         "trial": np.asarray(dyn.runs.trial)[sel],
-        "height_mm": height * 1e3,
+        "height_mm": dyn.height_m[sel] * 1e3,
         "sequence": np.asarray(dyn.runs.sequence)[sel],
         "supply_kpa": noise.gauge(rng, supply, rig.noise.supply_gauge_pa) * 1e-3,
         "payload_g": np.full(int(sel.sum()), rig.catapult.payload_kg * 1e3),

@@ -22,11 +22,12 @@ class Tube:
     outer_diameter_m: float = 12.77e-3  # paper
     wall_m: float = 1.59e-3  # paper
     rest_length_m: float = 0.070  # paper
-    shear_modulus_pa: float = 228e3  # tuned: latex + silicone skin, effective
+    shear_modulus_pa: float = 200.7e3  # tuned: latex + silicone skin, effective
     gent_jm: float = 9.0  # assumed: Gent locking parameter (strain stiffening)
     buckle_stiffness_n_per_m: float = 60.0  # assumed: folded tube past rest length
     fold_limit_m: float = -0.022  # assumed: fully folded, the end cap hits the housing
     fold_contact_n_per_m: float = 2.0e4  # assumed: stiffness of that contact
+    fold_damping_n_s_per_m: float = 15.0  # assumed: folded latex stack is lossy
 
     @property
     def bore_radius_m(self) -> float:
@@ -56,7 +57,7 @@ class Guide:
 class Chamber:
     """The gas volume: bore plus dead volume, polytropic energy equation."""
 
-    dead_volume_m3: float = 45e-6  # tuned: valve body, manifold, fittings, tubing
+    dead_volume_m3: float = 46.77e-6  # tuned: valve body, manifold, fittings, tubing
     polytropic_index: float = 1.25  # assumed: between isothermal and adiabatic
     seal_leak_area_m2: float = 0.03e-6  # assumed: end-cap seal leak, always present
     valve_area_m2: float = 40e-6  # assumed: 3/2 solenoid exhaust port (series)
@@ -80,10 +81,10 @@ class Sofd:
     servo_max_deg: float = 160.0  # paper
     deg_per_percent_open: float = 1.6  # paper: 64 deg = 40 %
     pinion_radius_m: float = 2.0e-3  # assumed
-    port_radius_m: float = 2.446e-3  # tuned: max effective area ~16 mm2 (paper)
-    gate_overlap_m: float = 0.30e-3  # assumed: gate covers the port edge at 0 deg
+    port_radius_m: float = 2.4634e-3  # tuned: max effective area ~16 mm2 (paper)
+    gate_overlap_m: float = 0.4524e-3  # assumed: gate covers the port edge at 0 deg
     discharge_coefficient: float = 0.66  # assumed: sharp-edged port
-    leak_area_m2: float = 3.66e-6  # tuned: 0 % open still vents (paper Table I)
+    leak_area_m2: float = 3.5813e-6  # tuned: 0 % open still vents (paper Table I)
     servo_s_per_rad: float = 0.1 / math.radians(60.0)  # paper: SG90, 0.1 s / 60 deg
 
 
@@ -113,12 +114,14 @@ class Catapult:
 class Scatter:
     """Trial-to-trial physical variation: the only source of launch-height scatter."""
 
-    rack_deg: float = 1.2  # assumed: SG90 deadband / gear backlash, per run
-    supply_pa: float = 1.5e3  # assumed: regulator repeatability
-    leak_area_rel: float = 0.10  # assumed: gate seats differently each time
-    prestretch_m: float = 1.0e-3  # assumed: payload placement on the plate
-    coulomb_rel: float = 0.35  # assumed: guide friction, plate tilt
-    payload_offset_rel: float = 0.0  # reserved
+    rack_deg: float = 1.0  # assumed: SG90 deadband, uniform, sd in deg, per run
+    supply_pa: float = 0.8e3  # assumed: regulator repeatability, normal
+    leak_area_rel: float = 0.045  # assumed: gate seat leak, gate held by the servo, uniform
+    leak_area_rel_closed: float = 0.12  # assumed: rack driven onto its end stop, uniform
+    prestretch_m: float = 0.65e-3  # assumed: payload placement, uniform, sd per launch
+    coulomb_rel: float = 0.25  # assumed: guide friction variation, normal
+    tilt_friction: float = 0.13  # assumed: friction per N of tension at the largest offset
+    fold_limit_m: float = 0.7e-3  # assumed: two fold patterns, +-this fold depth
 
 
 @dataclass(frozen=True)
@@ -142,7 +145,8 @@ class Protocol:
     drop_supplies_pa: tuple[float, ...] = tuple(25e3 * i for i in range(13))
     drop_trials: int = 3
     contraction_trials: int = 5
-    contraction_record_s: float = 0.40
+    contraction_record_max_s: float = 1.6
+    launch_record_s: float = 0.40
     sofd_percent: tuple[float, ...] = (0.0, 20.0, 40.0, 60.0, 80.0, 100.0)
     sofd_drop_extra_percent: tuple[float, ...] = (10.0, 30.0, 50.0, 70.0, 90.0)
     launch_trials: int = 8

@@ -20,17 +20,32 @@ from host.bench.rig import Guide, Tube
 
 
 def elastic_force_n(
-    tube: Tube, x_m: np.ndarray, stiffness_scale: np.ndarray | float = 1.0
+    tube: Tube,
+    x_m: np.ndarray,
+    stiffness_scale: np.ndarray | float = 1.0,
+    fold_limit_m: np.ndarray | float | None = None,
 ) -> np.ndarray:
-    """Force the tube pulls its end cap back with (positive when extended)."""
+    """Force the tube pulls its end cap back with (positive when extended).
+
+    ``fold_limit_m`` overrides the preset's fold depth per run: how the tube folds
+    (one fold or two, which side) differs from stroke to stroke.
+    """
     x = np.asarray(x_m, dtype=float)
     lam = 1.0 + np.maximum(x, 0.0) / tube.rest_length_m
     i1_minus_3 = lam * lam + 1.0 / (lam * lam) - 2.0
     denominator = np.maximum(1.0 - i1_minus_3 / tube.gent_jm, 0.02)
     gent = tube.shear_modulus_pa * (lam - lam**-3) / denominator * tube.wall_area_m2
     folded = tube.buckle_stiffness_n_per_m * np.minimum(x, 0.0)
-    contact = tube.fold_contact_n_per_m * np.minimum(x - tube.fold_limit_m, 0.0)
+    limit = tube.fold_limit_m if fold_limit_m is None else fold_limit_m
+    contact = tube.fold_contact_n_per_m * np.minimum(x - limit, 0.0)
     return np.asarray(stiffness_scale) * (gent + folded) + contact
+
+
+def fold_damping_n(
+    tube: Tube, x_m: np.ndarray, v_m_s: np.ndarray, fold_limit_m: np.ndarray | float
+) -> np.ndarray:
+    """Energy lost in the folded stack (latex hysteresis, layers rubbing) on contact."""
+    return np.where(np.asarray(x_m) < fold_limit_m, tube.fold_damping_n_s_per_m * v_m_s, 0.0)
 
 
 def friction_n(
