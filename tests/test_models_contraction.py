@@ -201,3 +201,14 @@ def test_curve_properties_for_any_monotone_static_curve(
     speed = np.abs(v)
     assert np.all(np.diff(speed) <= 1e-6 * speed[0])
     assert speed[0] == pytest.approx(speed.max(), rel=1e-6)
+
+
+def test_setting_band_of_a_dataset(tmp_path: Path) -> None:
+    from host.models.band import setting_band
+
+    ds = load_dataset(build_dataset(tmp_path / "d"))
+    band = setting_band(ds, "sofd", 64.0)
+    assert band.n_trials == 3
+    assert band.time_s[0] == 0.0 and np.allclose(np.diff(band.time_s), 1 / 960.0)
+    with pytest.raises(ValueError):
+        setting_band(ds, "sofd", 65.0)

@@ -80,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
             "launch_height": plots.heights(dataset, fresh, stage),
         }
         _progress(f"drew {sum(v is not None for v in figures.values())} figures")
-        text = page.render(dataset, fresh, paper, figures, Path(args.calibration).name)
+        text = page.render(dataset, fresh, paper, figures, Path(args.calibration).name, fit)
         write_text(stage / "report.md", text)
     _progress(f"wrote {out / 'report.md'}")
     return 0

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from host.dataset import Trial
+from host.dataset import Dataset, Trial
 
 
 @dataclass(frozen=True)
@@ -45,3 +45,11 @@ def measured_band(trials: list[Trial], frame_rate_hz: float) -> Band:
     rows = np.array([np.interp(grid, t.time_s, t.displacement_m) for t in trials])
     sd = rows.std(axis=0, ddof=1) if len(trials) > 1 else np.zeros(grid.size)
     return Band(time_s=grid, mean_m=rows.mean(axis=0), sd_m=sd, n_trials=len(trials))
+
+
+def setting_band(dataset: Dataset, valve: str, setting: float) -> Band:
+    """Band of one valve setting of a dataset (``setting`` as in :class:`Trial`)."""
+    trials = dataset.contraction.select(valve, setting)
+    if not trials:
+        raise ValueError(f"no {valve} contractions at setting {setting!r}")
+    return measured_band(trials, dataset.rig.frame_rate_hz)

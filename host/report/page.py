@@ -4,8 +4,12 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
+from host.calibrate.api import ModelFit
 from host.calibrate.table import markdown_table
 from host.dataset import Dataset
+from host.models.band import setting_band
 from host.models.paper import PaperModel
 
 
@@ -21,6 +25,7 @@ def render(
     model: PaperModel,
     figures: dict[str, str | None],
     calibration_name: str,
+    fit: ModelFit,
 ) -> str:
     """The whole Markdown page."""
     rig = dataset.rig
@@ -53,6 +58,7 @@ def render(
             "SOFD angles: the model uses the effective area from the pressure-drop slope and "
             "Co from the Co(radius) fit (no contraction data of the SOFD enters the fit).",
         ),
+        _residual_table(dataset, fit),
         "## Model fits (paper model, section III)\n\n",
         _figure(
             figures.get("static_fit"),
@@ -98,3 +104,26 @@ def render(
         f"Co sd used for the height band {stats.get('co_sd', float('nan')):.4g}.\n"
     )
     return "".join(out)
+
+
+def _residual_table(dataset: Dataset, fit: ModelFit) -> str:
+    """How far the model's contraction is from each setting's measured band."""
+    rows = [
+        "| valve | setting | trials | rmse to mean mm | max abs error mm | inside band % |\n",
+        "|---|---:|---:|---:|---:|---:|\n",
+    ]
+    for valve in ("orifice", "sofd"):
+        for setting in dataset.contraction.settings(valve):
+            band = setting_band(dataset, valve, setting)
+            model = fit.contraction_m(valve, setting, band.time_s)
+            err = model - band.mean_m
+            inside = np.mean((model >= band.lower_m) & (model <= band.upper_m)) * 100
+            shown = f"{setting * 1e3:.3g} mm" if valve == "orifice" else f"{setting:g} deg"
+            rows.append(
+                f"| {valve} | {shown} | {band.n_trials} | {np.sqrt(np.mean(err**2)) * 1e3:.2f} | "
+                f"{np.max(np.abs(err)) * 1e3:.2f} | {inside:.0f} |\n"
+            )
+    return (
+        "Model vs measured band on the common frame grid (t >= 0 to the end of the "
+        "shortest trial):\n\n" + "".join(rows) + "\n"
+    )
