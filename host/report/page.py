@@ -16,7 +16,8 @@ from host.models.paper import PaperModel
 def _figure(name: str | None, caption: str) -> str:
     if name is None:
         return ""
-    return f"![{caption}]({name})\n\n*{caption}*\n\n"
+    alt = name.rsplit(".", 1)[0].replace("_", " ")
+    return f"![{alt}]({name})\n\n*{caption}*\n\n"
 
 
 def render(
