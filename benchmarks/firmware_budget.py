@@ -8,7 +8,7 @@ firmware/tools/lookup_cycles.c counts the CPU cycles of each call. The angles
 are checked against the Python reference (codegen/lookup.py) on the way.
 
 Exit status 0 within budget, 1 over budget or a mismatch, 2 a tool missing.
-Usage: python benchmarks/firmware_budget.py [--skip-build]
+Usage: python benchmarks/firmware_budget.py [--skip-build] [--table-dir DIR]
 """
 
 from __future__ import annotations
@@ -53,9 +53,9 @@ def sizes(elf: Path) -> tuple[int, int]:
     return flash, ram
 
 
-def table_read() -> tuple[list[int], list[int]]:
-    """The shipped table's points, read back from the generated C file."""
-    text = (FIRMWARE / "src" / "jump_table.c").read_text()
+def table_read(table_dir: Path) -> tuple[list[int], list[int]]:
+    """A generated table's points, read back from its C file."""
+    text = (table_dir / "src" / "jump_table.c").read_text()
 
     def column(name: str) -> list[int]:
         body = re.search(rf"{name}\[[^]]*\][^=]*=\s*\{{([^}}]*)\}}", text)
@@ -75,7 +75,7 @@ def inputs_make(apex: list[int], count: int = 200) -> list[int]:
     return sorted(picks)
 
 
-def lookup_cycles(inputs: list[int], work: Path) -> list[tuple[int, int]]:
+def lookup_cycles(inputs: list[int], table_dir: Path, work: Path) -> list[tuple[int, int]]:
     """(cycles, angle) per input, from the AVR build on simavr."""
     header = work / "bench_inputs.h"
     values = ", ".join(f"{v}u" for v in inputs)
@@ -86,8 +86,10 @@ def lookup_cycles(inputs: list[int], work: Path) -> list[tuple[int, int]]:
     )
     elf = work / "lookup_bench.elf"
     sources = [FIRMWARE / "tools" / "lookup_bench.c"]
-    sources += [FIRMWARE / "src" / n for n in ("table_lookup.c", "crc32.c", "jump_table.c")]
-    includes = [f"-I{d}" for d in (work, FIRMWARE / "include", FIRMWARE / "hal" / "avr")]
+    sources += [FIRMWARE / "src" / n for n in ("table_lookup.c", "crc32.c")]
+    sources.append(table_dir / "src" / "jump_table.c")
+    include_dirs = (work, table_dir / "include", FIRMWARE / "include", FIRMWARE / "hal" / "avr")
+    includes = [f"-I{d}" for d in include_dirs]
     subprocess.run(
         ["avr-gcc", *AVR_FLAGS, *includes, *map(str, sources), "-o", str(elf)], check=True
     )
@@ -104,6 +106,12 @@ def lookup_cycles(inputs: list[int], work: Path) -> list[tuple[int, int]]:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--skip-build", action="store_true", help="use the ELFs in .pio/build")
+    parser.add_argument(
+        "--table-dir",
+        type=Path,
+        default=FIRMWARE,
+        help="time the lookup on this `host codegen -o` output instead of the shipped table",
+    )
     args = parser.parse_args()
     for tool in ("avr-gcc", "avr-size", "cc"):
         if shutil.which(tool) is None:
@@ -123,11 +131,11 @@ def main() -> int:
         failed |= over
         verdict = "OVER BUDGET" if over else "ok"
         print(f"{env:<6} {flash:>7} {FLASH_BUDGET:>7} {ram:>6} {RAM_BUDGET:>7}  {verdict}")
-    apex, angle = table_read()
+    apex, angle = table_read(args.table_dir)
     table = table_make(apex, angle)
     inputs = inputs_make(apex)
     with tempfile.TemporaryDirectory(prefix="lookup-bench.") as tmp:
-        results = lookup_cycles(inputs, Path(tmp))
+        results = lookup_cycles(inputs, args.table_dir, Path(tmp))
     mismatches = [
         (t, a) for t, (_, a) in zip(inputs, results, strict=True) if table_lookup(table, t) != a
     ]
@@ -135,8 +143,8 @@ def main() -> int:
     over = worst > CYCLE_BUDGET
     failed |= over or bool(mismatches) or len(results) != len(inputs)
     print(
-        f"table_lookup: worst {worst} cycles (target {at / 10:.1f} mm) over {len(inputs)} "
-        f"inputs, budget {CYCLE_BUDGET}: {'OVER BUDGET' if over else 'ok'}"
+        f"table_lookup ({len(apex)} points): worst {worst} cycles (target {at / 10:.1f} mm) "
+        f"over {len(inputs)} inputs, budget {CYCLE_BUDGET}: {'OVER BUDGET' if over else 'ok'}"
     )
     agreement = "identical" if not mismatches else f"{len(mismatches)} MISMATCHES {mismatches[:3]}"
     print(f"AVR angles vs codegen/lookup.py: {agreement}")

@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import importlib.util
+import json
+import math
+import re
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+from host.cli import main
 
 REPO = Path(__file__).resolve().parents[1]
 TOOLS = ("avr-gcc", "avr-size", "simavr", "cc")
@@ -40,6 +45,30 @@ def test_offline_build_is_within_budget(budget_run):
     out = budget_run.stdout
     assert "uno " in out and "nano " in out and "OVER BUDGET" not in out
     assert "AVR angles vs codegen/lookup.py: identical" in out
+
+
+def test_lookup_stays_in_budget_for_a_large_table(budget_run, tmp_path):
+    """A wiggly curve spends ~120 points: the deepest binary search codegen makes."""
+    angles = [float(a) for a in range(161)]
+    heights, top = [], 0.0
+    for a in angles:
+        top = max(top, 20 + 0.8 * a + 3 * math.sin(0.9 * a))
+        heights.append(round(top + 0.05 * a, 3))
+    doc = json.loads((REPO / "codegen" / "provisional_calibration.json").read_text())
+    doc["height_curve"]["height_mm"] = heights
+    cal = tmp_path / "calibration.json"
+    cal.write_text(json.dumps(doc))
+    out = tmp_path / "fw"
+    assert main(["codegen", str(cal), "-o", str(out), "--points", "128"]) == 0
+    script = REPO / "benchmarks" / "firmware_budget.py"
+    run = subprocess.run(
+        [sys.executable, str(script), "--skip-build", "--table-dir", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert re.search(r"table_lookup \((1[01]\d|12\d) points\)", run.stdout), run.stdout
 
 
 def test_production_build_has_no_test_hooks(budget_run):
