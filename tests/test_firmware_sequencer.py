@@ -105,7 +105,7 @@ def test_abort_while_primed_closes_the_gate_before_venting(fw, how):
     if how == "line":
         assert fw.command("ABORT", 1) == ["OK ABORT"]
     else:
-        fw.write(b"\x18")
+        fw.realtime_abort()
         fw.run(1)
         assert fw.read_lines() == []  # the realtime byte gets no reply line
     t_abort = fw.millis - 1

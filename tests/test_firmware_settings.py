@@ -55,6 +55,11 @@ def test_save_survives_reset_and_unsaved_changes_do_not(fw):
     assert fw.command("GET exhaust_ms") == ["OK GET exhaust_ms 700"]
 
 
+def test_eeprom_starts_erased(fw):
+    assert fw.eeprom_size == 1024
+    assert {fw.eeprom_read(a) for a in range(fw.eeprom_size)} == {0xFF}
+
+
 @pytest.mark.parametrize("addr", [0, 1, 2, 7, 20])
 def test_corrupt_eeprom_loads_defaults_and_says_so(fw, addr):
     fw.command("SET exhaust_ms 700")

@@ -113,6 +113,10 @@ class FirmwareSim:
         """Deliver received bytes at ``baud`` (8N1) instead of all within one ms (0)."""
         self._lib.sim_set_baud(baud)
 
+    def realtime_abort(self) -> None:
+        """Send the single-byte realtime abort (0x18)."""
+        self.write(REALTIME_ABORT)
+
     def send(self, line: str) -> None:
         """One command line (newline added)."""
         self.write(line.encode("ascii") + b"\n")
@@ -166,6 +170,11 @@ class FirmwareSim:
     def eeprom_read(self, addr: int) -> int:
         """One byte of the simulated EEPROM."""
         return int(self._lib.sim_eeprom_peek(addr))
+
+    @property
+    def eeprom_size(self) -> int:
+        """Bytes of simulated EEPROM."""
+        return int(self._lib.sim_eeprom_size())
 
     def eeprom_write(self, addr: int, value: int) -> None:
         """Change the simulated EEPROM directly (e.g. to corrupt the settings)."""
