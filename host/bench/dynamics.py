@@ -102,8 +102,14 @@ def simulate(
     areas: Areas,
     t_end_s: float,
     dt_s: float,
+    release_s: float = 0.0,
 ) -> Result:
-    """Integrate all runs from ``state0`` to ``t_end_s`` with RK4 steps of ``dt_s``."""
+    """Integrate all runs from ``state0`` to ``t_end_s`` with RK4 steps of ``dt_s``.
+
+    The payload can leave the plate only from ``release_s`` on: while the tube is
+    being primed the plate moves down, and a payload lifted off by a fast fill
+    lands again; only the exhaust stroke launches it.
+    """
     a_bore = rig.tube.bore_area_m2
     l0 = rig.tube.rest_length_m
     v_dead = rig.chamber.dead_volume_m3
@@ -175,7 +181,7 @@ def simulate(
         tilt = np.where(attached, params.tilt_friction, 0.0)
         k1 = deriv(t, x, v, m, p, mass, load, tilt)
         leaving = attached & (ratio * k1[1] > g)
-        if leaving.any():
+        if t >= release_s and leaving.any():
             attached &= ~leaving
             separated |= leaving
             t_sep[leaving] = t

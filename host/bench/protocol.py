@@ -183,17 +183,29 @@ def build_runs(rig: RigPreset, effects: dict[str, float], seed: int, trials: int
             runs.add(kind="launch", setting=float(angle), trial=k + 1, sequence=seq, block_pos=k,
                      prestretch_m=pre, **gate(angle, effects["rack_drift"] * k),
                      **common(k, True))  # fmt: skip
-    # Scatter-free, effect-free launches (every scatter source at its mean): the
-    # truth the diagnosis tests compare to.
+    # Scatter-free, effect-free launches: the truth the diagnosis tests compare to.
     for angle in sofd_angles_deg(rig, proto.sofd_percent):
-        runs.add(kind="nominal", setting=float(angle), trial=0, sequence=0, block_pos=0,
-                 angle_true_deg=float(angle),
-                 device_area_m2=float(flow.sofd_effective_area_m2(rig.sofd, angle)),
-                 supply_pa=rig.supply.pressure_pa, leak_scale=1.0,
-                 coulomb_n=rig.guide.coulomb_n, prestretch_m=0.0,
-                 tilt_friction=2.0 / 3.0 * sc.tilt_friction,  # the mean of sqrt(u)
-                 fold_limit_m=rig.tube.fold_limit_m)  # fmt: skip
+        runs.add(**nominal_run(rig, float(angle)))
     return runs
+
+
+def nominal_run(rig: RigPreset, angle_deg: float) -> dict[str, float | int | str]:
+    """A launch with every scatter source at its mean and no effect."""
+    return {
+        "kind": "nominal",
+        "setting": angle_deg,
+        "trial": 0,
+        "sequence": 0,
+        "block_pos": 0,
+        "angle_true_deg": angle_deg,
+        "device_area_m2": float(flow.sofd_effective_area_m2(rig.sofd, angle_deg)),
+        "supply_pa": rig.supply.pressure_pa,
+        "leak_scale": 1.0,
+        "coulomb_n": rig.guide.coulomb_n,
+        "prestretch_m": 0.0,
+        "tilt_friction": 2.0 / 3.0 * rig.scatter.tilt_friction,  # mean of sqrt(u) x max
+        "fold_limit_m": rig.tube.fold_limit_m,
+    }
 
 
 @dataclass
@@ -205,9 +217,9 @@ class DynamicResult:
     x0_m: np.ndarray
     stiffness_scale: np.ndarray
     height_m: np.ndarray  # nan for contraction runs
-    launch: dynamics.Result  # the launch + nominal runs, in ``launch_index`` order
+    launch: dynamics.Result | None  # the launch + nominal runs, in ``launch_index`` order
     launch_index: np.ndarray
-    contraction: dynamics.Result  # the contraction runs, in ``contraction_index`` order
+    contraction: dynamics.Result | None  # contraction runs, in ``contraction_index`` order
     contraction_index: np.ndarray
 
 
@@ -262,8 +274,10 @@ def run_dynamic(rig: RigPreset, runs: Runs, effects: dict[str, float]) -> Dynami
     fixed = flow.series_area_m2(ch.valve_area_m2, restriction)
     dt = 1.0 / (rig.noise.frame_rate_hz * STEPS_PER_FRAME)
 
-    def batch(mask: np.ndarray, t_end: float) -> tuple[dynamics.Result, np.ndarray]:
+    def batch(mask: np.ndarray, t_end: float) -> tuple[dynamics.Result | None, np.ndarray]:
         idx = np.flatnonzero(mask)
+        if idx.size == 0:
+            return None, idx
         sub = dynamics.RunParams(
             **{k: (v[idx] if isinstance(v, np.ndarray) else v) for k, v in vars(params).items()}
         )
@@ -282,7 +296,8 @@ def run_dynamic(rig: RigPreset, runs: Runs, effects: dict[str, float]) -> Dynami
     launch_res, launch_idx = batch(launch, rig.protocol.launch_record_s)
     con_res, con_idx = batch(~launch, rig.protocol.contraction_record_max_s)
     height = np.full(len(runs), np.nan)
-    height[launch_idx] = launch_res.height_m()
+    if launch_res is not None:
+        height[launch_idx] = launch_res.height_m()
     return DynamicResult(
         runs, n_seq, x0, stiffness, height, launch_res, launch_idx, con_res, con_idx
     )
@@ -294,6 +309,8 @@ def record_windows_s(rig: RigPreset, dyn: DynamicResult) -> dict[tuple[str, floa
     res = dyn.contraction
     runs = dyn.runs
     out: dict[tuple[str, float], float] = {}
+    if res is None:
+        return out
     gauge = res.p_abs_pa - P_ATM_PA
     for col, j in enumerate(dyn.contraction_index):
         busy = (gauge[:, col] > 1e3) | (np.abs(np.gradient(res.x_m[:, col], res.t_s)) > 5e-3)
