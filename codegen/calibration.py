@@ -85,6 +85,13 @@ def calibration_parse(doc: Any, *, sha256: str, file: str | Path | None = None) 
             raise fail(key, f"expected a number within +-{_MAX_MAGNITUDE:g}")
         return float(value)
 
+    def stamp(value: Any, key: str) -> float:
+        """A rig figure stamped in 0.1 units into a uint16."""
+        value = number(value, key)
+        if not 0.0 <= value <= 6553.0:
+            raise fail(key, "expected 0..6553")
+        return value
+
     def text(value: Any, key: str) -> str:
         if not isinstance(value, str) or not _STAMP_TEXT.match(value):
             raise fail(key, "expected a short word of letters, digits and _.+-")
@@ -132,10 +139,10 @@ def calibration_parse(doc: Any, *, sha256: str, file: str | Path | None = None) 
         model=text(get(doc, "model", ""), "model"),
         host_version=text(get(doc, "host_version", ""), "host_version"),
         dataset_name=str(get(dataset, "name", "dataset.")),
-        supply_pressure_kpa=number(
+        supply_pressure_kpa=stamp(
             get(rig, "supply_pressure_kpa", "rig."), "rig.supply_pressure_kpa"
         ),
-        payload_mass_g=number(get(rig, "payload_mass_g", "rig."), "rig.payload_mass_g"),
+        payload_mass_g=stamp(get(rig, "payload_mass_g", "rig."), "rig.payload_mass_g"),
         servo_min_deg=servo_min,
         servo_max_deg=servo_max,
         curve_angle_deg=angles,

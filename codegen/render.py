@@ -49,8 +49,11 @@ def render_tables(
     cal: Calibration, margin: tuple[int, str], points: int | None, host_version: str
 ) -> Generated:
     """Build the table for ``cal`` and render both files."""
+    # whole degrees, as the servo-limit settings hold them: every table angle is within
+    servo_min = math.ceil(cal.servo_min_deg - 1e-9)
+    servo_max = math.floor(cal.servo_max_deg + 1e-9)
     angles = np.asarray(cal.curve_angle_deg)
-    inside = (angles >= cal.servo_min_deg - 1e-9) & (angles <= cal.servo_max_deg + 1e-9)
+    inside = (angles >= servo_min - 1e-9) & (angles <= servo_max + 1e-9)
     built = table_build(angles[inside], np.asarray(cal.curve_height_mm)[inside], points)
     table = built.table
     margin_t, source = margin
@@ -73,8 +76,8 @@ def render_tables(
         "max_obstacle": hi,
         "supply": _tenths(cal.supply_pressure_kpa),
         "payload": _tenths(cal.payload_mass_g),
-        "servo_min": math.ceil(cal.servo_min_deg - 1e-9),
-        "servo_max": math.floor(cal.servo_max_deg + 1e-9),
+        "servo_min": servo_min,
+        "servo_max": servo_max,
         "slope_shift": SLOPE_SHIFT,
         "worst_interp": f"{built.worst_interp_mm:.3f}",
         "points": len(table.apex),

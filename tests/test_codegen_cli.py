@@ -122,6 +122,11 @@ def without(doc: dict, *path: str) -> dict:
     return doc
 
 
+def rig_with(doc: dict, **changes) -> dict:
+    doc["rig"].update(changes)
+    return doc
+
+
 def curve_with(doc: dict, **changes) -> dict:
     doc["height_curve"].update(changes)
     return doc
@@ -138,6 +143,8 @@ BAD = {
     "flat": lambda: curve_with(calibration(), height_mm=[50.0] * 161),
     "no sd anywhere": lambda: without(calibration(), "height_curve", "height_sd_mm"),
     "wrong schema": lambda: calibration(schema="other"),
+    "negative supply": lambda: rig_with(calibration(), supply_pressure_kpa=-1.0),
+    "servo range outside curve": lambda: rig_with(calibration(), servo_max_deg=170.0),
 }
 
 
@@ -155,3 +162,13 @@ def test_bad_margin_and_missing_file(tmp_path):
     assert main(["codegen", str(cal), "-o", str(tmp_path / "fw"), "--margin-mm", "-1"]) == 2
     assert main(["codegen", str(tmp_path / "nope.json")]) == 2
     assert main(["codegen", str(cal), "-o", str(tmp_path / "fw"), "--margin-mm", "500"]) == 2
+
+
+def test_fractional_servo_limits_keep_every_table_angle_inside_whole_degrees(tmp_path):
+    doc = rig_with(calibration(), servo_min_deg=0.5, servo_max_deg=120.7)
+    assert main(["codegen", str(write(tmp_path, doc)), "-o", str(tmp_path / "fw")]) == 0
+    header, source = generated(tmp_path / "fw")
+    assert define(header, "JUMP_TABLE_SERVO_MIN_DEG") == "1u"
+    assert define(header, "JUMP_TABLE_SERVO_MAX_DEG") == "120u"
+    angles = arrays(source)["jump_table_angle"]
+    assert angles[0] >= 10 and angles[-1] <= 1200

@@ -1,7 +1,8 @@
 /*
  * GENERATED FILE - DO NOT EDIT.
  * Written by `host codegen` (host 0.1.0) from calibration sha256 fa8345aac979...
- * (model paper, dataset provisional-handwritten). Regenerate it with `python -m host codegen`.
+ * (model paper, dataset provisional-handwritten, calibrated by host 0.1.0).
+ * Regenerate it with `python -m host codegen`.
  * Interpolation error of the table: at most 0.499 mm (docs/CODEGEN.md).
  */
 #ifndef JUMP_TABLE_H
