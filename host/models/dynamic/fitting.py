@@ -76,8 +76,10 @@ class FitResult:
     n_contraction: int
     n_launch: int
     n_eff: float
-    jac: np.ndarray | None = None
+    jac: np.ndarray | None = None  # weighted by the residual-based weights
     residual: np.ndarray | None = None
+    jac_fit: np.ndarray | None = None  # weighted by the fixed fitting weights (comparable
+    residual_fit: np.ndarray | None = None  # across models fitted with the same weights)
     nfev: int = 0
     extra: dict = field(default_factory=dict)
 
@@ -324,4 +326,6 @@ def fit(
         residual=resid,
         nfev=nfev,
         extra={"fit_weights": w.to_json()},
+        jac_fit=res.jac / scale[None, :],
+        residual_fit=res.fun.copy(),
     )

@@ -1,0 +1,78 @@
+"""Held-out errors without refitting: one Newton step from the full fit per fold.
+
+Leaving a fold f out of a least-squares fit moves the optimum by approximately
+``d = (J^T J - J_f^T J_f)^-1 J_f^T r_f`` (one Gauss-Newton step from the
+full-data optimum, where ``J^T r = 0``); the fold's held-out residual is then
+``r_f + J_f d``. For a model with a dozen global parameters fitted to
+thousands of residuals this is very close to an exact refit (the benchmark
+benchmarks/diagnose_confusion.py reports the check), and it costs no
+simulation at all, which is what makes honest cross-validation affordable for
+every candidate cause. Parameters at a bound are held fixed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from host.models.dynamic.fitting import FRAME_STEP, FitResult
+
+RIDGE = 1e-9
+
+
+def residual_groups(result: FitResult, scheme: str, run_span: int = 2) -> np.ndarray:
+    """Fold label of every residual of the fit's residual vector.
+
+    ``trial``: leave-one-trial-out (contraction trial k and launch trial k share
+    fold k). ``sequence``: blocked by sequence for causes that drift: within each
+    block of consecutive runs at one setting, ``run_span`` consecutive runs are
+    held out together (positions 0-1, 2-3, ...), so a drift shared by
+    neighbouring runs cannot leak from a run into its held-out neighbour. Whole
+    sequence ranges are not held out: that would remove every run of some
+    settings and turn validation into extrapolation to unseen settings.
+    """
+    model = result.model
+    ds = model.rigging.dataset
+    trials = ds.contraction.trials
+    tpl = model.runs.inputs_template
+    if scheme == "sequence":
+        blk = tpl["block_pos"] // run_span
+    else:
+        trial_no = [t.trial for t in trials]
+        if ds.launch is not None:
+            trial_no += list(ds.launch.trial)
+        blk = np.array(trial_no)
+    labels = [np.full(t.displacement_m[::FRAME_STEP].size, blk[i]) for i, t in enumerate(trials)]
+    labels.append(blk[len(trials) :])
+    return np.concatenate(labels)
+
+
+def held_out_residuals(result: FitResult, groups: np.ndarray) -> np.ndarray:
+    """Approximate held-out residual of every residual, fold by fold."""
+    jac = result.jac_fit
+    r = result.residual_fit
+    assert jac is not None and r is not None
+    lo, hi = result.model.bounds()
+    free = ~(np.isclose(result.theta, lo) | np.isclose(result.theta, hi))
+    j = jac[:, free]
+    # normalise columns for conditioning
+    norm = np.sqrt(np.sum(j**2, axis=0))
+    norm[norm == 0] = 1.0
+    j = j / norm
+    jtj = j.T @ j
+    out = r.copy()
+    for g in np.unique(groups):
+        m = groups == g
+        jf = j[m]
+        h = jtj - jf.T @ jf + RIDGE * np.eye(jtj.shape[0])
+        try:
+            d = np.linalg.solve(h, jf.T @ r[m])
+        except np.linalg.LinAlgError:
+            d = np.linalg.lstsq(h, jf.T @ r[m], rcond=None)[0]
+        out[m] = r[m] + jf @ d
+    return out
+
+
+def cv_score(result: FitResult, scheme: str) -> float:
+    """Sum of squared held-out (weighted) residuals, the fit's own weights."""
+    groups = residual_groups(result, scheme)
+    return float(np.sum(held_out_residuals(result, groups) ** 2))
