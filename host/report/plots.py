@@ -319,7 +319,13 @@ def heights(dataset: Dataset, doc: dict[str, Any], directory: Path) -> str:
     a = np.array(curve["angle_deg"], float)
     h = np.array(curve["height_mm"], float)
     ax.plot(
-        a, h, "-", color="crimson", lw=2, label=f"model ({doc['model']}, Co fit {doc['co_fit']})"
+        a,
+        h,
+        "-",
+        color="crimson",
+        lw=2,
+        label=f"model ({doc['model']}"
+        + (f", Co fit {doc['co_fit']})" if doc["model"] == "paper" else ")"),
     )
     if curve.get("height_sd_mm") is not None:
         sd = np.array(curve["height_sd_mm"], float)
