@@ -9,6 +9,7 @@ tool uses.
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -278,7 +279,9 @@ def test_given_exhaust_frame_is_used_and_reported(dataset, tmp_path, capsys):
         90,
     )
     assert code == 0, err
-    assert "given by --exhaust-frame: frame 90" in out and "motion onset +6.25 ms" in out
+    assert "given by --exhaust-frame: frame 90" in out
+    delay_ms = float(re.search(r"motion onset \+([0-9.]+) ms after it", out).group(1))
+    assert delay_ms == pytest.approx(6 / FPS * 1e3, abs=1e3 / FPS)  # planted at frame 96
     trial = imported(dataset, 4)
     assert trial.time_s[0] == pytest.approx(-90 / FPS, abs=1e-6)
 

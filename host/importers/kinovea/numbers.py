@@ -40,7 +40,7 @@ def parse_number(text: str, decimal: str = ".") -> float:
     if _NONFINITE.fullmatch(s):
         raise ValueError(f"expected a finite number, got {text!r}")
     sign = ""
-    if s[:1] in "+-":
+    if s and s[0] in "+-":
         sign, s = s[0], s[1:]
     exponent = ""
     match = re.search(r"[eE][+-]?\d+$", s)

@@ -7,15 +7,18 @@ The video rarely shows the command itself, so there are two ways to get it:
   time N / frame_rate_hz on the file's time axis; T is seconds on that axis or a
   time code ``[h:][mm:]ss.xx``. This is the accurate method.
 - **Detected** from motion onset: the instant the marker leaves the primed
-  plateau. Steps: find the half-way point of the main fall; walk back from it
-  to the plateau (frames within 10 % of the travel of the top) and take its
-  level and jitter (standard deviation) from its earlier part (it must be flat:
-  a fall of more than 2 % of the travel across it means tracking began after the
-  exhaust, and detection is refused); the onset is the
-  first frame of a sustained departure (:data:`SUSTAIN` frames in a row) below
-  the plateau by more than :data:`K_SIGMA` x the jitter, refined backwards to
-  the first frame more than 2 x the jitter below, then interpolated between
-  that frame and the one before by extrapolating the early motion linearly.
+  plateau. Steps: find the half-way point of the main fall; from there walk
+  back while the marker is more than :data:`K_SIGMA` x the jitter below the
+  plateau (that run, unbroken up to the half-way point, is the sustained
+  departure), then on while it is more than 2 x the jitter below; re-estimate
+  the plateau level and jitter (median and standard deviation) from the
+  :data:`PRE_WINDOW` frames just before, and repeat until the onset stops
+  moving. The jitter is never below the track's frame-to-frame noise (from
+  second differences). The onset time is where a line through the early motion
+  (first moving frame to just past the clear departure) meets the plateau level,
+  at most :data:`EXTRAPOLATE_BACK` frames before the first moving frame.
+  At least :data:`MIN_PLATEAU` still, flat frames must precede it, or tracking
+  began after the exhaust and detection is refused.
   Motion starts a valve dead time after the command, so the detected zero is
   late by that delay; the summary line says which method was used.
 """
@@ -31,8 +34,9 @@ from host.importers.kinovea.axis import noise_sigma
 from host.importers.kinovea.timecode import parse_timecode
 
 K_SIGMA = 5.0
-SUSTAIN = 3
 MIN_PLATEAU = 3
+PRE_WINDOW = 20
+EXTRAPOLATE_BACK = 3
 
 FloatArray = NDArray[np.float64]
 
@@ -63,7 +67,7 @@ class Onset:
 def detect_onset(t: FloatArray, d: FloatArray) -> Onset:
     """Motion onset of the contraction in displacement ``d`` (extension positive) at times ``t``."""
     n = d.size
-    if n < MIN_PLATEAU + SUSTAIN:
+    if n < 2 * MIN_PLATEAU:
         raise OnsetError(f"only {n} frames; too few to detect the motion onset")
     smooth = np.array([np.median(d[max(0, i - 2) : i + 3]) for i in range(n)])
     i_top = int(np.argmax(smooth))
@@ -76,60 +80,67 @@ def detect_onset(t: FloatArray, d: FloatArray) -> Onset:
     if below_half.size == 0:
         raise OnsetError("no contraction found (the marker never falls half-way to rest)")
     half = i_top + int(below_half[0])
+    # The plateau run: frames within 10 % of the travel of the top, back from the fall.
+    # Found on the median-filtered track so noise at the band's edge cannot cut it short.
     band = 0.1 * travel
-    b = half
-    while b > 0 and d[b - 1] < top - band:
-        b -= 1
+    high = np.flatnonzero(smooth[:half] >= top - band)
+    b = int(high[-1]) + 1 if high.size else 0
     a = b
-    while a > 0 and d[a - 1] >= top - band:
+    while a > 0 and smooth[a - 1] >= top - band:
         a -= 1
-    run = b - a
-    if run < MIN_PLATEAU:
+    noise = max(noise_sigma(d), 1e-6 * travel)
+    level, jitter = float(np.median(d[a:b])) if b > a else top, noise
+    j = half
+    for _ in range(8):
+        # Walk back from the half-way point while the marker is clearly below the
+        # plateau: that run is the sustained departure; then re-estimate the plateau
+        # from the frames just before it and repeat until the onset stops moving.
+        j_clear = _walk_back(d, half, a, level - K_SIGMA * jitter)
+        j_new = _walk_back(d, j_clear, a, level - 2.0 * jitter)
+        pre = d[max(a, j_new - PRE_WINDOW) : j_new]
+        if pre.size < MIN_PLATEAU:
+            j = j_new
+            break
+        level = float(np.median(pre))
+        jitter = max(float(np.std(pre)), noise)
+        if j_new == j:
+            break
+        j = j_new
+    if j - a < MIN_PLATEAU:
         raise OnsetError(
-            f"only {run} frames before the contraction starts; the motion onset cannot be "
-            "detected (start tracking earlier, or pass --exhaust-frame N / --exhaust-time T)"
+            f"only {max(j - a, 0)} still frames before the contraction; the motion onset "
+            "cannot be detected (start tracking earlier, or pass --exhaust-frame N / "
+            "--exhaust-time T)"
         )
-    window = d[a : a + max(MIN_PLATEAU, int(0.8 * run))]
-    plateau = float(np.median(window))
-    noise = noise_sigma(d)
-    jitter = max(float(np.std(window)), noise, 1e-6 * travel)
-    tw = t[a : a + window.size]
-    fall = -float(np.polyfit(tw, window, 1)[0]) * float(tw[-1] - tw[0])
+    pre_t = t[max(a, j - PRE_WINDOW) : j]
+    pre = d[max(a, j - PRE_WINDOW) : j]
+    fall = -float(np.polyfit(pre_t, pre, 1)[0]) * float(pre_t[-1] - pre_t[0])
     if fall > max(K_SIGMA * noise, 0.02 * travel):
         raise OnsetError(
             "the track starts while the marker is already moving (no still frames before "
             "the contraction); start tracking earlier, or pass --exhaust-frame N / "
             "--exhaust-time T"
         )
-    threshold = plateau - K_SIGMA * jitter
-    first = None
-    for i in range(a, half + 1):
-        if np.all(d[i : i + SUSTAIN] < threshold):
-            first = i
-            break
-    if first is None:
-        first = half
-    j = first
-    while j > a and d[j - 1] < plateau - 2.0 * jitter:
-        j -= 1
-    if j <= a:
-        raise OnsetError(
-            "the contraction starts at the first tracked frame; start tracking earlier, "
-            "or pass --exhaust-frame N / --exhaust-time T"
-        )
-    time = float(t[j])
-    if j > 0:
-        k = min(n, j + 3)
-        if k - j >= 2:
-            slope = float(np.polyfit(t[j:k], d[j:k], 1)[0])
-        else:
-            slope = (d[j] - d[j - 1]) / (t[j] - t[j - 1])
+    # Extrapolate the early motion (first moving frame to a little past the clear
+    # departure) back to the plateau level: sub-frame for sharp starts, and it
+    # recovers the frames a slow, noisy start spends hidden in the jitter.
+    k = min(half, max(j_clear + 3, j + 3))
+    time = float(t[j - 1])
+    if k - j >= 2:
+        slope, intercept = np.polyfit(t[j:k], d[j:k], 1)
         if slope < 0:
-            guess = float(t[j]) - (float(d[j]) - plateau) / slope
-            time = min(max(guess, float(t[j - 1])), float(t[j]))
-        else:
-            time = float(t[j - 1])
-    return Onset(time_s=time, first_moving=j, jitter=jitter, plateau=plateau)
+            guess = (level - float(intercept)) / float(slope)
+            earliest = float(t[max(a, j - EXTRAPOLATE_BACK)])
+            time = min(max(guess, earliest), float(t[j]))
+    return Onset(time_s=time, first_moving=j, jitter=jitter, plateau=level)
+
+
+def _walk_back(d: FloatArray, start: int, stop: int, threshold: float) -> int:
+    """Earliest index of the run of frames below ``threshold`` that ends at ``start``."""
+    j = start
+    while j > stop and d[j - 1] < threshold:
+        j -= 1
+    return j
 
 
 def time_zero(
