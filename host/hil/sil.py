@@ -1,0 +1,211 @@
+"""Software in the loop: the firmware core (host-compiled) drives the virtual bench.
+
+The chain the demo prints and the closed-loop test measures:
+dataset -> calibration.json -> generated table -> firmware core with that
+table -> ``JUMP`` -> the firmware's own valve/servo timeline -> the bench
+plant (:func:`host.bench.plant.simulate_launch`) -> flight height. Nothing in
+between is re-implemented: the angle and the timing are whatever the firmware
+did, so a firmware sequencing bug shows up as a missed apex.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from host.board.generated import GeneratedTable, load_generated
+from host.board.protocol import Evt, Ok, format_tenths, parse_jump, parse_line
+
+Progress = Callable[[str], None]
+Command = tuple[float, str, float]
+SEQUENCE_LIMIT_MS = 30_000
+
+
+def _quiet(_: str) -> None:
+    pass
+
+
+@dataclass
+class SimJump:
+    """One JUMP on the host-compiled firmware: reply, events, the plant's commands."""
+
+    obstacle_tenths: int
+    reply: str
+    target_tenths: int = 0
+    angle_tenths: int = 0
+    events: list[Evt] = field(default_factory=list)
+    commands: list[Command] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return self.reply.startswith("OK JUMP")
+
+
+def jump_on_sim(sim: object, obstacle_tenths: int) -> SimJump:
+    """Send ``JUMP`` to a :class:`host.sim.FirmwareSim` and run it to DONE/ABORTED.
+
+    The valve/servo commands come from the simulator's recorded output
+    timeline (not from the EVT lines), in seconds since the PRIME stamp; the
+    state just before the jump is the first command, so the plant starts where
+    the servo really was.
+    """
+    sim.run(1)  # type: ignore[attr-defined]
+    sim.read_lines()  # type: ignore[attr-defined]  # boot events belong to no jump
+    before = list(sim.timeline)  # type: ignore[attr-defined]
+    start_valve = "SUPPLY" if before and before[-1].supply else "EXHAUST"
+    start_angle = before[-1].angle_deg if before else 0.0
+    sim.send(f"JUMP {format_tenths(obstacle_tenths)}")  # type: ignore[attr-defined]
+    result = SimJump(obstacle_tenths, "")
+    for _ in range(SEQUENCE_LIMIT_MS):
+        sim.run(1)  # type: ignore[attr-defined]
+        for line in sim.read_lines():  # type: ignore[attr-defined]
+            parsed = parse_line(line)
+            if isinstance(parsed, Ok) and parsed.word == "JUMP":
+                chosen = parse_jump(parsed)
+                result.reply = parsed.raw
+                result.target_tenths = chosen.target_tenths
+                result.angle_tenths = chosen.angle_tenths
+            elif line.startswith("ERR") and not result.reply:
+                result.reply = line.strip()
+                return result
+            elif isinstance(parsed, Evt):
+                result.events.append(parsed)
+        if result.events and result.events[-1].name in ("DONE", "ABORTED", "TIMEOUT"):
+            break
+    prime = next((e.ms for e in result.events if e.name == "PRIME"), 0)
+    samples = sim.timeline[len(before) :]  # type: ignore[attr-defined]
+    result.commands = [(0.0, start_valve, start_angle)] + [
+        (max(0.0, (s.ms - prime) / 1000.0), "SUPPLY" if s.supply else "EXHAUST", s.angle_deg)
+        for s in samples
+    ]
+    return result
+
+
+@dataclass(frozen=True)
+class Flight:
+    """What the bench did with a jump's timeline."""
+
+    jump: SimJump
+    height_mm: float
+    separated: bool
+
+    @property
+    def target_mm(self) -> float:
+        return self.jump.target_tenths / 10.0
+
+    @property
+    def obstacle_mm(self) -> float:
+        return self.jump.obstacle_tenths / 10.0
+
+    @property
+    def cleared(self) -> bool:
+        return self.separated and self.height_mm >= self.obstacle_mm
+
+    @property
+    def error_mm(self) -> float:
+        """Achieved apex minus the target apex."""
+        return self.height_mm - self.target_mm
+
+
+def fly(jump: SimJump, preset: str = "paper", seed: int | None = None) -> Flight:
+    """Hand the firmware's timeline to the virtual bench plant."""
+    from host.bench.plant import simulate_launch
+
+    result = simulate_launch(jump.commands, preset=preset, seed=seed)
+    return Flight(jump, float(result.height_mm), bool(result.separated))
+
+
+@dataclass
+class Chain:
+    """A calibration, its generated table and the firmware core built with it."""
+
+    calibration: Path
+    table_dir: Path
+    generated: GeneratedTable
+    sim: object
+    notes: list[str] = field(default_factory=list)
+
+
+def calibrate(dataset: Path, out: Path, model: str, progress: Progress) -> Path:
+    """``host calibrate`` through its Python API; returns the calibration.json path."""
+    from host.atomic import write_text
+    from host.calibrate.api import CalibrateOptions, fit_model
+    from host.calibrate.document import build_document, dumps
+    from host.dataset import load_dataset
+
+    options = CalibrateOptions(model=model)
+    data = load_dataset(dataset)
+    fit = fit_model(data, options, progress)
+    document = build_document(data, options, fit)
+    write_text(out, dumps(document))
+    return out
+
+
+def generate_table(calibration: Path, table_dir: Path) -> list[str]:
+    """``host codegen`` through its Python API into ``table_dir``; returns summary lines."""
+    from codegen.calibration import calibration_load
+    from codegen.margin import margin_choose
+    from codegen.render import render_tables
+    from host import __version__
+    from host.atomic import write_text
+
+    cal = calibration_load(calibration)
+    gen = render_tables(cal, margin_choose(cal, "auto"), None, __version__)
+    for rel, text in gen.files.items():
+        write_text(table_dir / rel, text)
+    t = gen.built.table
+    return [
+        f"table: {len(t.apex)} points, apex {t.apex[0] / 10:.1f}..{t.apex[-1] / 10:.1f} mm, "
+        f"CRC32 {gen.crc32:08x}, worst interpolation error {gen.built.worst_interp_mm:.3f} mm",
+        f"margin {gen.margin_tenths / 10:.1f} mm ({gen.margin_source}); clearable obstacles "
+        f"{gen.min_obstacle_tenths / 10:.1f}..{gen.max_obstacle_tenths / 10:.1f} mm",
+    ]
+
+
+def build_chain(
+    scratch: Path,
+    dataset: Path | None = None,
+    calibration: Path | None = None,
+    model: str = "dynamic",
+    progress: Progress = _quiet,
+) -> Chain:
+    """Calibrate ``dataset`` (unless ``calibration`` is given), generate, build the core."""
+    from host.sim import FirmwareSim
+
+    scratch.mkdir(parents=True, exist_ok=True)
+    notes = []
+    if calibration is None:
+        if dataset is None:
+            raise ValueError("build_chain needs a dataset or a calibration")
+        progress(f"calibrating {dataset} with the {model} model")
+        calibration = calibrate(dataset, scratch / "calibration.json", model, progress)
+    table_dir = scratch / "firmware"
+    notes += generate_table(calibration, table_dir)
+    for line in notes:
+        progress(line)
+    progress("building the firmware core for the host with this table")
+    sim = FirmwareSim(table_dir=table_dir)
+    return Chain(calibration, table_dir, load_generated(table_dir), sim, notes)
+
+
+def stderr_progress(prefix: str) -> Progress:
+    def report(message: str) -> None:
+        print(f"{prefix}: {message}", file=sys.stderr, flush=True)
+
+    return report
+
+
+def describe_flight(flight: Flight) -> list[str]:
+    """The event timeline, target vs achieved apex and the verdict, as printed lines."""
+    j = flight.jump
+    out = [j.reply]
+    t0 = j.events[0].ms if j.events else 0
+    out += [f"  {e.ms - t0:>6} ms  {e.name} {' '.join(e.args)}".rstrip() for e in j.events]
+    verdict = "CLEARED" if flight.cleared else "NOT cleared"
+    out.append(
+        f"obstacle {flight.obstacle_mm:.1f} mm, target apex {flight.target_mm:.1f} mm, "
+        f"bench apex {flight.height_mm:.1f} mm ({flight.error_mm:+.1f} mm): {verdict}"
+    )
+    return out
