@@ -16,7 +16,7 @@ void fmt_tenths(uint32_t tenths);
 /* Eight lower-case hex digits. */
 void fmt_hex8(uint32_t value);
 void fmt_eol(void);
-/* Starts an event line: "EVT <ms> <name>". */
-void fmt_event(const char *flash_name);
+/* Starts an event line: "EVT <ms> <name>"; `ms` is when the event happened. */
+void fmt_event(uint32_t ms, const char *flash_name);
 
 #endif /* FMT_H */

@@ -49,10 +49,10 @@ void fmt_hex8(uint32_t value)
 
 void fmt_eol(void) { fmt_char('\n'); }
 
-void fmt_event(const char *flash_name)
+void fmt_event(uint32_t ms, const char *flash_name)
 {
     fmt_str(FSTR("EVT "));
-    fmt_u32(hal_millis());
+    fmt_u32(ms);
     fmt_char(' ');
     fmt_str(flash_name);
 }

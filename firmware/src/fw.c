@@ -18,7 +18,7 @@
 
 static void boot_event(const char *flash_text)
 {
-    fmt_event(flash_text);
+    fmt_event(hal_millis(), flash_text);
     fmt_eol();
 }
 

@@ -23,40 +23,43 @@ static uint32_t deadline;     /* end of the current phase */
 /* Wrap-safe "now is at or after t". */
 static bool reached(uint32_t now, uint32_t t) { return (int32_t)(now - t) >= 0; }
 
-static void valve_set(bool to_supply)
+static void valve_set(bool to_supply, uint32_t now)
 {
     supply = to_supply;
     hal_valve_set(to_supply);
     if (to_supply) {
-        supply_since = hal_millis();
+        supply_since = now;
     }
 }
 
-static void event_angle(const char *flash_name, uint16_t angle)
+/* Events carry the ms of the action they report, taken once per action, so
+ * actions of the same instant (PRIME and SERVO) share a stamp however long
+ * the printing takes. */
+static void event_angle(uint32_t now, const char *flash_name, uint16_t angle)
 {
-    fmt_event(flash_name);
+    fmt_event(now, flash_name);
     fmt_char(' ');
     fmt_tenths(angle);
     fmt_eol();
 }
 
-static void event(const char *flash_name)
+static void event(uint32_t now, const char *flash_name)
 {
-    fmt_event(flash_name);
+    fmt_event(now, flash_name);
     fmt_eol();
 }
 
-static void vent_and_finish(void)
+static void vent_and_finish(uint32_t now)
 {
-    valve_set(false);
+    valve_set(false, now);
     mode = MODE_IDLE;
-    event(FSTR("ABORTED"));
+    event(now, FSTR("ABORTED"));
 }
 
 void sequencer_init(void)
 {
     mode = MODE_IDLE;
-    valve_set(false);
+    valve_set(false, hal_millis());
     servo_init();
 }
 
@@ -68,14 +71,14 @@ bool sequencer_busy(void)
 void sequencer_jump(uint16_t angle)
 {
     uint32_t now = hal_millis();
-    valve_set(true);
+    valve_set(true, now);
     uint32_t settle = servo_move(angle);
     uint32_t prime = settings_get(SETTING_PRIME_MS);
     prime_end = now + prime;
     deadline = now + (prime > settle ? prime : settle);
     mode = MODE_JUMP_PRIME;
-    event(FSTR("PRIME"));
-    event_angle(FSTR("SERVO"), angle);
+    event(now, FSTR("PRIME"));
+    event_angle(now, FSTR("SERVO"), angle);
 }
 
 void sequencer_prime(void)
@@ -83,17 +86,19 @@ void sequencer_prime(void)
     if (mode == MODE_MANUAL_PRIME) {
         return; /* already primed: the timeout is not extended */
     }
-    valve_set(true);
+    uint32_t now = hal_millis();
+    valve_set(true, now);
     mode = MODE_MANUAL_PRIME;
-    event(FSTR("PRIME"));
+    event(now, FSTR("PRIME"));
 }
 
 void sequencer_exhaust(void)
 {
     if (mode == MODE_MANUAL_PRIME) {
-        valve_set(false);
+        uint32_t now = hal_millis();
+        valve_set(false, now);
         mode = MODE_IDLE;
-        event(FSTR("EXHAUST"));
+        event(now, FSTR("EXHAUST"));
     }
 }
 
@@ -102,12 +107,13 @@ void sequencer_abort(void)
     if (mode == MODE_ABORT_CLOSE) {
         return; /* already closing: keep the earlier deadline */
     }
+    uint32_t now = hal_millis();
     uint32_t settle = servo_move(servo_min_angle());
     if (!supply) {
-        vent_and_finish();
+        vent_and_finish(now);
         return;
     }
-    deadline = hal_millis() + settle;
+    deadline = now + settle;
     mode = MODE_ABORT_CLOSE;
 }
 
@@ -115,36 +121,36 @@ void sequencer_poll(void)
 {
     uint32_t now = hal_millis();
     if (supply && reached(now, supply_since + settings_get(SETTING_PRIME_TIMEOUT_MS))) {
-        valve_set(false); /* last line of defence; the settings rules make it unreachable */
+        valve_set(false, now); /* last line of defence; the settings rules make it unreachable */
         mode = MODE_IDLE;
-        event(FSTR("TIMEOUT"));
+        event(now, FSTR("TIMEOUT"));
         return;
     }
     switch (mode) {
     case MODE_JUMP_PRIME:
         if (reached(now, deadline)) {
-            valve_set(false);
+            valve_set(false, now);
             deadline = now + settings_get(SETTING_EXHAUST_MS);
             mode = MODE_JUMP_EXHAUST;
-            event(FSTR("EXHAUST"));
+            event(now, FSTR("EXHAUST"));
         }
         break;
     case MODE_JUMP_EXHAUST:
         if (reached(now, deadline)) {
             mode = MODE_IDLE;
-            event(FSTR("DONE"));
+            event(now, FSTR("DONE"));
         }
         break;
     case MODE_MANUAL_PRIME:
         if (reached(now, supply_since + settings_get(SETTING_PRIME_TIMEOUT_MS) -
                              settings_settle_max_ms())) {
-            event(FSTR("TIMEOUT"));
+            event(now, FSTR("TIMEOUT"));
             sequencer_abort();
         }
         break;
     case MODE_ABORT_CLOSE:
         if (reached(now, deadline)) {
-            vent_and_finish();
+            vent_and_finish(now);
         }
         break;
     case MODE_IDLE:
