@@ -1,0 +1,61 @@
+"""The bench is the world, the models are our understanding: they must not mix.
+
+host.bench may import only host.constants, host.atomic, host.errors,
+host.dataset (for the writer) and numpy/scipy. Checked two ways: by importing it
+in a fresh interpreter, and by scanning every import statement in its source.
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+BENCH = ROOT / "host" / "bench"
+FORBIDDEN = ("host.models", "host.calibrate", "host.diagnose", "host.sim", "host.hil")
+ALLOWED_HOST = ("host.bench", "host.constants", "host.atomic", "host.errors", "host.dataset")
+ALLOWED_THIRD_PARTY = ("numpy", "scipy")
+
+
+def test_importing_bench_loads_no_fitted_model():
+    code = (
+        "import json, sys; import host.bench, host.bench.plant, host.commands.bench; "
+        "print(json.dumps(sorted(m for m in sys.modules if m.startswith('host'))))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True
+    )
+    loaded = json.loads(out.stdout)
+    bad = [m for m in loaded if m.startswith(FORBIDDEN)]
+    assert not bad, f"host.bench pulled in {bad}"
+    unexpected = [m for m in loaded if m != "host" and not m.startswith(ALLOWED_HOST)]
+    assert set(unexpected) <= {"host.commands", "host.commands.bench"}, unexpected
+
+
+def _imports(path: Path) -> list[str]:
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    names = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names.extend(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.append(node.module)
+    return names
+
+
+def test_bench_sources_import_only_allowed_modules():
+    stdlib = set(sys.stdlib_module_names)
+    for path in sorted(BENCH.glob("*.py")):
+        for name in _imports(path):
+            top = name.split(".")[0]
+            if top in stdlib or top == "__future__":
+                continue
+            if name.startswith("host"):
+                assert name.startswith(ALLOWED_HOST), f"{path.name} imports {name}"
+                if name.startswith("host.dataset"):
+                    assert name in ("host.dataset", "host.dataset.writer"), name
+            else:
+                assert top in ALLOWED_THIRD_PARTY, f"{path.name} imports {name}"
