@@ -33,6 +33,15 @@ static uint32_t distance(uint16_t a, uint16_t b) { return a > b ? a - b : b - a;
 uint32_t servo_move(uint16_t angle)
 {
     uint32_t now = hal_millis();
+    if (angle == angle_now) {
+        /* Already on its way there (an abort re-commands the closed gate): the
+         * running move's time stands; a zero travel still takes the base time. */
+        hal_servo_write_us(pulse_of(angle));
+        uint32_t left = (int32_t)(settled_at - now) > 0 ? settled_at - now : 0u;
+        uint32_t settle = left > settle_of(0u) ? left : settle_of(0u);
+        settled_at = now + settle;
+        return settle;
+    }
     if ((int32_t)(now - settled_at) >= 0) {
         span_lo = span_hi = angle_now; /* the last move finished */
     } else if (angle_now < span_lo) {
