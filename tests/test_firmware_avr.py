@@ -9,6 +9,7 @@ import re
 import shutil
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -88,3 +89,45 @@ def test_firmware_boots_on_simavr_with_the_banner(budget_run):
         out = (exc.stdout or b"") + (exc.stderr or b"")  # simavr logs the UART to stderr
     text = out.decode("ascii", errors="replace")
     assert "READY ipam-sofd 0.1.0 TABLE " in text
+
+
+@pytest.fixture(scope="module")
+def scripted(tmp_path_factory) -> Callable[[str, int, int], list[str]]:
+    """Run a test-hooks AVR build on simavr, type one line, return the UART lines."""
+    work = tmp_path_factory.mktemp("avr-script")
+    firmware = REPO / "firmware"
+    elf = work / "fw-test-hooks.elf"
+    sources = sorted((firmware / "src").glob("*.c")) + sorted(
+        (firmware / "hal" / "avr").glob("*.c")
+    )
+    flags = ["-mmcu=atmega328p", "-DF_CPU=16000000UL", "-DFW_TEST_HOOKS", "-Os", "-std=gnu11"]
+    flags += ["-Wall", "-Wextra", "-Werror", "-flto", "-Wl,--gc-sections"]
+    includes = [f"-I{firmware / 'include'}", f"-I{firmware / 'hal' / 'avr'}"]
+    subprocess.run(["avr-gcc", *flags, *includes, *map(str, sources), "-o", str(elf)], check=True)
+    runner = work / "uart_script"
+    simavr = ["-I/usr/include/simavr", "-lsimavr", "-lsimavrparts", "-lelf", "-lpthread", "-lutil"]
+    tool = firmware / "tools" / "uart_script.c"
+    subprocess.run(["cc", str(tool), *simavr, "-o", str(runner)], check=True)
+
+    def run(line: str, wait_ms: int, run_ms: int) -> list[str]:
+        cmd = [str(runner), str(elf), str(wait_ms), line, str(run_ms)]
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=120, check=True)
+        return [text for text in out.stdout.splitlines() if not text.startswith("Loaded ")]
+
+    return run
+
+
+def test_watchdog_resets_a_hung_avr_and_the_boot_says_so(scripted):
+    lines = scripted("HANG", 50, 1000)
+    assert lines[0].startswith("READY ") and lines[2] == "OK HANG"
+    assert lines[3].startswith("READY ")  # the watchdog (500 ms) reset the MCU
+    assert lines[4].endswith(" RESET WATCHDOG")
+
+
+def test_jump_timing_on_the_avr_build(scripted):
+    lines = scripted("JUMP 100", 50, 1800)
+    stamps = {line.split()[2]: int(line.split()[1]) for line in lines if line.startswith("EVT ")}
+    assert any(line.startswith("OK JUMP 100.0 TARGET 106.0 ANGLE ") for line in lines)
+    assert stamps["SERVO"] == stamps["PRIME"]
+    assert stamps["EXHAUST"] - stamps["PRIME"] == 1000
+    assert stamps["DONE"] - stamps["EXHAUST"] == 500
