@@ -83,6 +83,7 @@ def test_trajectory_csv_en_us_pixels_with_scale(dataset, tmp_path, capsys):
     )
     assert code == 0, err
     assert out.count("\n") == 1 and "trial 4" in out and "detected" in out
+    assert "ms-rounded times snapped to the 960 Hz frame grid" in out
     assert "480 frames kept, 0 dropped" in out and "stroke 42." in out
     check_against_truth(imported(dataset, 4), tr)
 
@@ -92,7 +93,7 @@ def test_european_locale_semicolons_and_decimal_commas(dataset, tmp_path, capsys
     f = trajectory_csv(
         tmp_path / "eu.csv", {"Piste/0": (tr.x_px, tr.y_px)}, tr.time_s, decimal=",", sep=";"
     )
-    assert '"0,0010416666666666667";' in f.read_text()
+    assert '\n"0,001";' in f.read_text().replace("\r", "")
     code, _, err = run(
         capsys,
         f,
@@ -197,6 +198,32 @@ def test_text_time_codes(dataset, tmp_path, capsys):
     )
     assert code == 0, err
     check_against_truth(imported(dataset, 4), tr, t0=t0)
+
+
+def test_unitless_milliseconds_are_recognised_by_their_spacing(dataset, tmp_path, capsys):
+    tr = truth(seed=16)
+    f = trajectory_csv(
+        tmp_path / "ms.csv", {"t/p": (tr.x_mm(), tr.y_mm())}, tr.time_s, time_format="ms"
+    )
+    code, out, err = run(
+        capsys, f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS, "--calibrated"
+    )
+    assert code == 0, err
+    assert "read as ms" in out
+    check_against_truth(imported(dataset, 4), tr)
+
+
+def test_exact_seconds_are_not_snapped(dataset, tmp_path, capsys):
+    tr = truth(seed=17)
+    f = trajectory_csv(
+        tmp_path / "exact.csv", {"t/p": (tr.x_mm(), tr.y_mm())}, tr.time_s, time_format="exact"
+    )
+    code, out, err = run(
+        capsys, f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS, "--calibrated"
+    )
+    assert code == 0, err
+    assert "snapped" not in out
+    check_against_truth(imported(dataset, 4), tr)
 
 
 def test_frame_number_time_column(dataset, tmp_path, capsys):

@@ -94,7 +94,12 @@ def trajectory_csv(
     drop = drop or {}
     for i, t in enumerate(time_s):
         if time_format == "seconds":
+            # Kinovea's classic time code: seconds rounded to whole milliseconds.
+            cells = [_num(round(t * 1e3) / 1e3, decimal)]
+        elif time_format == "exact":
             cells = [_num(t, decimal)]
+        elif time_format == "ms":
+            cells = [_num(t * 1e3, decimal)]
         elif time_format == "timecode":
             cells = [timecode(t, decimal)]
         elif time_format == "frames":

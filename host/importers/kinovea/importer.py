@@ -128,7 +128,9 @@ def prepare(path: Path, opts: Options, frame_rate_hz: float) -> Prepared:
         )
     notes = []
     try:
-        t, missing, note = check_frame_rate(t, frame_rate_hz, retime=opts.retime)
+        t, missing, note = check_frame_rate(
+            t, frame_rate_hz, retime=opts.retime, unit_assumed=track.time_unit_assumed
+        )
     except ValueError as exc:
         raise InputError(str(exc), file=file, line=int(lines[0])) from None
     if note:

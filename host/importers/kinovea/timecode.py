@@ -126,7 +126,11 @@ def time_unit_error(unit: str) -> str | None:
 
 
 def check_frame_rate(
-    time_s: NDArray[np.float64], frame_rate_hz: float, *, retime: bool
+    time_s: NDArray[np.float64],
+    frame_rate_hz: float,
+    *,
+    retime: bool,
+    unit_assumed: bool = False,
 ) -> tuple[NDArray[np.float64], int, str | None]:
     """Check the file's frame spacing against the rig's camera; count missing frames.
 
@@ -139,6 +143,10 @@ def check_frame_rate(
 
     Times rounded to whole milliseconds (the kinematics dialog) are snapped back
     onto the frame grid when the rounding is below half a frame.
+
+    With ``unit_assumed`` (a unit-less time column read as seconds), a spacing of
+    one frame in milliseconds or microseconds (Kinovea's "milliseconds" and
+    "microseconds" time codes) rescales the column instead of failing.
 
     Returns (times, missing frames inside the span, note or None).
     Raises ValueError with the measured and expected spacing on a mismatch.
@@ -153,11 +161,20 @@ def check_frame_rate(
     median = float(np.median(positive))
     note = None
     if retime:
-        index = np.round((time_s - time_s[0]) / median).astype(np.int64)
+        # The mean of the ordinary steps, not the median: rounded time stamps make
+        # single steps uneven (33, 34, 33 ms) and a median step would drift.
+        spacing = float(np.mean(positive[positive < 1.5 * median]))
+        index = np.round((time_s - time_s[0]) / spacing).astype(np.int64)
         time_s = time_s[0] + index * period
         note = f"times rebuilt as frame index / {frame_rate_hz:g} Hz (--retime)"
         median = period
     ratio = median / period
+    if unit_assumed and not retime:
+        for factor, name in ((1e-3, "ms"), (1e-6, "us")):
+            if abs(ratio * factor - 1.0) <= 0.1:
+                time_s, median, ratio = time_s * factor, median * factor, ratio * factor
+                note = f"unit-less time column read as {name} (its spacing is one frame in {name})"
+                break
     if abs(ratio - 1.0) > 0.1:
         raise ValueError(
             f"frames are {median * 1e3:.4g} ms apart but rig.toml frame_rate_hz = "
@@ -169,7 +186,8 @@ def check_frame_rate(
         frames = np.round(time_s * frame_rate_hz)
         if np.all(np.diff(frames) > 0):
             time_s = frames / frame_rate_hz
-            note = f"ms-rounded times snapped to the {frame_rate_hz:g} Hz frame grid"
+            snapped = f"ms-rounded times snapped to the {frame_rate_hz:g} Hz frame grid"
+            note = snapped if note is None else f"{note}; {snapped}"
     gaps = np.round(np.diff(time_s) / period).astype(np.int64) - 1
     missing = int(np.sum(gaps[gaps > 0]))
     return time_s, missing, note

@@ -27,6 +27,9 @@ class Track:
     None for a one-component series (the kinematics dialog exports one
     coordinate per trajectory). ``lines`` holds the source line (CSV) or sheet
     row (XLSX) of every frame, so later errors can name the row.
+    ``time_unit_assumed`` is True when the time column had no unit and was read
+    as seconds by default (Kinovea's classic time code), so a spacing that only
+    fits milliseconds may correct it.
     """
 
     file: str
@@ -38,6 +41,7 @@ class Track:
     header_line: int
     lines: NDArray[np.int64]
     time_note: str
+    time_unit_assumed: bool = False
 
     @property
     def valid(self) -> NDArray[np.bool_]:

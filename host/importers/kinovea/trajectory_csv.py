@@ -38,6 +38,7 @@ def read(
         frame_rate_hz=frame_rate_hz,
         override=time_unit,
     )
+    assumed = unit is None and time_unit is None and column.mode == "s"
     for line, cells in body:
         if len(cells) > len(header) and any(cells[len(header) :]):
             raise InputError(
@@ -103,6 +104,7 @@ def read(
                 header_line=header_line,
                 lines=lines,
                 time_note=column.describe(),
+                time_unit_assumed=assumed,
             )
         )
     return tracks

@@ -213,6 +213,7 @@ def _block(
     column = choose_time_column(
         strings, unit=unit, decimal=decimal, frame_rate_hz=frame_rate_hz, override=time_unit
     )
+    assumed = unit is None and time_unit is None and column.mode == "s"
     times = []
     for r, cell in zip(data_rows, strings, strict=True):
         try:
@@ -225,6 +226,7 @@ def _block(
     for col, (name, axis, axis_unit) in pairs:
         point = str(point_row.get(col, "")).strip() or name or last_point
         if axis == "X":
+            point = str(point_row.get(col, "")).strip() or name or column_letters(col)
             last_point = point
         elif not str(point_row.get(col, "")).strip():
             point = last_point  # the point name is merged over its X and Y cells
@@ -258,6 +260,7 @@ def _block(
                 header_line=header_row,
                 lines=np.array(data_rows, dtype=np.int64),
                 time_note=column.describe(),
+                time_unit_assumed=assumed,
             )
         )
     return tracks
