@@ -155,8 +155,12 @@ def _measure(inv: _Inverse, table: JumpTable) -> BuiltTable:
 
 
 def _build_at(inv: _Inverse, tolerance: float) -> BuiltTable:
+    """Place the points for one tolerance and measure the resulting table."""
     idx = _place(inv, tolerance)
-    table = table_make([inv.t_lo + i for i in idx], [int(inv.ideal[i]) for i in idx])
+    try:
+        table = table_make([inv.t_lo + i for i in idx], [int(inv.ideal[i]) for i in idx])
+    except ValueError as exc:  # e.g. the whole rise lies within one 0.1 deg step
+        raise TableError(f"no usable table: {exc}") from None
     return _measure(inv, table)
 
 
@@ -177,6 +181,8 @@ def table_build(
         built = _build_at(inv, TOLERANCE_MM)
         if len(built.table.apex) > POINTS_MAX:
             raise TableError(f"the curve needs {len(built.table.apex)} points (max {POINTS_MAX})")
+        if built.worst_excess_mm > TOLERANCE_MM:
+            raise TableError(f"interpolation error {built.worst_excess_mm:.2f} mm > {TOLERANCE_MM}")
         return built
     if not 2 <= points <= POINTS_MAX:
         raise TableError(f"points must be 2..{POINTS_MAX}")

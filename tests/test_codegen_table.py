@@ -79,6 +79,12 @@ def test_flat_curve_has_no_reachable_range():
         table_build(ANGLES, np.full(ANGLES.shape, 80.0))
 
 
+def test_a_rise_within_one_command_step_has_no_table():
+    angles = np.array([0.0, 0.01, 0.02])
+    with pytest.raises(TableError, match="no usable table"):
+        table_build(angles, np.array([10.0, 50.0, 50.0]))
+
+
 def test_step_curve_jumps_at_the_step():
     heights = np.where(ANGLES < 60, 40.0, 100.0)  # 40 -> 100 mm between 59 and 60 deg
     built = table_build(ANGLES, heights)
