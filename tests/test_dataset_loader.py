@@ -83,6 +83,10 @@ def test_launch_optional_and_optional_columns_optional(ds: Path) -> None:
     assert load_dataset(ds).launch is None
     with pytest.raises(InputError, match=r"launch\.csv: missing file"):
         load_dataset(ds, require_launch=True)
+    (ds / "launch.csv").write_text("angle_deg,trial,height_mm\r\n")
+    assert load_dataset(ds).launch is None
+    with pytest.raises(InputError, match="no launches"):
+        load_dataset(ds, require_launch=True)
     (ds / "launch.csv").write_text("angle_deg,trial,height_mm\n64,1,100.5\n")
     launch = load_dataset(ds).launch
     assert launch is not None and not launch.has_sequence and np.isnan(launch.supply_pa[0])
@@ -278,3 +282,41 @@ def test_parse_number_accepts_only_finite_decimals(text: str) -> None:
     else:
         assert np.isfinite(value)
         assert "_" not in text and " " not in text
+
+
+cell_text = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True).map(repr),
+    st.integers(-(10**6), 10**6).map(str),
+    st.sampled_from(["", "1_0", "abc", "1e400", "2.5", " 7 ", ".5", "-0", "NaN"]),
+)
+
+
+@given(st.lists(st.tuples(cell_text, cell_text), min_size=1, max_size=12))
+@settings(max_examples=200, deadline=None)
+def test_column_fast_path_agrees_with_cell_by_cell(tmp_path_factory, rows) -> None:
+    """The whole-column fast path gives the same values, or the same first error, as
+    parsing each cell in file order."""
+    from host.dataset.csvtable import Column, _parse_cell, read_table
+
+    path = tmp_path_factory.mktemp("fast") / "t.csv"
+    path.write_text("a,b\n" + "".join(f"{a},{b}\n" for a, b in rows))
+    columns = [Column("a", "int"), Column("b", "float", required=False)]
+    expected: dict[str, list[object]] = {"a": [], "b": []}
+    first_error = None
+    for k, (a, b) in enumerate(rows):
+        if not (a.strip() or b.strip()):
+            continue  # a blank line is skipped, not a row
+        for col, cell in zip(columns, (a.strip(), b.strip()), strict=True):
+            try:
+                expected[col.name].append(_parse_cell(cell, col, "t.csv", k + 2))
+            except InputError as exc:
+                first_error = first_error or str(exc)
+    if not expected["a"] and first_error is None:
+        first_error = "t.csv:1: no data rows after the header"
+    try:
+        table = read_table(path, columns)
+    except InputError as exc:
+        assert str(exc) == first_error
+    else:
+        assert first_error is None
+        assert table.columns == expected

@@ -91,10 +91,16 @@ def parse_number(text: str, kind: str) -> float | int:
     return value
 
 
-def read_table(path: Path, columns: list[Column], *, label: str | None = None) -> Table:
+def read_table(
+    path: Path, columns: list[Column], *, label: str | None = None, allow_empty: bool = False
+) -> Table:
     """Read ``path`` and return the cells of ``columns``, checked for type.
 
-    ``label`` is the name used in messages (defaults to the file name).
+    ``label`` is the name used in messages (defaults to the file name);
+    ``allow_empty`` accepts a header with no data rows (an empty table). Cells are
+    parsed a whole column at a time (a contraction file has ~10^5 cells); only a
+    column that fails the fast path is re-read cell by cell to name the first bad
+    one, and the error reported is always the first one in file order.
     """
     name = label or path.name
     text = read_text(path)
@@ -102,8 +108,9 @@ def read_table(path: Path, columns: list[Column], *, label: str | None = None) -
     header: list[str] | None = None
     header_line = 0
     index: dict[str, int] = {}
-    out: dict[str, list[object]] = {c.name: [] for c in columns}
+    body: list[list[str]] = []
     lines: list[int] = []
+    first_error: tuple[int, InputError] | None = None
     unterminated_last = 0 if text.endswith(("\n", "\r")) else _last_line(text)
     try:
         for row in rows:
@@ -115,37 +122,89 @@ def read_table(path: Path, columns: list[Column], *, label: str | None = None) -
                 index = _index_header(header, columns, name, header_line)
                 continue
             line = rows.line_num
-            # A short final row with no line end is a file cut mid-write (a lost
-            # write, a full disk): reject it even when only optional cells are gone.
-            # Short rows elsewhere are lenient form (absent optional cells).
-            if len(cells) < len(header) and line == unterminated_last:
-                raise InputError(
-                    f"truncated row: expected {len(header)} cells as in the header, "
-                    f"found {len(cells)} and no line end (file cut short?)",
-                    file=name,
-                    line=line,
-                )
-            if len(cells) > len(header) and any(cells[len(header) :]):
-                raise InputError(
-                    f"expected {len(header)} cells as in the header, found {len(cells)}",
-                    file=name,
-                    line=line,
-                )
-            for col in columns:
-                pos = index.get(col.name)
-                if pos is None:
-                    out[col.name].append(None)
-                    continue
-                cell = cells[pos] if pos < len(cells) else ""
-                out[col.name].append(_parse_cell(cell, col, name, line))
+            if first_error is None:
+                problem = _row_shape_problem(cells, len(header), line == unterminated_last)
+                if problem:
+                    first_error = (len(body), InputError(problem, file=name, line=line))
+            body.append(cells)
             lines.append(line)
     except csv.Error as exc:
         raise InputError(f"malformed CSV ({exc})", file=name, line=rows.line_num) from None
     if header is None:
         raise InputError("empty file: expected a header row", file=name, line=1)
-    if not lines:
+    if not lines and not allow_empty:
         raise InputError("no data rows after the header", file=name, line=header_line)
+    out: dict[str, list[object]] = {}
+    for col in columns:
+        pos = index.get(col.name)
+        if pos is None:
+            out[col.name] = [None] * len(body)
+            continue
+        cells = [r[pos] if pos < len(r) else "" for r in body]
+        parsed = _parse_column_fast(cells, col)
+        if parsed is None:
+            bad, error = _first_bad_cell(cells, col, name, lines)
+            if first_error is None or bad < first_error[0]:
+                first_error = (bad, error)
+            continue
+        out[col.name] = parsed
+    if first_error is not None:
+        raise first_error[1]
     return Table(name, out, lines, frozenset(index))
+
+
+def _row_shape_problem(cells: list[str], width: int, last_unterminated: bool) -> str | None:
+    """Why a row's cell count is wrong, or None.
+
+    A short final row with no line end is a file cut mid-write (a lost write, a
+    full disk): reject it even when only optional cells are gone. Short rows
+    elsewhere are lenient form (absent optional cells).
+    """
+    if len(cells) < width and last_unterminated:
+        return (
+            f"truncated row: expected {width} cells as in the header, "
+            f"found {len(cells)} and no line end (file cut short?)"
+        )
+    if len(cells) > width and any(cells[width:]):
+        return f"expected {width} cells as in the header, found {len(cells)}"
+    return None
+
+
+def _parse_column_fast(cells: list[str], col: Column) -> list[object] | None:
+    """Parse a whole column when every cell is plainly valid; None sends it to the slow path."""
+    if col.kind == "str":
+        if col.required and "" in cells:
+            return None
+        return [c or None for c in cells]
+    filled = [c for c in cells if c]
+    if len(filled) != len(cells) and col.required:
+        return None
+    try:
+        values = list(map(float, filled))
+    except ValueError:
+        return None
+    if "_" in "".join(filled) or not all(map(math.isfinite, values)):
+        return None  # float() accepts digit underscores and nan/inf: let the slow path refuse them
+    if col.kind == "int":
+        if not all(v.is_integer() and abs(v) < 2.0**53 for v in values):
+            return None
+        values = [int(v) for v in values]  # type: ignore[misc]
+    if len(filled) == len(cells):
+        return values  # type: ignore[return-value]
+    it = iter(values)
+    return [next(it) if c else None for c in cells]
+
+
+def _first_bad_cell(
+    cells: list[str], col: Column, name: str, lines: list[int]
+) -> tuple[int, InputError]:
+    """Index and error of the first cell of a column that does not parse."""
+    for row, cell in enumerate(cells):
+        try:
+            _parse_cell(cell, col, name, lines[row])
+        except InputError as exc:
+            return row, exc
+    raise AssertionError("fast path rejected a column the slow path accepts")  # pragma: no cover
 
 
 def _last_line(text: str) -> int:

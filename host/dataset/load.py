@@ -66,7 +66,7 @@ def load_dataset(path: str | Path, *, require_launch: bool = False) -> Dataset:
     launch_path = directory / "launch.csv"
     launch = None
     if launch_path.exists() or require_launch:
-        launch = _load_launch(launch_path, rig)
+        launch = _load_launch(launch_path, rig, require_launch)
     digest, per_file = dataset_sha256(directory)
     return Dataset(
         path=str(directory),
@@ -239,7 +239,8 @@ def _load_contraction(path: Path, rig: Rig) -> ContractionData:
     return ContractionData(tuple(trials))
 
 
-def _load_launch(path: Path, rig: Rig) -> LaunchData:
+def _load_launch(path: Path, rig: Rig, required: bool) -> LaunchData | None:
+    """Launches; a header-only launch.csv (a session with no launches yet) reads as none."""
     t = read_table(
         path,
         [
@@ -250,7 +251,12 @@ def _load_launch(path: Path, rig: Rig) -> LaunchData:
             Column("supply_kpa", required=False),
             Column("payload_g", required=False),
         ],
+        allow_empty=True,
     )
+    if not len(t):
+        if required:
+            raise InputError("no launches: prediction needs at least one row", file=path.name)
+        return None
     _check_positive_int(t, "trial")
     _check_positive_int(t, "sequence")
     _check_angle(t, "angle_deg", rig)
