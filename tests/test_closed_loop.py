@@ -1,0 +1,32 @@
+"""Closed loop on the virtual bench with the reference data: every obstacle from
+the table's minimum to its maximum in 5 mm steps is cleared, each apex stays
+within the clearance margin of its target, and the RMS apex error is <= 3 mm."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from host.hil.closed_loop import obstacle_sweep
+
+REFERENCE = Path(__file__).resolve().parents[1] / "data" / "reference"
+
+
+def test_sweep_covers_both_ends() -> None:
+    assert obstacle_sweep(290, 1188) == [*range(290, 1189, 50), 1188]
+    assert obstacle_sweep(0, 100) == [0, 50, 100]
+
+
+@pytest.mark.slow
+def test_closed_loop_reference(tmp_path: Path) -> None:
+    pytest.importorskip("host.bench.plant")
+    from host.hil.closed_loop import closed_loop
+    from host.hil.sil import build_chain
+
+    chain = build_chain(tmp_path, REFERENCE, model="dynamic")
+    report = closed_loop(chain, "paper")
+    text = "\n".join(report.lines())
+    assert report.all_cleared, text
+    assert report.within_margin, text
+    assert report.rms_mm <= 3.0, text
