@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import re
+import zipfile
 
 import numpy as np
 import pytest
@@ -753,3 +754,71 @@ def test_bad_command_line_exits_2(capsys):
     with pytest.raises(SystemExit) as exc:
         main(["import", "kinovea", "x.csv", "--valve", "orifice", "--setting", "1"])
     assert exc.value.code == 2
+
+
+def test_xlsx_errors_name_the_sheet_row_and_cell(dataset, tmp_path, capsys):
+    tr = truth(seed=60)
+    f = xlsx(tmp_path / "bad.xlsx", [("T", tr.time_s, {"p": (tr.x_mm(), tr.y_mm())})])
+    with zipfile.ZipFile(f) as zf:
+        parts = {n: zf.read(n) for n in zf.namelist()}
+    sheet = parts["xl/worksheets/sheet1.xml"].decode()
+    # Sheet rows: key-image preamble 2-4, block header 7-9, data from 10; B12 is an X cell.
+    target = re.search(r'<c r="B12"><v>[^<]*</v></c>', sheet).group(0)
+    parts["xl/worksheets/sheet1.xml"] = sheet.replace(
+        target, '<c r="B12" t="inlineStr"><is><t>12..5</t></is></c>'
+    ).encode()
+    with zipfile.ZipFile(f, "w") as zf:
+        for name, data in parts.items():
+            zf.writestr(name, data)
+    before = snapshot(dataset)
+    code, _, err = run(capsys, f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS)
+    assert code == 2 and f"{f}:12: column 'B12 X (mm)'" in err and "12..5" in err
+    assert snapshot(dataset) == before
+
+
+def test_byte_order_mark_of_contraction_csv_is_kept(dataset, tmp_path, capsys):
+    path = dataset / "contraction.csv"
+    original = b"\xef\xbb\xbf" + path.read_bytes()
+    path.write_bytes(original)
+    tr = truth(seed=61)
+    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr.time_s)
+    code, _, err = run(
+        capsys, f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS, "--calibrated"
+    )
+    assert code == 0, err
+    assert path.read_bytes().startswith(original)
+    check_against_truth(imported(dataset, 4), tr)
+
+
+def test_failed_csv_write_restores_the_sidecar(dataset, tmp_path, capsys, monkeypatch):
+    from host import atomic
+
+    tr = truth(seed=62)
+    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr.time_s)
+    args = [f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS, "--calibrated"]
+    assert run(capsys, *args, "--force")[0] == 0
+    before = snapshot(dataset)
+    real = atomic.write_text
+
+    def failing(path, text):
+        if str(path).endswith("contraction.csv"):
+            raise OSError("disk full")
+        real(path, text)
+
+    monkeypatch.setattr(atomic, "write_text", failing)
+    with pytest.raises(OSError, match="disk full"):
+        main(["import", "kinovea", *map(str, args), "--force"])
+    assert snapshot(dataset) == before
+
+
+def test_coarse_classic_time_code_at_high_frame_rate_is_explained(tmp_path, capsys):
+    ds = build_dataset(tmp_path / "fast")
+    rig = ds / "rig.toml"
+    rig.write_text(rig.read_text().replace("frame_rate_hz = 960.0", "frame_rate_hz = 2000.0"))
+    t = np.arange(300) / 2000.0
+    d = np.where(t < 0.05, 40.0, 40.0 * np.exp(-(t - 0.05) / 0.02))
+    f = trajectory_csv(tmp_path / "fast.csv", {"m/p": (d * 0 + 5, 100 - d)}, t)
+    code, _, err = run(
+        capsys, f, "--dataset", ds, "--valve", "orifice", "--setting", RADIUS, "--calibrated"
+    )
+    assert code == 2 and "fast.csv:3:" in err and "frames or milliseconds time format" in err

@@ -120,9 +120,16 @@ def prepare(path: Path, opts: Options, frame_rate_hz: float) -> Prepared:
     back = np.flatnonzero(np.diff(t) <= 0)
     if back.size:
         i = int(back[0]) + 1
+        hint = ""
+        if t[i] == t[i - 1] and frame_rate_hz > 1000:
+            hint = (
+                f" (Kinovea's classic time code rounds to whole ms, too coarse at "
+                f"{frame_rate_hz:g} Hz: choose the frames or milliseconds time format and export "
+                "again)"
+            )
         raise InputError(
             f"time {t[i]:.6g} s does not increase after {t[i - 1]:.6g} s; expected increasing "
-            "time stamps",
+            f"time stamps{hint}",
             file=file,
             line=int(lines[i]),
         )
