@@ -62,8 +62,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--axis",
         choices=["x", "y", "-x", "-y"],
-        help="actuator axis in image coordinates, pointing toward extension "
-        "(default: the principal direction of motion)",
+        help="actuator axis in image coordinates, pointing toward extension; write "
+        "--axis=-y for a negative one (default: the principal direction of motion)",
     )
     when = parser.add_mutually_exclusive_group()
     when.add_argument(
@@ -75,7 +75,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     when.add_argument(
         "--exhaust-time",
         metavar="T",
-        help="time of the exhaust command on the file's axis: seconds or [h:][mm:]ss.xx",
+        help="time of the exhaust command on the file's axis: seconds or [h:][mm:]ss.xx "
+        "(--exhaust-time=-0.01 before Kinovea's time origin)",
     )
     parser.add_argument(
         "--time-unit",
