@@ -13,8 +13,6 @@ import serial
 
 from host.rig import Rig, RigUnavailable, rig_binary
 
-pytestmark = pytest.mark.avr
-
 ECHO_C = r"""
 #include <avr/io.h>
 static void put(char c) { while (!(UCSR0A & (1 << UDRE0))); UDR0 = c; }
@@ -62,6 +60,7 @@ def _read_until(ser: serial.Serial, n: int, timeout: float = 20.0) -> bytes:
     return got
 
 
+@pytest.mark.avr
 def test_banner_echo_and_pins(echo_elf: Path) -> None:
     with Rig(echo_elf, speed=1) as rig:
         ser = serial.Serial(rig.port, 115200, timeout=0.1)
@@ -81,6 +80,7 @@ def test_banner_echo_and_pins(echo_elf: Path) -> None:
     assert trace.pwm[1][0] >= trace.valve[-2][0]
 
 
+@pytest.mark.avr
 def test_burst_loses_nothing_and_reopen_resets(echo_elf: Path) -> None:
     burst = bytes(range(32, 127)) * 110  # ~10 kB, every printable byte
     with Rig(echo_elf, speed=0) as rig:
@@ -96,6 +96,7 @@ def test_burst_loses_nothing_and_reopen_resets(echo_elf: Path) -> None:
         assert len(rig.trace().resets) == 2
 
 
+@pytest.mark.avr
 def test_two_rigs_side_by_side(echo_elf: Path) -> None:
     with Rig(echo_elf, speed=0) as a, Rig(echo_elf, speed=0) as b:
         assert a.port != b.port
@@ -114,3 +115,13 @@ def test_two_rigs_side_by_side(echo_elf: Path) -> None:
 def test_missing_elf_is_clear(tmp_path: Path) -> None:
     with pytest.raises(RigUnavailable, match="ELF not found"):
         Rig(tmp_path / "nope.elf")
+
+
+def test_missing_libsimavr_is_a_clear_message(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from host.rig import build
+
+    monkeypatch.setattr(build, "INCLUDE", tmp_path / "no-simavr")
+    with pytest.raises(RigUnavailable, match="apt-get install simavr libsimavr-dev"):
+        build.rig_binary(cache=tmp_path / "cache")

@@ -1,0 +1,43 @@
+"""Recording measured launch heights into a dataset's launch.csv."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from host.board import Board
+from host.board.fake import FakeBoard
+from host.board.generated import load_generated
+from host.errors import InputError
+from host.hil.launches import record_launches
+
+
+@pytest.fixture
+def board():
+    g = load_generated()
+    with FakeBoard(g.table, margin_tenths=g.margin_tenths) as fb, Board.open(fb.port) as b:
+        yield b
+
+
+def test_appends_rows_with_sequence(board: Board, tmp_path: Path) -> None:
+    (tmp_path / "launch.csv").write_text("angle_deg,trial,height_mm,sequence\n10.0,1,50.0,7\n")
+    answers = iter(["81.5", "", "99"])
+    n = record_launches(board, tmp_path, [800, 1000], 2, lambda _: next(answers, "100"))
+    assert n == 3
+    lines = (tmp_path / "launch.csv").read_text().splitlines()
+    assert lines[0].startswith("angle_deg,trial,height_mm")
+    assert lines[2].split(",")[2:4] == ["81.5", "8"]
+    assert lines[-1].split(",")[3] == "10"
+
+
+def test_new_file_gets_header(board: Board, tmp_path: Path) -> None:
+    assert record_launches(board, tmp_path, [800], 1, lambda _: "70.2") == 1
+    text = (tmp_path / "launch.csv").read_text()
+    assert text.startswith("angle_deg,trial,height_mm,sequence,supply_kpa,payload_g\n")
+
+
+def test_bad_answer_is_input_error(board: Board, tmp_path: Path) -> None:
+    with pytest.raises(InputError, match="not a height"):
+        record_launches(board, tmp_path, [800], 1, lambda _: "tall")
+    assert not (tmp_path / "launch.csv").exists()
