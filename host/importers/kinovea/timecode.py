@@ -46,7 +46,7 @@ def parse_timecode(text: str) -> float:
     if match.group("m") is not None and seconds >= 60:
         raise ValueError(f"seconds must be below 60 in time code {text!r}")
     value = hours * 3600.0 + minutes * 60.0 + seconds
-    return -value if match.group("sign") == "-" else value
+    return -value if match.group("sign") == "-" and value else value
 
 
 def parse_frame(text: str, frame_rate_hz: float) -> float:

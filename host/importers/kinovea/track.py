@@ -14,6 +14,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from host.errors import InputError
+from host.importers.kinovea.numbers import parse_number
+from host.importers.kinovea.timecode import TimeColumn
 
 FloatArray = NDArray[np.float64]
 
@@ -86,8 +88,6 @@ def as_array(values: list[float]) -> FloatArray:
 
 def value_cell(cell: str, decimal: str, *, file: str, line: int, column: str) -> float:
     """One coordinate cell: empty -> NaN (a dropped frame), else a locale number."""
-    from host.importers.kinovea.numbers import parse_number
-
     if cell.strip() == "":
         return float("nan")
     try:
@@ -97,7 +97,7 @@ def value_cell(cell: str, decimal: str, *, file: str, line: int, column: str) ->
 
 
 def time_cells(
-    cells: list[tuple[int, str]], column: object, *, file: str, title: str
+    cells: list[tuple[int, str]], column: TimeColumn, *, file: str, title: str
 ) -> FloatArray:
     """Parse (line, cell) pairs of a time column with a :class:`TimeColumn`; empty is an error."""
     out = []
@@ -110,7 +110,7 @@ def time_cells(
                 column=title,
             )
         try:
-            out.append(column.parse(cell))  # type: ignore[attr-defined]
+            out.append(column.parse(cell))
         except ValueError as exc:
             raise InputError(str(exc), file=file, line=line, column=title) from None
     return as_array(out)

@@ -196,7 +196,14 @@ def _block(
         raise InputError(msg, file=file, line=header_row, column=time_title)
     data_rows = []
     r = header_row + 1
-    while r in grid and 1 in grid[r]:
+    while r in grid:  # a block ends at the first empty row
+        if 1 not in grid[r]:
+            raise InputError(
+                "empty time cell: every exported frame needs a time",
+                file=file,
+                line=r,
+                column=f"A{r} {time_title}",
+            )
         data_rows.append(r)
         r += 1
     if not data_rows:
