@@ -46,8 +46,14 @@ def residual_groups(result: FitResult, scheme: str, run_span: int = 2) -> np.nda
     return np.concatenate(labels)
 
 
-def held_out_residuals(result: FitResult, groups: np.ndarray) -> np.ndarray:
-    """Approximate held-out residual of every residual, fold by fold."""
+def held_out_residuals(
+    result: FitResult, groups: np.ndarray, skip: tuple[int, ...] = ()
+) -> np.ndarray:
+    """Approximate held-out residual of every residual, fold by fold.
+
+    Folds whose label is in ``skip`` are never held out (their residuals are
+    returned as fitted).
+    """
     jac = result.jac_fit
     r = result.residual_fit
     assert jac is not None and r is not None
@@ -61,6 +67,8 @@ def held_out_residuals(result: FitResult, groups: np.ndarray) -> np.ndarray:
     jtj = j.T @ j
     out = r.copy()
     for g in np.unique(groups):
+        if g in skip:
+            continue
         m = groups == g
         jf = j[m]
         h = jtj - jf.T @ jf + RIDGE * np.eye(jtj.shape[0])

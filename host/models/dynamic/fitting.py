@@ -35,6 +35,10 @@ FRAME_STEP = 3
 almost the same information (the effective sample size is a few % of N anyway)
 and a third of the residual vector is a third of the linear algebra per iteration."""
 POLISH_NFEV = 12
+POLISH_TOL = 1e-8
+"""The joint polish must not stop on a relative cost change: launches are a small
+part of the total cost, and an improvement of the launch fit alone would look
+like convergence. It is bounded by its evaluation budget instead."""
 
 
 @dataclass
@@ -279,7 +283,7 @@ def fit(
         nfev += res.nfev
     everything = np.ones(theta.size, bool)
     theta, res = _solve(
-        model, theta, everything, sel, w, max_nfev if not staged else POLISH_NFEV, 1e-5
+        model, theta, everything, sel, w, max_nfev if not staged else POLISH_NFEV, POLISH_TOL
     )
     nfev += res.nfev
     scale = _scales(model)
@@ -325,7 +329,11 @@ def fit(
         jac=jac,
         residual=resid,
         nfev=nfev,
-        extra={"fit_weights": w.to_json()},
+        extra={
+            "fit_weights": w.to_json(),
+            "fit_sigma_launch_m": w.sigma_launch_m,
+            "fit_contraction_weight_per_m": np.sqrt(w.ess_fraction) / w.sigma_contraction_m,
+        },
         jac_fit=res.jac / scale[None, :],
         residual_fit=res.fun.copy(),
     )

@@ -164,23 +164,50 @@ class DynamicModel:
     def start(self) -> np.ndarray:
         """Start values; two come from the data, so the optimiser starts in the right basin.
 
-        The fold limit starts just below the most negative tracked displacement
-        (the folded tube cannot go further than the deepest point it reached),
+        The fold limit starts at the deepest tracked points (:meth:`fold_from_data`),
         and the moving mass at rig.toml's value when it is given.
         """
         th = np.array([p.start for p in self.params])
         names = self.names
         ds = self.rigging.dataset
         if "fold_limit_m" in names:
-            deepest = min(float(t.displacement_m.min()) for t in ds.contraction.trials)
-            p = self.params[names.index("fold_limit_m")]
-            th[names.index("fold_limit_m")] = float(np.clip(deepest - 1e-3, p.lower, p.upper))
+            fold = self.fold_from_data()
+            if fold is not None:
+                th[names.index("fold_limit_m")] = fold[0]
         if ds.rig.moving_mass_kg:
             th[names.index("moving_mass_kg")] = ds.rig.moving_mass_kg
         return th
 
+    def fold_from_data(self) -> tuple[float, float, float] | None:
+        """(start, lower, upper) of the fold limit read off the deepest tracked points.
+
+        When strokes reach well past rest length, the fastest of them end on the
+        housing: the lowest per-trial minima (their 20 % quantile among trials
+        deeper than 5 mm) mark the contact (stiff: the cap penetrates it by ~1
+        mm). The fold limit is then searched within -2/+3 mm of that quantile. Without this the bounce at the contact makes the least squares
+        surface multi-modal and the optimiser can settle with the fold limit at
+        a few mm, tracking the bounce with damping instead.
+        """
+        minima = np.array([float(t.displacement_m.min()) for t in self.rigging.dataset.contraction.trials])
+        deep = minima[minima < -0.005]
+        if deep.size < 3:
+            return None
+        q = float(np.quantile(deep, 0.2))
+        p = next(q for q in self.params if q.name == "fold_limit_m")
+        lo = max(p.lower, q - 0.002)
+        hi = min(p.upper, q + 0.003)
+        return float(np.clip(q + 0.0005, lo, hi)), lo, hi
+
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        return np.array([p.lower for p in self.params]), np.array([p.upper for p in self.params])
+        lo = np.array([p.lower for p in self.params])
+        hi = np.array([p.upper for p in self.params])
+        names = self.names
+        if "fold_limit_m" in names:
+            fold = self.fold_from_data()
+            if fold is not None:
+                i = names.index("fold_limit_m")
+                lo[i], hi[i] = fold[1], fold[2]
+        return lo, hi
 
     def with_causes(self, causes: tuple[str, ...]) -> DynamicModel:
         return DynamicModel(self.rigging, causes, self.t_end_s)

@@ -1,0 +1,74 @@
+"""``host diagnose``: find what the paper model gets wrong, name the cause, measure the gain."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+HELP = "find what the paper model gets wrong, name the cause(s), measure the gain"
+DESCRIPTION = """\
+Fit the paper model and the dynamic model to a bench dataset, break their
+residuals down by setting and phase, try every catalogued cause as an
+extension of the dynamic model (forward selection: a cause is accepted only if
+it lowers both the held-out error and the BIC), and report the accepted
+causes with magnitudes, 95 % intervals and evidence, plus the held-out launch
+error and contraction RMSE of the paper, dynamic and extended models.
+
+Writes DIR/report.md, PNG figures and DIR/diagnosis.json (schema:
+docs/DIAGNOSE.md) atomically. --json prints diagnosis.json on stdout.
+--table1 instead runs the leave-one-out test of the dynamic model against the
+paper's Table I (docs/TABLE1.md).
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("dataset", nargs="?", help="dataset directory (docs/DATASET.md)")
+    parser.add_argument("-o", "--output", help="output directory (default: DATASET/diagnosis)")
+    parser.add_argument("--json", action="store_true", help="print diagnosis.json on stdout")
+    parser.add_argument(
+        "--table1",
+        action="store_true",
+        help="leave-one-out of the dynamic model on Table I (no dataset)",
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
+def run(args: argparse.Namespace) -> int:
+    from host.errors import InputError
+
+    def say(msg: str) -> None:
+        if not args.quiet:
+            print(msg, file=sys.stderr, flush=True)
+
+    if args.table1:
+        from host.diagnose.table1 import run_table1
+
+        return run_table1(args, say)
+    if not args.dataset:
+        raise InputError("a DATASET directory is required (or --table1)", column="DATASET")
+    from host.atomic import directory
+    from host.dataset import load_dataset
+    from host.diagnose import report
+    from host.diagnose.run import diagnose
+
+    say(f"diagnose: loading {args.dataset}")
+    dataset = load_dataset(args.dataset)
+    diag = diagnose(dataset, progress=say)
+    out = Path(args.output) if args.output else Path(args.dataset) / "diagnosis"
+    with directory(out) as staging:
+        report.write(diag, staging)
+    say(f"diagnose: wrote {out}/report.md, diagnosis.json")
+    if args.json:
+        sys.stdout.write(report.to_json(diag))
+    else:
+        acc = diag.doc["accepted"]
+        print("named cause(s): " + (", ".join(acc) if acc else "none (inherent dynamics only)"))
+        for key in ("paper", "dynamic", "dynamic_with_causes"):
+            g = diag.doc["gain"].get(key, {}).get("launch")
+            if g:
+                print(
+                    f"  {key:20s} held-out launch error mean {g['mean_abs_percent']:.1f} %, "
+                    f"max {g['max_abs_percent']:.1f} %"
+                )
+    return 0

@@ -1,0 +1,143 @@
+"""Where a model is wrong: contraction residuals by setting and phase, launches by angle.
+
+Phases are read off the *measured* trajectory, so every model is judged on
+the same frames:
+
+* ``onset``: before the tube has given up 10 % of its primed extension;
+* ``main_stroke``: from there to the deepest point of the stroke, while the
+  tube is still extended (x >= 0);
+* ``past_rest``: any frame with x < 0 (the tube overshot its rest length);
+* ``rebound``: after the deepest point, x >= 0 (trapped air pushing it back, or
+  the folded tube springing back).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from host.dataset import Dataset, Trial
+
+PHASES = ("onset", "main_stroke", "past_rest", "rebound")
+ONSET_FRACTION = 0.10
+
+
+def phase_labels(trial: Trial) -> np.ndarray:
+    x = trial.displacement_m
+    x0 = float(np.median(x[: max(3, min(10, x.size // 20))]))
+    labels = np.empty(x.size, dtype=object)
+    below = np.nonzero(x < (1 - ONSET_FRACTION) * x0)[0]
+    i_on = int(below[0]) if below.size else x.size
+    i_min = int(np.argmin(x))
+    idx = np.arange(x.size)
+    labels[:] = "rebound"
+    labels[idx < i_min] = "main_stroke"
+    labels[idx < i_on] = "onset"
+    labels[x < 0] = "past_rest"
+    return labels
+
+
+def _setting_label(trial: Trial) -> str:
+    if trial.valve == "orifice":
+        return f"orifice {trial.setting * 1e3:.3f} mm"
+    return f"sofd {trial.setting:g} deg"
+
+
+def contraction_table(
+    dataset: Dataset, curves: Sequence[np.ndarray] | Callable[[Trial], np.ndarray]
+) -> list[dict[str, Any]]:
+    """Rows (valve, setting, phase): frames, mean error (model - data) and RMSE in mm."""
+    acc: dict[tuple[str, float, str], list[np.ndarray]] = {}
+    for i, trial in enumerate(dataset.contraction.trials):
+        model = curves(trial) if callable(curves) else curves[i]
+        err = np.asarray(model, float) - trial.displacement_m
+        lab = phase_labels(trial)
+        for ph in PHASES:
+            m = lab == ph
+            if m.any():
+                acc.setdefault((trial.valve, trial.setting, ph), []).append(err[m])
+    rows = []
+    for (valve, setting, ph), parts in sorted(acc.items(), key=lambda kv: (kv[0][0], kv[0][1])):
+        e = np.concatenate(parts)
+        e = e[np.isfinite(e)]
+        if e.size == 0:
+            continue
+        rows.append(
+            {
+                "valve": valve,
+                "setting": setting * 1e3 if valve == "orifice" else setting,
+                "setting_unit": "mm" if valve == "orifice" else "deg",
+                "phase": ph,
+                "frames": int(e.size),
+                "mean_error_mm": float(e.mean() * 1e3),
+                "rmse_mm": float(np.sqrt(np.mean(e**2)) * 1e3),
+            }
+        )
+    return rows
+
+
+def phase_summary(rows: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
+    """Frame-weighted RMSE and mean error per phase over all settings."""
+    out = {}
+    for ph in PHASES:
+        sel = [r for r in rows if r["phase"] == ph]
+        n = sum(r["frames"] for r in sel)
+        if n == 0:
+            continue
+        mse = sum(r["frames"] * r["rmse_mm"] ** 2 for r in sel) / n
+        me = sum(r["frames"] * r["mean_error_mm"] for r in sel) / n
+        out[ph] = {"frames": n, "rmse_mm": float(np.sqrt(mse)), "mean_error_mm": float(me)}
+    return out
+
+
+def launch_table(dataset: Dataset, heights_m: np.ndarray) -> list[dict[str, Any]]:
+    """Per commanded angle: measured mean +- sd, model mean, error % (like Table I)."""
+    launch = dataset.launch
+    if launch is None:
+        return []
+    rows = []
+    for a in launch.angles():
+        k = launch.angle_deg == a
+        meas = launch.height_m[k]
+        model = float(np.mean(np.asarray(heights_m)[k]))
+        mean = float(meas.mean())
+        rows.append(
+            {
+                "angle_deg": a,
+                "percent_open": dataset.rig.percent_open(a),
+                "n": int(k.sum()),
+                "measured_mm": mean * 1e3,
+                "measured_sd_mm": float(meas.std(ddof=1) * 1e3) if meas.size > 1 else None,
+                "model_mm": model * 1e3,
+                "error_percent": 100.0 * (model - mean) / mean if mean > 0 else None,
+            }
+        )
+    return rows
+
+
+def error_pattern(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Sign of the launch error at low (<= 40 %) and high (>= 60 %) openings."""
+    if not rows:
+        return {}
+    pct = [r["percent_open"] if r["percent_open"] is not None else np.nan for r in rows]
+    if np.all(np.isnan(pct)):
+        mid = np.median([r["angle_deg"] for r in rows])
+        low = [r for r in rows if r["angle_deg"] < mid]
+        high = [r for r in rows if r["angle_deg"] > mid]
+    else:
+        low = [r for r, p in zip(rows, pct, strict=True) if p <= 40.0 + 1e-9]
+        high = [r for r, p in zip(rows, pct, strict=True) if p >= 60.0 - 1e-9]
+
+    def mean_err(rs: list[dict[str, Any]]) -> float | None:
+        v = [r["error_percent"] for r in rs if r["error_percent"] is not None]
+        return float(np.mean(v)) if v else None
+
+    lo, hi = mean_err(low), mean_err(high)
+    return {
+        "low_openings_mean_error_percent": lo,
+        "high_openings_mean_error_percent": hi,
+        "over_predicts_low": bool(lo is not None and lo > 0),
+        "under_predicts_high": bool(hi is not None and hi < 0),
+    }

@@ -1,0 +1,77 @@
+"""Measure the gain: held-out launch error and contraction RMSE, model by model.
+
+Held-out launch error is leave-one-angle-out: each commanded angle's launches
+are predicted by the model fitted without them (one Newton step from the full
+fit, :mod:`host.diagnose.crossval`), and the error is that of the angle's mean
+height, as in the paper's Table I. The contraction RMSE is leave-one-trial-out
+in the same way. The paper model never fits launch heights (its launch
+prediction is built from the static, drop and contraction tests), so its
+launch error is held out by construction; its contraction curves are its own
+quasi-static predictions.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from host.diagnose.crossval import held_out_residuals, residual_groups
+from host.models.dynamic.fitting import FRAME_STEP, FitResult
+
+
+def _launch_groups(result: FitResult) -> np.ndarray:
+    """Fold labels: one fold per launch angle; contraction residuals are never held out."""
+    ds = result.model.rigging.dataset
+    n_c = sum(t.displacement_m[::FRAME_STEP].size for t in ds.contraction.trials)
+    if ds.launch is None:
+        return np.full(n_c, -1)
+    angles = np.array(ds.launch.angles())
+    lab = np.searchsorted(angles, ds.launch.angle_deg)
+    return np.concatenate([np.full(n_c, -1), lab])
+
+
+def held_out_heights_m(result: FitResult) -> np.ndarray:
+    """Every launch's height predicted with its angle held out (m)."""
+    ds = result.model.rigging.dataset
+    if ds.launch is None:
+        return np.zeros(0)
+    groups = _launch_groups(result)
+    ho = held_out_residuals(result, groups, skip=(-1,))
+    sigma = result.extra["fit_sigma_launch_m"]
+    return ds.launch.height_m + ho[groups >= 0] * sigma
+
+
+def held_out_contraction_rmse_m(result: FitResult) -> float:
+    """Leave-one-trial-out contraction RMSE (m), from the fitted frames."""
+    groups = residual_groups(result, "trial")
+    ho = held_out_residuals(result, groups)
+    ds = result.model.rigging.dataset
+    n_c = sum(t.displacement_m[::FRAME_STEP].size for t in ds.contraction.trials)
+    wc = result.extra["fit_contraction_weight_per_m"]
+    return float(np.sqrt(np.mean((ho[:n_c] / wc) ** 2)))
+
+
+def launch_errors(
+    dataset_heights: np.ndarray, angles: np.ndarray, predicted: np.ndarray
+) -> dict[str, Any]:
+    """Per-angle % error of the mean height; mean and max |%|."""
+    rows = []
+    for a in np.unique(angles):
+        k = angles == a
+        meas = float(np.mean(dataset_heights[k]))
+        pred = float(np.mean(predicted[k]))
+        rows.append(
+            {
+                "angle_deg": float(a),
+                "measured_mm": meas * 1e3,
+                "model_mm": pred * 1e3,
+                "error_percent": 100.0 * (pred - meas) / meas if meas > 0 else None,
+            }
+        )
+    errs = [abs(r["error_percent"]) for r in rows if r["error_percent"] is not None]
+    return {
+        "by_angle": rows,
+        "mean_abs_percent": float(np.mean(errs)) if errs else None,
+        "max_abs_percent": float(np.max(errs)) if errs else None,
+    }

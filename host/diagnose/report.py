@@ -1,0 +1,257 @@
+"""The readable diagnosis: report.md with PNG figures, and diagnosis.json."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from host.diagnose.breakdown import PHASES
+from host.diagnose.run import Diagnosis
+
+
+def _fmt(v: Any, spec: str = ".1f") -> str:
+    if v is None:
+        return "-"
+    try:
+        return format(v, spec)
+    except (TypeError, ValueError):
+        return str(v)
+
+
+def write_figures(diag: Diagnosis, out: Path) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = []
+    doc = diag.doc
+    ds = diag.dataset
+    # launch heights
+    if ds.launch is not None and "dynamic" in doc["gain"] and "launch" in doc["gain"]["dynamic"]:
+        fig, ax = plt.subplots(figsize=(6.4, 4.0))
+        rows = doc["where_wrong"]["dynamic"]["launch"]
+        a = [r["angle_deg"] for r in rows]
+        ax.errorbar(
+            a,
+            [r["measured_mm"] for r in rows],
+            yerr=[r["measured_sd_mm"] or 0 for r in rows],
+            fmt="ko",
+            label="measured",
+        )
+        for key, style, label in (
+            ("paper", "s--", "paper"),
+            ("dynamic", "^-", "dynamic"),
+            ("dynamic_with_causes", "v-", "dynamic + causes"),
+        ):
+            g = doc["gain"].get(key, {}).get("launch")
+            if g:
+                ax.plot(
+                    [r["angle_deg"] for r in g["by_angle"]],
+                    [r["model_mm"] for r in g["by_angle"]],
+                    style,
+                    label=f"{label} (held out)",
+                )
+        ax.set_xlabel("servo angle (deg)")
+        ax.set_ylabel("launch height (mm)")
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(out / "launch.png", dpi=110)
+        plt.close(fig)
+        names.append("launch.png")
+    # residual breakdown heatmaps
+    panels = [k for k in ("paper", "dynamic", "dynamic_with_causes") if k in doc["where_wrong"]]
+    if panels:
+        fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 5.0), sharey=True)
+        axes = np.atleast_1d(axes)
+        settings = sorted(
+            {(r["valve"], r["setting"]) for r in doc["where_wrong"][panels[0]]["contraction"]}
+        )
+        vmax = 0.0
+        grids = []
+        for key in panels:
+            grid = np.full((len(settings), len(PHASES)), np.nan)
+            for r in doc["where_wrong"][key]["contraction"]:
+                i = settings.index((r["valve"], r["setting"]))
+                grid[i, PHASES.index(r["phase"])] = r["mean_error_mm"]
+            grids.append(grid)
+            vmax = max(vmax, float(np.nanmax(np.abs(grid))) if np.isfinite(grid).any() else 1.0)
+        for ax, key, grid in zip(axes, panels, grids, strict=True):
+            im = ax.imshow(grid, cmap="coolwarm", vmin=-vmax, vmax=vmax, aspect="auto")
+            ax.set_xticks(range(len(PHASES)), PHASES, rotation=30, fontsize=8)
+            ax.set_title(key.replace("_", " "), fontsize=9)
+        axes[0].set_yticks(range(len(settings)), [f"{v} {s:g}" for v, s in settings], fontsize=7)
+        fig.colorbar(im, ax=list(axes), label="mean error model - data (mm)")
+        fig.savefig(out / "residuals.png", dpi=110)
+        plt.close(fig)
+        names.append("residuals.png")
+    # example contractions
+    trials = [
+        t for t in ds.contraction.trials if t.trial == min(x.trial for x in ds.contraction.trials)
+    ]
+    pick = [trials[i] for i in np.linspace(0, len(trials) - 1, min(4, len(trials))).astype(int)]
+    fig, axes = plt.subplots(1, len(pick), figsize=(3.4 * len(pick), 3.2), sharey=True)
+    axes = np.atleast_1d(axes)
+    idx = {id(t): i for i, t in enumerate(ds.contraction.trials)}
+    for ax, t in zip(axes, pick, strict=True):
+        i = idx[id(t)]
+        ax.plot(t.time_s * 1e3, t.displacement_m * 1e3, "k.", ms=1.5, label="measured")
+        if diag.paper is not None:
+            ax.plot(
+                t.time_s * 1e3,
+                np.asarray(diag.paper.contraction_m(t.valve, t.setting, t.time_s)) * 1e3,
+                "--",
+                label="paper",
+            )
+        ax.plot(t.time_s * 1e3, diag.base.prediction.contraction_m[i] * 1e3, "-", label="dynamic")
+        ax.plot(
+            t.time_s * 1e3,
+            diag.selection.final.prediction.contraction_m[i] * 1e3,
+            ":",
+            label="dynamic + causes",
+        )
+        lab = f"{t.setting * 1e3:.2f} mm" if t.valve == "orifice" else f"{t.setting:g} deg"
+        ax.set_title(f"{t.valve} {lab}", fontsize=9)
+        ax.set_xlabel("time (ms)")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("displacement (mm)")
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "contractions.png", dpi=110)
+    plt.close(fig)
+    names.append("contractions.png")
+    # selection
+    first = [r for r in doc["selection"]["rounds"] if r["round"] == 1]
+    if first:
+        fig, ax = plt.subplots(figsize=(6.4, 3.4))
+        x = np.arange(len(first))
+        ax.bar(x - 0.2, [r["delta_bic"] for r in first], 0.4, label="dBIC")
+        ax.bar(
+            x + 0.2,
+            [-r["held_out_error_removed_percent"] for r in first],
+            0.4,
+            label="held-out error change (%)",
+        )
+        ax.axhline(0, color="k", lw=0.8)
+        ax.set_xticks(x, [r["name"] for r in first], rotation=30, fontsize=8)
+        ax.legend(fontsize=8)
+        ax.set_title("round 1: both must be negative to accept", fontsize=9)
+        fig.tight_layout()
+        fig.savefig(out / "selection.png", dpi=110)
+        plt.close(fig)
+        names.append("selection.png")
+    return names
+
+
+def markdown(diag: Diagnosis, figures: list[str]) -> str:
+    d = diag.doc
+    lines = [f"# Diagnosis of `{d['dataset']['path']}`", ""]
+    acc = d["accepted"]
+    lines.append(
+        "**Named cause(s):** "
+        + (
+            ", ".join(f"`{a}`" for a in acc)
+            if acc
+            else "none beyond the inherent dynamics (`none`)"
+        )
+    )
+    lines.append("")
+    if d.get("attribution"):
+        lines += ["## The paper model's error pattern", "", d["attribution"]["statement"] + ".", ""]
+    lines += [
+        "## Causes, ranked",
+        "",
+        "| rank | cause | accepted | magnitude | 95 % interval | dBIC | held-out error removed |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for c in d["causes"]:
+        ci = c["ci95"]
+        ci_s = f"{_fmt(ci[0], '.3g')} .. {_fmt(ci[1], '.3g')}" if ci else "-"
+        lines.append(
+            f"| {c['rank']} | `{c['name']}` | {'yes' if c['accepted'] else 'no'} | "
+            f"{_fmt(c['magnitude'], '.3g')} {c['unit']} | {ci_s} | "
+            f"{_fmt(c['evidence']['delta_bic'])} | "
+            f"{_fmt(c['evidence']['held_out_error_removed_percent'])} % |"
+        )
+    lines.append("")
+    for c in d["causes"]:
+        if c["accepted"]:
+            lines += [
+                f"### `{c['name']}`",
+                "",
+                c["explanation"],
+                "",
+                f"Expected signature: {c['signature_expected']}",
+                "",
+                "Seen (largest error removed):",
+                "",
+            ]
+            for s in c["evidence"]["signature_seen"]:
+                lines.append(
+                    f"- {s['group']}: RMSE {s['rmse_mm_before']:.2f} -> {s['rmse_mm_after']:.2f} mm"
+                )
+            if c["confounded"]:
+                lines.append("")
+                lines.append(
+                    "Confounded (|r| > 0.95): "
+                    + ", ".join(f"{x['a']} ~ {x['b']} (r = {x['r']:+.3f})" for x in c["confounded"])
+                )
+            lines.append("")
+    lines += ["## Inherent dynamics (in the dynamic model, absent from the paper model)", ""]
+    for c in d["inherent"]:
+        ps = ", ".join(
+            f"{p['name']} = {_fmt(p['value'], '.3g')} {p['unit']}" for p in c["parameters"]
+        )
+        lines.append(f"- `{c['name']}`: {ps}. {c['explanation']}")
+    lines += [
+        "",
+        "## Gain",
+        "",
+        d["gain"].get("method", ""),
+        "",
+        "| model | launch mean abs % (held out) | launch max abs % | contraction RMSE (mm) |",
+        "|---|---|---|---|",
+    ]
+    for key in ("paper", "dynamic", "dynamic_with_causes"):
+        g = d["gain"].get(key, {})
+        la = g.get("launch", {})
+        lines.append(
+            f"| {key.replace('_', ' ')} | {_fmt(la.get('mean_abs_percent'))} | "
+            f"{_fmt(la.get('max_abs_percent'))} | {_fmt(g.get('contraction_rmse_mm'), '.2f')} |"
+        )
+    lines.append("")
+    if "paper" in d["where_wrong"]:
+        lines += [
+            "## Where the paper model is wrong, by phase",
+            "",
+            "| phase | frames | mean error (mm) | RMSE (mm) |",
+            "|---|---|---|---|",
+        ]
+        for ph, v in d["where_wrong"]["paper"]["contraction_by_phase"].items():
+            lines.append(
+                f"| {ph} | {v['frames']} | {v['mean_error_mm']:+.2f} | {v['rmse_mm']:.2f} |"
+            )
+        lines.append("")
+    if d["confounded"]:
+        lines += ["## Confounded parameters (|r| > 0.95)", ""]
+        lines += [f"- {x['a']} ~ {x['b']}: r = {x['r']:+.3f}" for x in d["confounded"]]
+        lines.append("")
+    for f in figures:
+        lines += [f"![{f}]({f})", ""]
+    lines.append(f"Wall time {d['wall_time_s']:.0f} s. Schema: docs/DIAGNOSE.md.")
+    return "\n".join(lines) + "\n"
+
+
+def write(diag: Diagnosis, out: Path) -> None:
+    """Write report.md, the figures and diagnosis.json into ``out`` (a staging dir)."""
+    figures = write_figures(diag, out)
+    (out / "report.md").write_text(markdown(diag, figures), encoding="utf-8")
+    (out / "diagnosis.json").write_text(to_json(diag), encoding="utf-8")
+
+
+def to_json(diag: Diagnosis) -> str:
+    return json.dumps(diag.doc, indent=2, sort_keys=False, allow_nan=False) + "\n"
