@@ -62,7 +62,7 @@ def load_dataset(path: str | Path, *, require_launch: bool = False) -> Dataset:
     static = _load_static(directory / "static.csv")
     orifice = _load_drop(directory / "orifice_drop.csv", "radius_mm", rig)
     sofd = _load_drop(directory / "sofd_drop.csv", "angle_deg", rig)
-    contraction = _load_contraction(directory / "contraction.csv", rig)
+    contraction = load_contraction(directory / "contraction.csv", rig)
     launch_path = directory / "launch.csv"
     launch = None
     if launch_path.exists() or require_launch:
@@ -171,7 +171,8 @@ def _load_drop(path: Path, setting: str, rig: Rig) -> DropData:
     )
 
 
-def _load_contraction(path: Path, rig: Rig) -> ContractionData:
+def load_contraction(path: Path, rig: Rig) -> ContractionData:
+    """Read and check one contraction.csv against ``rig`` (public: importers validate with it)."""
     t = read_table(
         path,
         [

@@ -31,11 +31,7 @@ from numpy.typing import NDArray
 
 from host import atomic
 from host.dataset.csvtable import read_text
-from host.dataset.load import MIN_FRAMES_PER_TRIAL, VALVES
-
-# The loader's contraction rules, applied to the file we are about to write. Private
-# to host.dataset.load today; kept to this one import so a rename is a one-line fix.
-from host.dataset.load import _load_contraction as load_contraction
+from host.dataset.load import MIN_FRAMES_PER_TRIAL, VALVES, load_contraction
 from host.dataset.rigfile import MM
 from host.dataset.types import ContractionData, Rig
 from host.errors import InputError
