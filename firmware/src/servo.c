@@ -33,27 +33,28 @@ static uint32_t distance(uint16_t a, uint16_t b) { return a > b ? a - b : b - a;
 uint32_t servo_move(uint16_t angle)
 {
     uint32_t now = hal_millis();
-    if (angle == angle_now) {
-        /* Already on its way there (an abort re-commands the closed gate): the
-         * running move's time stands; a zero travel still takes the base time. */
-        hal_servo_write_us(pulse_of(angle));
-        uint32_t left = (int32_t)(settled_at - now) > 0 ? settled_at - now : 0u;
-        uint32_t settle = left > settle_of(0u) ? left : settle_of(0u);
-        settled_at = now + settle;
-        return settle;
-    }
-    if ((int32_t)(now - settled_at) >= 0) {
+    bool settled = (int32_t)(now - settled_at) >= 0;
+    if (settled) {
         span_lo = span_hi = angle_now; /* the last move finished */
-    } else if (angle_now < span_lo) {
-        span_lo = angle_now;
-    } else if (angle_now > span_hi) {
-        span_hi = angle_now;
     }
-    uint32_t from_lo = distance(angle, span_lo);
-    uint32_t from_hi = distance(angle, span_hi);
-    angle_now = angle;
-    hal_servo_write_us(pulse_of(angle));
-    uint32_t settle = settle_of(from_lo > from_hi ? from_lo : from_hi);
+    uint32_t settle;
+    if (angle == angle_now) {
+        /* Already there or on its way (an abort re-commands the closed gate): the
+         * running move's time stands; a zero travel still takes the base time. */
+        uint32_t left = settled ? 0u : settled_at - now;
+        settle = left > settle_of(0u) ? left : settle_of(0u);
+    } else {
+        if (angle_now < span_lo) {
+            span_lo = angle_now;
+        } else if (angle_now > span_hi) {
+            span_hi = angle_now;
+        }
+        uint32_t from_lo = distance(angle, span_lo);
+        uint32_t from_hi = distance(angle, span_hi);
+        angle_now = angle;
+        settle = settle_of(from_lo > from_hi ? from_lo : from_hi);
+    }
+    hal_servo_write_us(pulse_of(angle)); /* after angle_now: the host HAL logs both */
     settled_at = now + settle;
     return settle;
 }
