@@ -58,6 +58,10 @@ void command_set(uint8_t argc, char **argv)
     case SETTINGS_OK:
         if (key == SETTING_SERVO_MIN_US || key == SETTING_SERVO_MAX_US) {
             servo_move(servo_angle()); /* new pulse scale applies now */
+        } else if (servo_angle() < servo_min_angle()) {
+            servo_move(servo_min_angle()); /* keep the gate inside the new limits: every */
+        } else if (servo_angle() > servo_max_angle()) {
+            servo_move(servo_max_angle()); /* settle budget assumes travel within them */
         }
         reply_setting(FSTR("SET "), key);
         break;
