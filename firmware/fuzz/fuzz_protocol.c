@@ -266,10 +266,11 @@ static void timeline_drain(void)
 
 static void check_tick(void)
 {
-    if (h.supply && h.now - h.supply_since > settings_get(SETTING_PRIME_TIMEOUT_MS)) {
+    uint32_t ran = h.now - 1u; /* the millisecond that just ran (h.now is the next one) */
+    if (h.supply && ran - h.supply_since > settings_get(SETTING_PRIME_TIMEOUT_MS)) {
         fail("still on SUPPLY after prime_timeout_ms");
     }
-    if (h.aborting && (int32_t)(h.now - h.abort_deadline) > 0 && h.supply) {
+    if (h.aborting && (int32_t)(ran - h.abort_deadline) > 0 && h.supply) {
         fail("not vented within the settle time after an abort");
     }
     if (sim_lost() != 0u) {
