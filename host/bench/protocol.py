@@ -150,8 +150,9 @@ def build_runs(rig: RigPreset, effects: dict[str, float], seed: int, trials: int
         # the offset's radius, sqrt(u) x the largest offset.
         tilt = sc.tilt_friction * math.sqrt(rng.uniform()) if launch else 0.0
         return {
-            "supply_pa": rig.supply.pressure_pa - droop + rng.normal(0, sc.supply_pa),
-            "coulomb_n": rig.guide.coulomb_n * max(1.0 + rng.normal(0, sc.coulomb_rel), 0.1),
+            # The regulator settles anywhere in its hysteresis band.
+            "supply_pa": rig.supply.pressure_pa - droop + uniform(sc.supply_pa),
+            "coulomb_n": rig.guide.coulomb_n * max(1.0 + uniform(sc.coulomb_rel), 0.1),
             "fold_limit_m": rig.tube.fold_limit_m + fold_mode * sc.fold_limit_m,
             "tilt_friction": tilt,
         }
