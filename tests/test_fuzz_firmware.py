@@ -1,0 +1,119 @@
+"""The libFuzzer harness over the firmware core, in CI: the seeds, then a bounded run.
+
+The harness (firmware/fuzz/fuzz_protocol.c) checks the safety invariants inline and
+aborts on a violation, so "exit 0" means: no crash, no sanitizer report, no hang
+and no invariant violation on any input executed. The full 1,000,000-input run is
+``python benchmarks/fuzz_firmware.py`` (figures in docs/SAFETY.md).
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+FUZZ = ROOT / "firmware" / "fuzz"
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+
+def _libfuzzer_works(tmp: Path) -> bool:
+    """clang with the fuzzer runtime (Debian: clang + libclang-rt-14-dev) is present."""
+    if shutil.which("clang") is None:
+        return False
+    probe = tmp / "probe.c"
+    probe.write_text(
+        "#include <stdint.h>\n#include <stddef.h>\n"
+        "int LLVMFuzzerTestOneInput(const uint8_t *d, size_t n) { (void)d; (void)n; return 0; }\n"
+    )
+    proc = subprocess.run(
+        ["clang", "-fsanitize=fuzzer,address,undefined", str(probe), "-o", str(tmp / "probe")],
+        capture_output=True,
+        check=False,
+    )
+    return proc.returncode == 0
+
+
+@pytest.fixture(scope="module")
+def harness(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    tmp = tmp_path_factory.mktemp("fuzz")
+    if not _libfuzzer_works(tmp):
+        pytest.skip("clang with libFuzzer (-fsanitize=fuzzer) is not installed")
+    out = tmp / "fuzz_protocol"
+    subprocess.run([str(FUZZ / "build.sh"), str(out)], check=True, capture_output=True)
+    return out
+
+
+def test_every_seed_passes_the_invariants(harness: Path) -> None:
+    """Each committed seed (valid commands, and regressions of found bugs) runs clean."""
+    seeds = sorted((FUZZ / "corpus").iterdir())
+    assert len(seeds) >= 15
+    proc = subprocess.run(
+        [str(harness), *map(str, seeds)], capture_output=True, text=True, check=False
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "INVARIANT" not in proc.stderr
+
+
+def test_harness_catches_a_bug_it_found(harness: Path, tmp_path: Path) -> None:
+    """Not vacuous: rebuilt on the firmware before fix f46bd15, the regression seed fails.
+
+    That commit made ``SET servo_min_deg`` move the gate into the new limits; without
+    it a manual prime's timeout vents before the gate is closed, and the harness
+    must say so.
+    """
+    old = subprocess.run(
+        ["git", "show", "f46bd15^:firmware/src/commands_settings.c"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    if old.returncode != 0:
+        pytest.skip("git history with commit f46bd15 is not available")
+    src = tmp_path / "src"
+    shutil.copytree(ROOT / "firmware" / "src", src)
+    (src / "commands_settings.c").write_text(old.stdout)
+    binary = tmp_path / "fuzz_old"
+    subprocess.run(
+        [
+            "clang",
+            "-g",
+            "-O1",
+            "-std=c11",
+            "-fsanitize=fuzzer,address,undefined",
+            f"-I{ROOT / 'firmware' / 'include'}",
+            f"-I{ROOT / 'firmware' / 'hal' / 'host'}",
+            *map(str, sorted(src.glob("*.c"))),
+            str(ROOT / "firmware" / "hal" / "host" / "hal_host.c"),
+            str(FUZZ / "fuzz_protocol.c"),
+            "-o",
+            str(binary),
+        ],
+        check=True,
+        capture_output=True,
+    )
+    seed = FUZZ / "corpus" / "regress_servo_outside_new_limits"
+    proc = subprocess.run([str(binary), str(seed)], capture_output=True, text=True, check=False)
+    assert proc.returncode != 0
+    assert "INVARIANT VIOLATED" in proc.stderr and "EXHAUST before the servo" in proc.stderr
+    ok = subprocess.run([str(harness), str(seed)], capture_output=True, text=True, check=False)
+    assert ok.returncode == 0, ok.stderr[-2000:]
+
+
+@pytest.mark.slow
+def test_bounded_fuzz_run_finds_nothing(tmp_path: Path) -> None:
+    """CI's bounded run: 20,000 inputs or 60 s, whichever comes first."""
+    if not _libfuzzer_works(tmp_path):
+        pytest.skip("clang with libFuzzer (-fsanitize=fuzzer) is not installed")
+    import fuzz_firmware
+
+    fuzz_firmware.BINARY = tmp_path / "fuzz_protocol"  # never race the benchmark's binary
+    fuzz_firmware.build()
+    figures = fuzz_firmware.run(20_000, 60, 10, 7, tmp_path / "work")
+    assert figures.inputs_executed > 1000, figures
+    assert (figures.crashes, figures.sanitizer_reports, figures.hangs) == (0, 0, 0), figures
+    assert figures.invariant_violations == []
