@@ -219,6 +219,16 @@ class FakeBoard:
         return st["settle_base_ms"] + (st["settle_ms_per_deg"] * travel_tenths + 9) // 10
 
     def _tick(self) -> None:
+        manual = getattr(self, "_manual_since", None)
+        if manual is not None and self.s.valve == "SUPPLY" and self.s.state == "IDLE":
+            st = self.s.settings
+            travel = (st["servo_max_deg"] - st["servo_min_deg"]) * 10
+            vent_at = manual + st["prime_timeout_ms"] - self._settle(travel)
+            if self._ms() >= vent_at:
+                self._manual_since = None
+                self._send(f"EVT {vent_at} TIMEOUT")
+                self._abort()
+            return
         if self.s.state == "IDLE" or self._ms() < self.s.phase_end:
             return
         now = self.s.phase_end
@@ -258,12 +268,18 @@ class FakeBoard:
         self._send(f"OK ANGLE {format_tenths(deg)}")
 
     def _prime(self, args: list[str]) -> None:
-        self.s.valve = "SUPPLY"
         self._send("OK PRIME")
+        if self.s.valve != "SUPPLY":
+            self.s.valve = "SUPPLY"
+            self._manual_since = self._ms()
+            self._send(f"EVT {self._manual_since} PRIME")
 
     def _exhaust(self, args: list[str]) -> None:
-        self.s.valve = "EXHAUST"
         self._send("OK EXHAUST")
+        if self.s.valve == "SUPPLY":
+            self.s.valve = "EXHAUST"
+            self._manual_since = None
+            self._send(f"EVT {self._ms()} EXHAUST")
 
     def _status(self, args: list[str]) -> None:
         self._send(

@@ -276,6 +276,45 @@ def check_servo_pulses(ctx: HilContext) -> str:
     return f"{len(angles)} angles, worst error {worst:.2f} us"
 
 
+def check_prime_timeout(ctx: HilContext) -> str:
+    """A manual PRIME left on is vented by the firmware within prime_timeout_ms."""
+    limit = ctx.setting("prime_timeout_ms")
+    ctx.board.forget_events()
+    ctx.ok("PRIME", "PRIME")
+    prime = ctx.board.wait_event(("PRIME",))
+    timeout_s = (limit + 2000) / 1000 / min(1.0, ctx.speed)
+    end = ctx.board.wait_event(("ABORTED",), timeout=timeout_s)
+    held = end.ms - prime.ms
+    expect(held <= limit, f"SUPPLY for {held} ms after a manual PRIME; prime_timeout_ms = {limit}")
+    names = [e.name for e in ctx.board.events if prime.ms <= e.ms <= end.ms]
+    expect("TIMEOUT" in names, f"no EVT TIMEOUT before the vent: {names}")
+    _safe(ctx, "after the priming timeout")
+    note = f"vented {held} ms after PRIME (limit {limit})"
+    if ctx.rig is not None:
+        trace = ctx.wait_trace(lambda t: _valve_edge(t, 0, end.ms) is not None)
+        fall = _valve_edge(trace, 0, end.ms)
+        expect(fall is not None and _off_ms(fall, end.ms) <= EDGE_TOL_MS, "no vent edge")
+        note += "; valve edge at the ABORTED stamp"
+    return note
+
+
+def check_supply_limit(ctx: HilContext) -> str:
+    """Rig only: over the whole run, no SUPPLY interval on PD7 outlasted prime_timeout_ms."""
+    limit = ctx.setting("prime_timeout_ms")
+    trace = ctx.need_rig().trace()
+    longest, since = 0.0, None
+    for us, level in trace.valve:
+        if level and since is None:
+            since = us
+        elif not level and since is not None:
+            longest = max(longest, (us - since) / 1000.0)
+            since = None
+    expect(since is None, "the valve is still at SUPPLY at the end of the run")
+    expect(longest <= limit, f"SUPPLY held {longest:.1f} ms > prime_timeout_ms {limit}")
+    count = sum(1 for _, v in trace.valve if v)
+    return f"{count} SUPPLY intervals, longest {longest:.1f} ms (limit {limit})"
+
+
 def check_after_abuse(ctx: HilContext) -> str:
     """After everything above, a normal JUMP still runs to DONE."""
     g = ctx.generated
@@ -290,5 +329,6 @@ CHECKS = [
     ("abort_idle", check_abort_idle),
     ("abort_line", check_abort_line),
     ("abort_realtime", check_abort_realtime),
+    ("prime_timeout", check_prime_timeout),
 ]
-FINAL = [("jump_after_abuse", check_after_abuse)]
+FINAL = [("jump_after_abuse", check_after_abuse), ("supply_limit", check_supply_limit)]
