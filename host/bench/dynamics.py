@@ -70,6 +70,7 @@ class Result:
     x_final_m: np.ndarray  # plate's end-of-stroke extension (first stop after separation)
     vented_kg: np.ndarray  # integrated outflow, for the mass balance check
     filled_kg: np.ndarray  # integrated inflow
+    final_state: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # x, v, m, p
 
     def height_m(self) -> np.ndarray:
         """Flight height above the plate's final position (paper eq. 3, exact form).
@@ -103,6 +104,7 @@ def simulate(
     t_end_s: float,
     dt_s: float,
     release_s: float = 0.0,
+    t0_s: float = 0.0,
 ) -> Result:
     """Integrate all runs from ``state0`` to ``t_end_s`` with RK4 steps of ``dt_s``.
 
@@ -132,8 +134,8 @@ def simulate(
     vented = np.zeros(n_runs)
     filled = np.zeros(n_runs)
 
-    n_steps = round(t_end_s / dt_s)
-    t_trace = np.arange(n_steps + 1) * dt_s
+    n_steps = max(round((t_end_s - t0_s) / dt_s), 0)
+    t_trace = t0_s + np.arange(n_steps + 1) * dt_s
     x_tr = np.empty((n_steps + 1, n_runs))
     p_tr = np.empty((n_steps + 1, n_runs))
     m_tr = np.empty((n_steps + 1, n_runs))
@@ -145,6 +147,7 @@ def simulate(
     scale = params.stiffness_scale
     viscous = params.viscous_n_s_per_m
     eps = rig.guide.coulomb_smoothing_m_per_s
+    fold_damping = g_tube.fold_damping_n_s_per_m  # the folded stack is lossy
 
     def deriv(t, x, v, m, p, mass, load, tilt):
         vol = a_bore * (l0 + x) + v_dead
@@ -162,13 +165,11 @@ def simulate(
         # An off-centre payload tilts the plate; the linkage tension then presses the
         # guide bushes sideways, so that friction grows with the tension.
         coulomb = params.coulomb_n + tilt * np.abs(tension)
-        folded = x < fold
         force = (
             (p - P_ATM_PA) * a_bore
             - tension
-            - viscous * v
+            - (viscous + fold_damping * (x < fold)) * v
             - coulomb * np.tanh(v / eps)
-            - np.where(folded, g_tube.fold_damping_n_s_per_m * v, 0.0)
             + load
         )
         return v, force / mass, dm, dp, mdot_in, mdot_out
@@ -236,5 +237,6 @@ def simulate(
         x_final_m=x_final,
         vented_kg=vented,
         filled_kg=filled,
+        final_state=(x, v, m, p),
         travel_ratio=ratio,
     )

@@ -14,6 +14,7 @@ by hand (a small extra pre-stretch). Nothing is added to a height.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -275,7 +276,13 @@ def run_dynamic(rig: RigPreset, runs: Runs, effects: dict[str, float]) -> Dynami
     fixed = flow.series_area_m2(ch.valve_area_m2, restriction)
     dt = 1.0 / (rig.noise.frame_rate_hz * STEPS_PER_FRAME)
 
-    def batch(mask: np.ndarray, t_end: float) -> tuple[dynamics.Result | None, np.ndarray]:
+    def batch(
+        mask: np.ndarray,
+        t_end: float,
+        step: float,
+        state: tuple[np.ndarray, ...] | None = None,
+        t0: float = 0.0,
+    ) -> tuple[dynamics.Result | None, np.ndarray]:
         idx = np.flatnonzero(mask)
         if idx.size == 0:
             return None, idx
@@ -285,22 +292,77 @@ def run_dynamic(rig: RigPreset, runs: Runs, effects: dict[str, float]) -> Dynami
         dev, bl, fx, dl = device[idx], blast[idx], fixed[idx], delay[idx]
         has_blast = bool(np.any(bl > 0))
 
+        seal = ch.seal_leak_area_m2
+        steady = flow.series_area_m2(dev, fx) + seal  # valve open, no blast lift
+        t_open = float(dl.max(initial=0.0)) + ch.valve_opening_s
+
         def areas(t: float, p_abs: np.ndarray) -> tuple[None, np.ndarray]:
+            if t >= t_open and not has_blast:
+                return None, steady  # the common case: nothing changes any more
             valve = np.clip((t - dl) / ch.valve_opening_s, 0.0, 1.0)
             a_dev = dev + bl * np.maximum(p_abs - P_ATM_PA, 0.0) if has_blast else dev
-            return None, valve * flow.series_area_m2(a_dev, fx) + ch.seal_leak_area_m2
+            return None, valve * flow.series_area_m2(a_dev, fx) + seal
 
-        st = tuple(s[idx] for s in state0)
-        res = dynamics.simulate(rig, sub, st, areas, t_end + float(dl.max(initial=0.0)), dt)
-        return res, idx
+        st = state if state is not None else tuple(s[idx] for s in state0)
+        t_stop = t_end + float(dl.max(initial=0.0))
+        return dynamics.simulate(rig, sub, st, areas, t_stop, step, t0_s=t0), idx
 
-    launch_res, launch_idx = batch(launch, rig.protocol.launch_record_s)
-    con_res, con_idx = batch(~launch, rig.protocol.contraction_record_max_s)
+    launch_res, launch_idx = batch(launch, rig.protocol.launch_record_s, dt)
+    # Contractions: every run for the first part at the fine step; the few still
+    # venting (the smallest orifices) carry on alone at a coarser step, which
+    # their slow strokes do not need finer.
+    fast_end = rig.protocol.contraction_fast_s
+    con_res, con_idx = batch(~launch, fast_end, dt)
+    if con_res is not None:
+        busy = _busy(con_res, since_s=fast_end - 0.1)
+        if busy.any():
+            more = np.zeros(len(runs), bool)
+            more[con_idx[busy]] = True
+            st = tuple(s[busy] for s in con_res.final_state)
+            tail, _ = batch(
+                more, rig.protocol.contraction_record_max_s, 2 * dt, st, float(con_res.t_s[-1])
+            )
+            con_res = _extend(con_res, tail, busy)
     height = np.full(len(runs), np.nan)
     if launch_res is not None:
         height[launch_idx] = launch_res.height_m()
     return DynamicResult(
         runs, n_seq, x0, stiffness, height, launch_res, launch_idx, con_res, con_idx
+    )
+
+
+def _busy_mask(res: dynamics.Result) -> np.ndarray:
+    """(n_steps, n_runs): still venting (above 1 kPa) or still moving (> 5 mm/s)."""
+    gauge = res.p_abs_pa - P_ATM_PA
+    return (gauge > 1e3) | (np.abs(np.gradient(res.x_m, res.t_s, axis=0)) > 5e-3)
+
+
+def _busy(res: dynamics.Result, since_s: float) -> np.ndarray:
+    """Runs that were busy at any time after ``since_s``."""
+    return _busy_mask(res)[res.t_s > since_s].any(axis=0)
+
+
+def _extend(head: dynamics.Result, tail: dynamics.Result, busy: np.ndarray) -> dynamics.Result:
+    """Append ``tail`` (the busy runs, continued) to ``head``; settled runs hold still."""
+    n_tail = tail.t_s.size - 1
+
+    def join(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        rest = np.repeat(a[-1:], n_tail, axis=0)
+        rest[:, busy] = b[1:]
+        return np.concatenate([a, rest])
+
+    vented = head.vented_kg.copy()
+    vented[busy] += tail.vented_kg
+    filled = head.filled_kg.copy()
+    filled[busy] += tail.filled_kg
+    return dataclasses.replace(
+        head,
+        t_s=np.concatenate([head.t_s, tail.t_s[1:]]),
+        x_m=join(head.x_m, tail.x_m),
+        p_abs_pa=join(head.p_abs_pa, tail.p_abs_pa),
+        mass_kg=join(head.mass_kg, tail.mass_kg),
+        vented_kg=vented,
+        filled_kg=filled,
     )
 
 
@@ -312,9 +374,9 @@ def record_windows_s(rig: RigPreset, dyn: DynamicResult) -> dict[tuple[str, floa
     out: dict[tuple[str, float], float] = {}
     if res is None:
         return out
-    gauge = res.p_abs_pa - P_ATM_PA
+    busy_all = _busy_mask(res)
     for col, j in enumerate(dyn.contraction_index):
-        busy = (gauge[:, col] > 1e3) | (np.abs(np.gradient(res.x_m[:, col], res.t_s)) > 5e-3)
+        busy = busy_all[:, col]
         last = res.t_s[np.flatnonzero(busy)[-1]] if busy.any() else 0.0
         need = min(max(0.25, math.ceil((last + 0.08) / 0.05) * 0.05), float(res.t_s[-1]))
         key = (runs.kind[j], runs.setting[j])

@@ -145,6 +145,7 @@ class Protocol:
     drop_supplies_pa: tuple[float, ...] = tuple(25e3 * i for i in range(13))
     drop_trials: int = 3
     contraction_trials: int = 5
+    contraction_fast_s: float = 0.5
     contraction_record_max_s: float = 1.6
     launch_record_s: float = 0.40
     sofd_percent: tuple[float, ...] = (0.0, 20.0, 40.0, 60.0, 80.0, 100.0)

@@ -32,13 +32,14 @@ def elastic_force_n(
     """
     x = np.asarray(x_m, dtype=float)
     lam = 1.0 + np.maximum(x, 0.0) / tube.rest_length_m
-    i1_minus_3 = lam * lam + 1.0 / (lam * lam) - 2.0
+    lam2 = lam * lam
+    i1_minus_3 = lam2 + 1.0 / lam2 - 2.0
     denominator = np.maximum(1.0 - i1_minus_3 / tube.gent_jm, 0.02)
-    gent = tube.shear_modulus_pa * (lam - lam**-3) / denominator * tube.wall_area_m2
+    gent = (tube.shear_modulus_pa * tube.wall_area_m2) * (lam - 1.0 / (lam2 * lam)) / denominator
     folded = tube.buckle_stiffness_n_per_m * np.minimum(x, 0.0)
     limit = tube.fold_limit_m if fold_limit_m is None else fold_limit_m
     contact = tube.fold_contact_n_per_m * np.minimum(x - limit, 0.0)
-    return np.asarray(stiffness_scale) * (gent + folded) + contact
+    return stiffness_scale * (gent + folded) + contact
 
 
 def fold_damping_n(

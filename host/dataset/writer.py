@@ -96,6 +96,7 @@ def write_dataset(
     """
     out = Path(out_dir)
     with atomic.directory(out) as staging:
+        staging.chmod(0o755)  # mkdtemp makes it private; a dataset is for everyone to read
         (staging / "rig.toml").write_bytes(format_rig_toml(rig).encode("utf-8"))
         for name, columns in tables.items():
             (staging / name).write_bytes(format_csv(columns).encode("utf-8"))
