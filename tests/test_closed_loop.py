@@ -36,11 +36,5 @@ def test_closed_loop_clears_within_margin(report) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=False,
-    reason="bench plant launches from a firmware timeline (1 s priming from rest) fly 3-6 mm "
-    "higher than the bench's own nominal_height_mm that the dataset (and so the calibration) "
-    "follows; reported to the bench owner",
-)
 def test_closed_loop_rms_target(report) -> None:
     assert report.rms_mm <= 3.0, "\n".join(report.lines())

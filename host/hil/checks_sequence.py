@@ -85,6 +85,9 @@ def _check_pins(ctx: HilContext, prime: Evt, exhaust: Evt, angle: int) -> str:
 
 
 def _one_jump(ctx: HilContext, obstacle: int) -> str:
+    # Let any earlier servo move finish first: the contract's hold time assumes a
+    # settled servo (the firmware may wait longer for a move still under way).
+    time.sleep(ctx.settle_ms(ctx.setting("servo_max_deg") * 10) / 1000 / max(ctx.speed, 1e-3))
     before = _angle_now(ctx)
     result: JumpResult = ctx.board.jump(format_tenths(obstacle))
     expect(result.ok, f"JUMP {format_tenths(obstacle)} -> {result.reply.raw!r}")

@@ -22,6 +22,7 @@ from host.board.protocol import Ok, format_tenths, parse_jump, parse_line
 
 FAST_SETTINGS = {"prime_ms": 10, "settle_base_ms": 0, "settle_ms_per_deg": 0, "exhaust_ms": 10}
 """The shortest sequence the firmware's settings rules allow."""
+SEQUENCE_LIMIT_MS = 10_000
 
 
 def obstacles(generated: GeneratedTable, n_random: int, seed: int = 0) -> list[int]:
@@ -51,17 +52,33 @@ def board_angles(board: Board, obstacles_tenths: Sequence[int]) -> list[int]:
 
 
 def sim_angles(sim: object, obstacles_tenths: Sequence[int]) -> list[int]:
-    """Angles the host-compiled firmware chose, via the same JUMP replies."""
+    """Angles the host-compiled firmware chose, via the same JUMP replies.
+
+    Each JUMP runs to its DONE before the next, however long the firmware
+    decides the sequence takes (after power-on it assumes the servo may be
+    anywhere and waits for the longest travel).
+    """
     command: Callable[[str, int], list[str]] = sim.command  # type: ignore[attr-defined]
+    run: Callable[[int], None] = sim.run  # type: ignore[attr-defined]
+    read: Callable[[], list[str]] = sim.read_lines  # type: ignore[attr-defined]
     for key, value in FAST_SETTINGS.items():
-        command(f"SET {key} {value}", 2)
+        got = command(f"SET {key} {value}", 2)
+        if not any(line.startswith("OK SET") for line in got):
+            raise AssertionError(f"SET {key} {value} -> {got}")
     out = []
     for o in obstacles_tenths:
-        lines = command(f"JUMP {format_tenths(o)}", 40)
+        lines = command(f"JUMP {format_tenths(o)}", 2)
         reply = next((p for p in map(parse_line, lines) if isinstance(p, Ok)), None)
         if reply is None or reply.word != "JUMP":
             raise AssertionError(f"JUMP {format_tenths(o)} -> {lines}")
         out.append(parse_jump(reply).angle_tenths)
+        for _ in range(SEQUENCE_LIMIT_MS // 5):
+            if any(line.split()[2:3] == ["DONE"] for line in lines if line.startswith("EVT")):
+                break
+            run(5)
+            lines += read()
+        else:
+            raise AssertionError(f"JUMP {format_tenths(o)} never reached DONE: {lines[-3:]}")
     return out
 
 
