@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from host.bench import generate, simulate_session
+from host.bench import effects, generate, get_preset, protocol
 from host.dataset import load_dataset
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -119,12 +119,49 @@ def test_reference_is_what_the_documented_command_writes(tmp_path):
         assert (out / path.name).read_bytes() == path.read_bytes(), path.name
 
 
+def _launches_only(seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """The session's launches (same draws as a full session), without the contractions."""
+    rig = get_preset("paper")
+    fx = effects.validate({})
+    runs = protocol.build_runs(rig, fx, seed, None)
+    keep = [j for j, k in enumerate(runs.kind) if k == "launch"]
+    sub = protocol.Runs(**{f: [getattr(runs, f)[j] for j in keep] for f in vars(runs)})
+    dyn = protocol.run_dynamic(rig, sub, fx)
+    return np.asarray(sub.setting), dyn.height_m * 1e3
+
+
+def test_launches_only_helper_reproduces_the_reference():
+    _, heights = _launches_only(0)
+    ds = load_dataset(REFERENCE, require_launch=True)
+    np.testing.assert_allclose(heights, ds.launch.height_m * 1e3, atol=0.006)
+
+
+SEEDS = range(20)
+
+
+@pytest.fixture(scope="module")
+def many_seeds():
+    return [_launches_only(seed) for seed in SEEDS]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", [1, 2, 3, 4, 5])
-def test_other_seeds_match_table1(seed):
-    session = simulate_session("paper", seed=seed)
-    failures = _table1_failures(session.launch["angle_deg"], session.launch["height_mm"])
-    assert not failures, failures
+def test_table1_strict_check_holds_for_most_seeds(many_seeds):
+    """With 8 trials a setting the strict check is a random event (docs/BENCH.md):
+    over seeds 0..39 it held for all six settings in 72 % of seeds."""
+    passed = [not _table1_failures(a, h) for a, h in many_seeds]
+    assert sum(passed) >= 0.6 * len(passed), passed
+
+
+@pytest.mark.slow
+def test_pooled_seeds_match_table1(many_seeds):
+    """Pooled over seeds the bench sits on Table I: means within 0.35 paper sd,
+    rms within-block sd within 0.7..1.5 x the paper's."""
+    for angle, (mean, sd) in _table1().items():
+        blocks = [h[a == angle] for a, h in many_seeds]
+        pooled_mean = float(np.mean(np.concatenate(blocks)))
+        rms_sd = float(np.sqrt(np.mean([np.var(b, ddof=1) for b in blocks])))
+        assert abs(pooled_mean - mean) < 0.35 * sd, (angle, pooled_mean)
+        assert 0.7 < rms_sd / sd < 1.5, (angle, rms_sd)
 
 
 def test_nominal_heights_sit_well_inside_table1():

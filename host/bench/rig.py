@@ -22,7 +22,7 @@ class Tube:
     outer_diameter_m: float = 12.77e-3  # paper
     wall_m: float = 1.59e-3  # paper
     rest_length_m: float = 0.070  # paper
-    shear_modulus_pa: float = 200.7e3  # tuned: latex + silicone skin, effective
+    shear_modulus_pa: float = 200.7e3  # tuned: latex + silicone skin, effective (Table I)
     gent_jm: float = 9.0  # assumed: Gent locking parameter (strain stiffening)
     buckle_stiffness_n_per_m: float = 60.0  # assumed: folded tube past rest length
     fold_limit_m: float = -0.022  # assumed: fully folded, the end cap hits the housing
@@ -82,7 +82,7 @@ class Sofd:
     deg_per_percent_open: float = 1.6  # paper: 64 deg = 40 %
     pinion_radius_m: float = 2.0e-3  # assumed
     port_radius_m: float = 2.4634e-3  # tuned: max effective area ~16 mm2 (paper)
-    gate_overlap_m: float = 0.4524e-3  # assumed: gate covers the port edge at 0 deg
+    gate_overlap_m: float = 0.4524e-3  # tuned: gate covers the port edge at 0 deg
     discharge_coefficient: float = 0.66  # assumed: sharp-edged port
     leak_area_m2: float = 3.5813e-6  # tuned: 0 % open still vents (paper Table I)
     servo_s_per_rad: float = 0.1 / math.radians(60.0)  # paper: SG90, 0.1 s / 60 deg
@@ -115,12 +115,12 @@ class Scatter:
     """Trial-to-trial physical variation: the only source of launch-height scatter."""
 
     rack_deg: float = 1.0  # assumed: SG90 deadband, uniform, sd in deg, per run
-    supply_pa: float = 0.8e3  # assumed: regulator repeatability, normal
+    supply_pa: float = 0.8e3  # assumed: regulator hysteresis band, uniform, sd
     leak_area_rel: float = 0.045  # assumed: gate seat leak, gate held by the servo, uniform
     leak_area_rel_closed: float = 0.12  # assumed: rack driven onto its end stop, uniform
     prestretch_m: float = 0.65e-3  # assumed: payload placement, uniform, sd per launch
-    coulomb_rel: float = 0.25  # assumed: guide friction variation, normal
-    tilt_friction: float = 0.13  # assumed: friction per N of tension at the largest offset
+    coulomb_rel: float = 0.25  # assumed: guide friction variation, uniform, sd
+    tilt_friction: float = 0.13  # assumed: friction per N of tension, largest offset
     fold_limit_m: float = 0.7e-3  # assumed: two fold patterns, +-this fold depth
 
 
