@@ -41,3 +41,16 @@ def test_bad_answer_is_input_error(board: Board, tmp_path: Path) -> None:
     with pytest.raises(InputError, match="not a height"):
         record_launches(board, tmp_path, [800], 1, lambda _: "tall")
     assert not (tmp_path / "launch.csv").exists()
+
+
+def test_cli_records_from_a_sensor_command(tmp_path: Path, capsys) -> None:
+    from host.cli import main
+
+    g = load_generated()
+    with FakeBoard(g.table, margin_tenths=g.margin_tenths, cal_sha=g.cal_sha) as fb:
+        args = ["hil", "--port", fb.port, "-k", "info", "--record-launch", str(tmp_path)]
+        args += ["--obstacles", "80,100", "--height-command", "echo 91.25"]
+        assert main(args) == 0
+    rows = (tmp_path / "launch.csv").read_text().splitlines()
+    assert len(rows) == 3 and rows[1].split(",")[2] == "91.2"
+    assert "appended 2 launches" in capsys.readouterr().out

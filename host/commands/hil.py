@@ -43,6 +43,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--obstacles", default="", help="(--record-launch) comma-separated obstacle heights, mm"
     )
     parser.add_argument("--trials", type=int, default=1, help="(--record-launch) per obstacle")
+    parser.add_argument(
+        "--height-command",
+        metavar="CMD",
+        help="(--record-launch) run CMD after each jump and read the height (mm) from its "
+        "stdout, instead of asking the operator (a sensor)",
+    )
 
 
 def _suite(board: Board, args: argparse.Namespace, rig: object | None, target: str) -> int:
@@ -72,8 +78,22 @@ def _record(board: Board, args: argparse.Namespace) -> None:
         raise InputError(f"--obstacles: {exc}") from None
     if not obstacles:
         raise InputError("--record-launch needs --obstacles, e.g. --obstacles 40,80,120")
-    n = record_launches(board, args.record_launch, obstacles, args.trials, input)
+    ask = input if not args.height_command else _sensor(args.height_command)
+    n = record_launches(board, args.record_launch, obstacles, args.trials, ask)
     print(f"appended {n} launches to {args.record_launch / 'launch.csv'}")
+
+
+def _sensor(command: str):
+    """An ``ask`` that runs a measuring command instead of prompting the operator."""
+    import shlex
+    import subprocess
+
+    def ask(prompt: str) -> str:
+        done = subprocess.run(shlex.split(command), capture_output=True, text=True, timeout=60)
+        print(f"{prompt}{done.stdout.strip()}")
+        return done.stdout.strip() if done.returncode == 0 else ""
+
+    return ask
 
 
 def run(args: argparse.Namespace) -> int:
