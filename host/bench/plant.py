@@ -187,18 +187,28 @@ def simulate_launch(
         dev = gate_area[i] + blast * np.maximum(p_abs - P_ATM_PA, 0.0)
         return None, opening * dev * fixed / np.sqrt(dev * dev + fixed * fixed) + seal
 
-    res = dynamics.simulate(rig, params, state0, areas, t_end, dt, release_s=release)
-    x = res.x_m[:, 0]
+    # Priming is slow and smooth: integrate it at a coarser step (2 x dt, still
+    # well inside RK4's stability for the friction law), then the launch at dt.
+    t_switch = dt * math.floor(release / (2 * dt)) * 2 if release > 0 else 0.0
+    if t_switch > 0:
+        prime = dynamics.simulate(rig, params, state0, areas, t_switch, 2 * dt, release_s=math.inf)
+        state0 = prime.final_state
+    res = dynamics.simulate(rig, params, state0, areas, t_end, dt, release_s=release, t0_s=t_switch)
+    t_s, x, p = res.t_s, res.x_m[:, 0], res.p_abs_pa[:, 0]
+    if t_switch > 0:
+        t_s = np.concatenate([prime.t_s[:-1], t_s])
+        x = np.concatenate([prime.x_m[:-1, 0], x])
+        p = np.concatenate([prime.p_abs_pa[:-1, 0], p])
     height = float(res.height_m()[0])
     return PlantResult(
         height_mm=height * 1e3,
         separated=bool(res.separated[0]),
         separation_time_s=float(res.t_sep_s[0]),
-        t_s=res.t_s,
-        pressure_kpa=(res.p_abs_pa[:, 0] - P_ATM_PA) * 1e-3,
+        t_s=t_s,
+        pressure_kpa=(p - P_ATM_PA) * 1e-3,
         extension_mm=x * 1e3,
         plate_mm=r * (x[0] - x) * 1e3,
-        servo_deg=servo,
+        servo_deg=np.interp(t_s, t_grid, servo),
     )
 
 
