@@ -208,6 +208,37 @@ def diagnose(
                 ],
             }
         )
+    fitted = {c["name"] for c in causes}
+    for name, sc in sel.scores.get(1, {}).items():
+        if name in fitted:
+            continue
+        cause = CATALOGUE[name]
+        causes.append(
+            {
+                "rank": len(causes) + 1,
+                "name": name,
+                "accepted": False,
+                "magnitude": None,
+                "unit": cause.magnitude_param.unit,
+                "ci95": None,
+                "parameters": [],
+                "acts_on": cause.acts_on,
+                "explanation": cause.explanation,
+                "signature_expected": cause.signature,
+                "evidence": {
+                    "round": 1,
+                    "screen_score": sc,
+                    "delta_bic": None,
+                    "held_out_error_removed_percent": None,
+                    "note": "screened out: too small a linearised score to be refitted",
+                },
+                "confounded": [],
+            }
+        )
+    for c in causes:
+        c["evidence"].setdefault(
+            "screen_score", sel.scores.get(c["evidence"]["round"], {}).get(c["name"])
+        )
     inherent = []
     for name in INHERENT:
         cause = CATALOGUE[name]

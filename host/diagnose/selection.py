@@ -23,6 +23,10 @@ from host.models.causes import CATALOGUE, EXTENSIONS
 from host.models.dynamic.fitting import FitResult, Weights, bic_of, fit
 
 MAX_CAUSES = 3
+SCREEN_KEEP = 3
+"""Candidates fully fitted per round: the best by the linearised score (see :func:`score`)."""
+SCREEN_STEP = 0.05
+"""Finite-difference step of the score, as a fraction of the parameter's range."""
 
 
 @dataclass
@@ -59,6 +63,7 @@ class SelectionResult:
     accepted: list[str]
     trials: list[Trial] = field(default_factory=list)
     reference_weights: Weights | None = None
+    scores: dict[int, dict[str, float]] = field(default_factory=dict)
 
 
 def _bic(result: FitResult, w: Weights) -> float:
@@ -85,6 +90,60 @@ def _warm_start(current: FitResult, causes: tuple[str, ...]) -> tuple:
     return model, theta
 
 
+def score(current: FitResult, name: str) -> float:
+    """Linearised cost reduction if ``name`` were added (a score / Lagrange-multiplier test).
+
+    The cause's column of the Jacobian (one simulation, a small step up from
+    "off") is projected onto what the current parameters cannot already
+    explain; the reduction is ``(j.r)^2 / (j.j)`` of the projected column, and
+    zero if the cost only falls for a negative (unphysical) magnitude. It ranks
+    the candidates so that only the promising ones are refitted in full; the
+    acceptance itself is always decided on the full fit.
+    """
+    model, theta0 = _warm_start(current, (*current.model.causes, name))
+    p = CATALOGUE[name].magnitude_param
+    i = model.names.index(p.name)
+    base_th = theta0.copy()
+    base_th[i] = p.default
+    h = SCREEN_STEP * (p.upper - p.lower)
+    up = base_th.copy()
+    up[i] = p.default + h
+    from host.models.dynamic.fitting import Selection, residual_vector
+
+    w = _fit_weights(current)
+    sel = Selection.all(model)
+    r0 = residual_vector(model, model.predict(base_th), w, sel)
+    r1 = residual_vector(model, model.predict(up), w, sel)
+    if r0.size != r1.size or not (np.all(np.isfinite(r0)) and np.all(np.isfinite(r1))):
+        return 0.0
+    col = (r1 - r0) / h
+    jac = current.jac_fit
+    if jac is None or jac.shape[0] != col.size:
+        return 0.0
+    norm = np.sqrt(np.sum(jac**2, axis=0))
+    norm[norm == 0] = 1.0
+    q, _ = np.linalg.qr(jac / norm)
+    perp = col - q @ (q.T @ col)
+    jj = float(perp @ perp)
+    if jj <= 0:
+        return 0.0
+    step = -float(perp @ r0) / jj
+    if step <= 0:
+        return 0.0
+    return float(perp @ r0) ** 2 / jj
+
+
+def _fit_weights(result: FitResult) -> Weights:
+    fw = result.extra.get("fit_weights")
+    if not fw:
+        return result.weights
+    return Weights(
+        fw["sigma_contraction_mm"] * 1e-3,
+        fw["sigma_launch_mm"] * 1e-3,
+        fw["contraction_ess_fraction"],
+    )
+
+
 def scheme_of(name: str) -> str:
     return "sequence" if CATALOGUE[name].blocked_cv else "trial"
 
@@ -94,6 +153,7 @@ def forward_select(
     *,
     candidates: tuple[str, ...] = EXTENSIONS,
     max_causes: int = MAX_CAUSES,
+    keep: int = SCREEN_KEEP,
     progress: Callable[[str], None] | None = None,
 ) -> SelectionResult:
     say = progress or (lambda _m: None)
@@ -102,13 +162,19 @@ def forward_select(
     accepted: list[str] = []
     tried: list[Trial] = []
     cv_cache: dict[tuple[int, str], float] = {}
+    screened: dict[int, dict[str, float]] = {}
     for rnd in range(1, max_causes + 1):
         remaining = [c for c in candidates if c not in accepted]
         if not remaining:
             break
         round_trials = []
         bic_cur = _bic(current, w_ref)
+        scores = {name: score(current, name) for name in remaining}
         for name in remaining:
+            say(f"diagnose: round {rnd} score {name}: {scores[name]:.2f}")
+        order = sorted(remaining, key=lambda n: -scores[n])
+        screened[rnd] = {n: scores[n] for n in order}
+        for name in order[:keep]:
             model, theta0 = _warm_start(current, (*current.model.causes, name))
             res = fit(model, theta0=theta0, staged=False, max_nfev=CANDIDATE_NFEV)
             scheme = scheme_of(name)
@@ -137,7 +203,7 @@ def forward_select(
         best = min(passing, key=lambda t: t.bic)
         accepted.append(best.name)
         current = best.result
-    return SelectionResult(base, current, accepted, tried, w_ref)
+    return SelectionResult(base, current, accepted, tried, w_ref, screened)
 
 
 def ranking(sel: SelectionResult) -> list[Trial]:

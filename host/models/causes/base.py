@@ -47,6 +47,7 @@ class RunInputs:
     x0_offset_m: np.ndarray
     inv_series_area2: np.ndarray  # sum of 1/A^2 of series restrictions (1/m^4)
     leak_m2_per_pa: np.ndarray
+    t_end_s: np.ndarray | None = None  # integration end per run (0 = whole record)
     bore_area_m2: float = 0.0
     globals: dict[str, float] = field(default_factory=dict)
 

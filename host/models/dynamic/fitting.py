@@ -29,11 +29,13 @@ from host.models.dynamic.model import DynamicModel, Prediction
 START_SIGMA_CONTRACTION_M = 1.0e-3
 START_SIGMA_LAUNCH_M = 5e-3
 START_ESS_FRACTION = 0.02
-DIFF_STEP = 1e-3
+DIFF_STEP = 1e-2
 FRAME_STEP = 3
 """Every third tracked frame (320 Hz) enters the fit: at 960 Hz neighbouring frames carry
 almost the same information (the effective sample size is a few % of N anyway)
 and a third of the residual vector is a third of the linear algebra per iteration."""
+STAGE_A_NFEV = 80
+STAGE_A_TOL = 1e-8
 POLISH_NFEV = 12
 POLISH_TOL = 1e-8
 """The joint polish must not stop on a relative cost change: launches are a small
@@ -276,7 +278,7 @@ def fit(
     no_l = Selection(sel.trials, np.zeros_like(sel.launches))
     no_c = Selection(np.zeros_like(sel.trials), sel.launches)
     if staged and sel.trials.any() and (~lmask).any():
-        theta, res = _solve(model, theta, ~lmask, no_l, w, max_nfev, 1e-5)
+        theta, res = _solve(model, theta, ~lmask, no_l, w, STAGE_A_NFEV, STAGE_A_TOL)
         nfev += res.nfev
     if staged and sel.launches.any() and lmask.any():
         theta, res = _solve(model, theta, lmask, no_c, w, max_nfev, 1e-6)

@@ -46,8 +46,9 @@ RUN_FIELDS = (
     "load_free_n",
     "launch",
     "rho_ref_kg_m3",
+    "t_end_s",
 )
-"""Per-run inputs in the kernel's order (kernel.c reads ``rp[0..13]``)."""
+"""Per-run inputs in the kernel's order (kernel.c reads ``rp[0..14]``; t_end 0 = full)."""
 N_RUN = 24  # row stride, matches NP in kernel.c (spare slots for later fields)
 
 LINEAR_RATIO = 0.97
@@ -136,7 +137,7 @@ class Globals:
     elastic_force_n: np.ndarray
     fold_limit_m: float = -1.0
     contact_n_per_m: float = 5.0e4
-    coulomb_smoothing_m_per_s: float = 0.005
+    coulomb_smoothing_m_per_s: float = 0.01
 
 
 @dataclass(frozen=True)

@@ -107,6 +107,10 @@ int simulate(const double *glob, const double *ex_force, const double *runs, int
             double t = i * dt;
             if (i % stride == 0 && k < n_out) { x_out[(long)k * n_runs + j] = x; k++; }
             if (i == n_steps) break;
+            if (rp[14] > 0 && t > rp[14]) { /* past this run's last tracked frame */
+                for (; k < n_out; k++) x_out[(long)k * n_runs + j] = x;
+                break;
+            }
             if (launch && stopped) { /* launch done: hold the trace, skip the rest */
                 for (; k < n_out; k++) x_out[(long)k * n_runs + j] = x;
                 break;

@@ -42,7 +42,7 @@ BASE_PARAMS: tuple[Param, ...] = (
 ``cd_small``/``cd_large`` are the orifice meters' discharge coefficients at the
 smallest radius and at the bore radius, linear in radius between; every device's
 effective area is Cd x pi r_eq^2 of its equivalent meter radius from the drop
-tests (:meth:`Rigging.equivalent_radius_m`). The 3/2 valve's own exhaust port
+tests (:meth:`Rigging.equivalent_area_m2`). The 3/2 valve's own exhaust port
 is not a separate parameter: at the rig's openings its series effect is a few
 per cent and the linear Cd(radius) absorbs it (a separate port area was found
 inseparable from Cd and from an uncharacterised restriction). Launch-only: the
@@ -112,7 +112,16 @@ def build_runs(dataset: Dataset) -> Runs:
     pos = _block_positions(keys, sequence, np.array(tr))
     smax = sequence.max() if sequence.size and sequence.max() > 0 else 0
     frac = np.where(sequence > 0, sequence / smax, 0.0) if smax > 0 else np.zeros(sequence.size)
+    # each contraction run is integrated only as far as its setting's longest record
+    t_end = np.zeros(len(valve))
+    longest: dict[tuple[str, float], float] = {}
+    for t in trials:
+        key = (t.valve, t.setting)
+        longest[key] = max(longest.get(key, 0.0), float(t.time_s.max()))
+    for i, t in enumerate(trials):
+        t_end[i] = longest[(t.valve, t.setting)] + 0.002
     template = {
+        "t_end_s": t_end,
         "is_launch": np.array(is_launch, bool),
         "valve": np.array(valve, dtype=object),
         "setting": np.array(setting, float),
@@ -188,7 +197,9 @@ class DynamicModel:
         surface multi-modal and the optimiser can settle with the fold limit at
         a few mm, tracking the bounce with damping instead.
         """
-        minima = np.array([float(t.displacement_m.min()) for t in self.rigging.dataset.contraction.trials])
+        minima = np.array(
+            [float(t.displacement_m.min()) for t in self.rigging.dataset.contraction.trials]
+        )
         deep = minima[minima < -0.005]
         if deep.size < 3:
             return None
@@ -249,10 +260,15 @@ class DynamicModel:
         # effective device areas from the drop-test ratios
         sofd = inp.valve == "sofd"
         angle = np.clip(inp.setting + inp.angle_offset_deg, rig.servo_min_deg, rig.servo_max_deg)
-        r_eq = np.where(
-            sofd, self.rigging.equivalent_radius_m(self.rigging.sofd.at(angle)), inp.setting
+
+        def meter_area(radius_m: np.ndarray) -> np.ndarray:
+            return self.discharge(values, radius_m) * np.pi * np.asarray(radius_m) ** 2
+
+        area = np.where(
+            sofd,
+            self.rigging.equivalent_area_m2(self.rigging.sofd.at(angle), meter_area),
+            meter_area(inp.setting),
         )
-        area = self.discharge(values, r_eq) * np.pi * r_eq**2
         inv2 = inp.inv_series_area2
         series = np.where(inv2 > 0, 1.0 / np.sqrt(np.maximum(inv2, 1e-300)), 0.0)
         m_tube = values["moving_mass_kg"]
@@ -282,6 +298,8 @@ class DynamicModel:
         mat[:, c("load_free_n")] = load_free
         mat[:, c("launch")] = is_l.astype(float)
         mat[:, c("rho_ref_kg_m3")] = p0_abs / (R_AIR_J_PER_KG_K * T_AMBIENT_K)
+        if "t_end_s" in template:
+            mat[:, c("t_end_s")] = template["t_end_s"]
         # runs that differ only in launch-specific columns still differ; dedupe exact rows
         uniq, inverse = np.unique(mat, axis=0, return_inverse=True)
         # viscous friction of the plate acts only in launches: fold it into a

@@ -20,6 +20,7 @@ Two things come from the static and drop tests, with no free parameter:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -173,23 +174,27 @@ class Rigging:
     orifice: AreaRatios
     sofd: AreaRatios
 
-    def equivalent_radius_m(self, ratio: np.ndarray) -> np.ndarray:
-        """Radius of the orifice meter whose drop curve matches a device's ratio.
+    def equivalent_area_m2(
+        self, ratio: np.ndarray, meter_area: Callable[[np.ndarray], np.ndarray]
+    ) -> np.ndarray:
+        """Effective area of a device from its drop-test ratio, via the orifice meters.
 
-        Within the meters' range this is an interpolation among measured meters
-        (empirical, as the paper does with its drop slopes), so it does not
-        depend on the flow law where the drop test is least informative (tiny
-        devices, whose reference-restriction drop is a few hundred Pa). Above the
-        largest meter the flow-law ratio extrapolates: the area grows in
-        proportion, i.e. the radius with its square root.
+        Within the meters' range the device gets the area of the meter radius
+        whose ratio matches (interpolation among measured meters, as the paper
+        does with its drop slopes), so the flow law matters only for the
+        ordering and the meters' own Cd(radius) sets the scale. Above the largest
+        meter the ratio extrapolates in proportion: area = largest meter's area x
+        ratio / its ratio (continuing the radius instead would carry the meters'
+        falling Cd into a device that is not a bigger orifice). Below the
+        smallest meter, likewise in proportion.
         """
         r = np.asarray(ratio, float)
         order = np.argsort(self.orifice.ratio)
         rat = self.orifice.ratio[order]
         rad = self.orifice.setting[order]
-        inside = np.interp(r, rat, rad)
-        above = rad[-1] * np.sqrt(np.maximum(r, 0) / rat[-1])
-        below = rad[0] * np.sqrt(np.maximum(r, 0) / rat[0])
+        inside = np.asarray(meter_area(np.interp(r, rat, rad)), float)
+        above = np.asarray(meter_area(np.array(rad[-1])), float) * r / rat[-1]
+        below = np.asarray(meter_area(np.array(rad[0])), float) * r / rat[0]
         return np.where(r > rat[-1], above, np.where(r < rat[0], below, inside))
 
 
