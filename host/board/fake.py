@@ -19,7 +19,7 @@ import tty
 from dataclasses import dataclass, field
 
 from codegen.lookup import JumpTable, table_crc32, table_lookup
-from host.board.protocol import format_tenths
+from host.board.protocol import ProtocolError, format_tenths, parse_tenths
 
 LINE_MAX = 63
 SETTINGS_DEFAULT = {
@@ -72,6 +72,8 @@ class FakeBoard:
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
         self._opened = False
+        self._aborting = False
+        self._manual_since: int | None = None
 
     # --- lifecycle -------------------------------------------------------------
     def start(self) -> FakeBoard:
@@ -101,6 +103,8 @@ class FakeBoard:
         """What a DTR reset does: clock to zero, safe state, banner."""
         self._t0 = time.monotonic()
         self.s = FakeState()
+        self._aborting = False
+        self._manual_since = None
         self._line.clear()
         self._overlong = False
         self._send(f"READY {self.name} 0.1.0 TABLE {self.crc:08x}")
@@ -180,8 +184,6 @@ class FakeBoard:
     # --- commands --------------------------------------------------------------------
     @staticmethod
     def _tenths(text: str) -> int | None:
-        from host.board.protocol import ProtocolError, parse_tenths
-
         try:
             return parse_tenths(text)
         except ProtocolError:
@@ -219,7 +221,7 @@ class FakeBoard:
         return st["settle_base_ms"] + (st["settle_ms_per_deg"] * travel_tenths + 9) // 10
 
     def _tick(self) -> None:
-        manual = getattr(self, "_manual_since", None)
+        manual = self._manual_since
         if manual is not None and self.s.valve == "SUPPLY" and self.s.state == "IDLE":
             st = self.s.settings
             travel = (st["servo_max_deg"] - st["servo_min_deg"]) * 10
@@ -232,7 +234,7 @@ class FakeBoard:
         if self.s.state == "IDLE" or self._ms() < self.s.phase_end:
             return
         now = self.s.phase_end
-        if getattr(self, "_aborting", False):
+        if self._aborting:
             self.s.valve, self.s.state, self._aborting = "EXHAUST", "IDLE", False
             self._send(f"EVT {now} ABORTED")
         elif self.s.state in ("PRIMING", "SETTLING"):
