@@ -18,7 +18,8 @@ error and contraction RMSE of the paper, dynamic and extended models.
 Writes DIR/report.md, PNG figures and DIR/diagnosis.json (schema:
 docs/DIAGNOSE.md) atomically. --json prints diagnosis.json on stdout.
 --table1 instead runs the leave-one-out test of the dynamic model against the
-paper's Table I (docs/TABLE1.md).
+paper's Table I (docs/TABLE1.md); DATASET is then the stand-in dataset for
+the characterisation (default data/reference) and -o names a JSON file.
 """
 
 
@@ -31,6 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="leave-one-out of the dynamic model on Table I (no dataset)",
     )
+    parser.add_argument("--table", help="Table I CSV for --table1 (default: ../shared/reference)")
     parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
