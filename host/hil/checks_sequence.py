@@ -48,21 +48,18 @@ def _valve_edge(trace: RigTrace, level: int, after_ms: float) -> float | None:
     return None
 
 
-def _pulse_after(trace: RigTrace, ms: float) -> float | None:
-    """Settled pulse width logged at or after firmware time ``ms``."""
-    for us, width in trace.pwm:
-        if trace.since_reset_ms(us) >= ms - 1:
-            return width
-    return None
+def _settled_width(ctx: HilContext, ms: float) -> float | None:
+    """The servo pulse width in force 45 ms (two 20 ms periods and a bit) after firmware
+    time ``ms``, once the simulation has got that far (the rig logs widths only on change)."""
+    reset = ctx.need_rig().trace().last_reset()
+    at = reset + round((ms + 45) * 1000)
+    trace = ctx.wait_trace(lambda t: t.now >= at + 15_000)
+    return trace.width_at(at)
 
 
 def _check_pins(ctx: HilContext, prime: Evt, exhaust: Evt, angle: int) -> str:
     """Rig only: valve edges at the PRIME/EXHAUST stamps, pulse width for the angle."""
-    trace = ctx.wait_trace(
-        lambda t: (
-            _valve_edge(t, 0, exhaust.ms) is not None and _pulse_after(t, prime.ms) is not None
-        )
-    )
+    trace = ctx.wait_trace(lambda t: _valve_edge(t, 0, exhaust.ms) is not None)
     rise, fall = _valve_edge(trace, 1, prime.ms), _valve_edge(trace, 0, exhaust.ms)
     expect(rise is not None and fall is not None, "no valve edges recorded for the sequence")
     assert rise is not None and fall is not None
@@ -74,12 +71,11 @@ def _check_pins(ctx: HilContext, prime: Evt, exhaust: Evt, angle: int) -> str:
         _off_ms(fall, exhaust.ms) <= EDGE_TOL_MS,
         f"valve EXHAUST edge at {fall:.3f} ms, EVT EXHAUST at {exhaust.ms}",
     )
-    width = _pulse_after(trace, prime.ms)
-    assert width is not None
+    width = _settled_width(ctx, prime.ms)
     want = ctx.pulse_us(angle)
     expect(
-        abs(width - want) <= PULSE_TOL_US,
-        f"servo pulse {width:.1f} us for {format_tenths(angle)} deg, expected {want:.1f} us",
+        width is not None and abs(width - want) <= PULSE_TOL_US,
+        f"servo pulse {width} us for {format_tenths(angle)} deg, expected {want:.1f} us",
     )
     return f"edges {rise - prime.ms:+.2f}/{fall - exhaust.ms:+.2f} ms, pulse {width:.1f} us"
 
@@ -209,7 +205,7 @@ def _abort_pins(ctx: HilContext, prime: Evt, aborted: Evt, start: int, low: int)
         abs(held - settle) <= EDGE_TOL_MS + TIMING_TOL_MS,
         f"SUPPLY held {held:.1f} ms after the gate was told to close, expected settle {settle} ms",
     )
-    width = _pulse_after(ctx.wait_trace(lambda t: _pulse_after(t, close) is not None), close)
+    width = _settled_width(ctx, close)
     want = ctx.pulse_us(low)
     expect(
         width is not None and abs(width - want) <= PULSE_TOL_US,
