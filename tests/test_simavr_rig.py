@@ -31,6 +31,7 @@ int main(void) {
         if (c == '1') OCR1A = 1999;         /* 1000 us */
         if (c == '2') OCR1A = 3999;         /* 2000 us */
         if (c == 'v') PORTD ^= 1 << PD7;
+        if (c == 1) for (volatile uint32_t i = 0; i < 300000UL; i++) {} /* ~0.3 s deaf */
     }
 }
 """
@@ -94,6 +95,19 @@ def test_burst_loses_nothing_and_reopen_resets(echo_elf: Path) -> None:
         assert _read_until(ser, 12) == b"READY echo\r\n"
         ser.close()
         assert len(rig.trace().resets) == 2
+
+
+@pytest.mark.avr
+def test_flow_control_while_the_firmware_is_deaf(echo_elf: Path) -> None:
+    """The program stops reading for ~0.3 s; simavr's 64-byte FIFO fills, the rig
+    holds the rest (XOFF) and every byte still arrives, in order."""
+    burst = b"\x01" + bytes(range(65, 91)) * 40  # 0x01 then ~1 kB while it is deaf
+    with Rig(echo_elf, speed=0) as rig:
+        ser = serial.Serial(rig.port, 115200, timeout=0.1)
+        assert _read_until(ser, 12).startswith(b"READY")
+        ser.write(burst)
+        assert _read_until(ser, len(burst)) == burst
+        ser.close()
 
 
 @pytest.mark.avr
