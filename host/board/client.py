@@ -108,6 +108,12 @@ class Board:
         if reset:
             board._pulse_dtr()
             board.wait_ready(ready_timeout)
+        else:
+            # A port whose open resets the board anyway (the simavr rig, many
+            # USB-serial drivers) sends its banner now: take it before the first
+            # command so it does not read as a reset in the middle of one.
+            board.drain(0.2)
+            board.forget_events()
         return board
 
     def _pulse_dtr(self) -> None:
