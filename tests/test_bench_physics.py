@@ -36,12 +36,14 @@ def test_flow_is_continuous_antisymmetric_and_zero_at_equal_pressure():
 
 
 def test_sofd_area_matches_the_paper_anchors():
-    a40 = float(flow.sofd_effective_area_m2(RIG.sofd, 64.0)) * 1e6
-    a_max = float(flow.sofd_effective_area_m2(RIG.sofd, 160.0)) * 1e6
-    a0 = float(flow.sofd_effective_area_m2(RIG.sofd, 0.0)) * 1e6
-    assert 7.0 < a40 < 10.0  # paper: about 8.5 mm2 at 64 deg
-    assert 14.0 < a_max < 17.0  # paper: at most about 16 mm2
-    assert a0 > 1.0  # the gate leaks: 0 % open still vents
+    def paper_area_mm2(angle: float) -> float:
+        """The paper's effective area: the orifice meter (pi r^2) with the same flow."""
+        eff = float(flow.sofd_effective_area_m2(RIG.sofd, angle))
+        return flow.equivalent_orifice_area_m2(RIG.orifice, eff) * 1e6
+
+    assert paper_area_mm2(64.0) == pytest.approx(8.5, abs=1.0)  # paper: 8.5135 mm2
+    assert paper_area_mm2(160.0) == pytest.approx(16.0, abs=1.5)  # paper: at most ~16 mm2
+    assert paper_area_mm2(0.0) > 1.0  # the gate leaks: 0 % open still vents
     angles = np.linspace(0, 160, 161)
     assert np.all(np.diff(flow.sofd_effective_area_m2(RIG.sofd, angles)) >= 0)
 

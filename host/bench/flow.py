@@ -113,15 +113,32 @@ def orifice_effective_area_m2(meters: OrificeMeters, radius_m: np.ndarray | floa
     return orifice_discharge(meters, r) * math.pi * r * r
 
 
-def steady_drop_pa(supply: Supply, area_m2: np.ndarray, supply_gauge_pa: np.ndarray) -> np.ndarray:
-    """Gauge pressure drop across a restriction fed through the supply's reference path.
+def equivalent_orifice_area_m2(meters: OrificeMeters, effective_area_m2: float) -> float:
+    """The paper's "effective area" of a device: pi r^2 of the orifice meter that
+    passes the same flow (same drop line). It leaves out the discharge coefficient,
+    which the paper fits separately, so it is larger than ``effective_area_m2``."""
+    lo, hi = 1e-6, 5e-3
+    for _ in range(60):
+        r = 0.5 * (lo + hi)
+        if float(orifice_effective_area_m2(meters, r)) < effective_area_m2:
+            lo = r
+        else:
+            hi = r
+    return math.pi * r * r
 
-    The drop test: the regulator at ``supply_gauge_pa`` feeds, through the fixed
-    reference restriction, a small chamber that vents through the device under
-    test. In steady state the two mass flows are equal; the measured drop is the
-    chamber gauge pressure, i.e. the pressure difference across the device. A
-    small device holds nearly the whole supply; a large one only a fraction.
-    Solved by bisection (monotone), vectorised.
+
+def steady_drop_pa(supply: Supply, area_m2: np.ndarray, supply_gauge_pa: np.ndarray) -> np.ndarray:
+    """Pressure difference across a device in the steady drop test.
+
+    The test fixture: the regulated supply, read at the device's inlet, feeds the
+    device under test (an orifice meter or the SOFD), which discharges into the
+    fixture's outlet (a short body and a flow meter, a fixed restriction) and then
+    to atmosphere. In steady state the mass flow through the device equals the
+    flow through the outlet; the measured drop is inlet minus the pressure between
+    the two. A small device takes nearly the whole supply; a device as open as the
+    outlet only part of it. The isentropic temperature drop through the device is
+    recovered in the fixture (isenthalpic), so both flows start at ambient.
+    Solved by bisection on the intermediate pressure (monotone), vectorised.
     """
     area = np.asarray(area_m2, dtype=float)
     p_s = np.asarray(supply_gauge_pa, dtype=float) + P_ATM_PA
@@ -131,9 +148,9 @@ def steady_drop_pa(supply: Supply, area_m2: np.ndarray, supply_gauge_pa: np.ndar
     t = T_AMBIENT_K
     for _ in range(60):
         mid = 0.5 * (lo + hi)
-        inflow = mass_flow_kg_s(supply.drop_reference_area_m2, p_s, t, mid)[0]
-        outflow = mass_flow_kg_s(area, mid, t, P_ATM_PA)[0]
-        more = inflow > outflow
+        through = mass_flow_kg_s(area, p_s, t, mid)[0]
+        out = mass_flow_kg_s(supply.drop_reference_area_m2, mid, t, P_ATM_PA)[0]
+        more = through > out  # the middle fills: its pressure is higher than mid
         lo = np.where(more, mid, lo)
         hi = np.where(more, hi, mid)
-    return 0.5 * (lo + hi) - P_ATM_PA
+    return p_s - 0.5 * (lo + hi)

@@ -22,7 +22,7 @@ class Tube:
     outer_diameter_m: float = 12.77e-3  # paper
     wall_m: float = 1.59e-3  # paper
     rest_length_m: float = 0.070  # paper
-    shear_modulus_pa: float = 200.7e3  # tuned: latex + silicone skin, effective (Table I)
+    shear_modulus_pa: float = 198.5e3  # tuned: latex + silicone skin, effective (Table I)
     gent_jm: float = 9.0  # assumed: Gent locking parameter (strain stiffening)
     buckle_stiffness_n_per_m: float = 60.0  # assumed: folded tube past rest length
     fold_limit_m: float = -0.022  # assumed: fully folded, the end cap hits the housing
@@ -57,7 +57,7 @@ class Guide:
 class Chamber:
     """The gas volume: bore plus dead volume, polytropic energy equation."""
 
-    dead_volume_m3: float = 46.77e-6  # tuned: valve body, manifold, fittings, tubing
+    dead_volume_m3: float = 32.09e-6  # tuned: valve body, manifold, fittings, tubing
     polytropic_index: float = 1.25  # assumed: between isothermal and adiabatic
     seal_leak_area_m2: float = 0.03e-6  # assumed: end-cap seal leak, always present
     valve_area_m2: float = 40e-6  # assumed: 3/2 solenoid exhaust port (series)
@@ -70,7 +70,7 @@ class Supply:
 
     pressure_pa: float = 250e3  # paper: gauge priming pressure of all Table I runs
     fill_area_m2: float = 2.5e-6  # assumed: regulator + solenoid supply path
-    drop_reference_area_m2: float = 9.0e-6  # assumed: restriction feeding the drop test
+    drop_reference_area_m2: float = 20e-6  # assumed: drop-test fixture outlet (body + meter)
 
 
 @dataclass(frozen=True)
@@ -80,11 +80,11 @@ class Sofd:
     servo_min_deg: float = 0.0  # paper
     servo_max_deg: float = 160.0  # paper
     deg_per_percent_open: float = 1.6  # paper: 64 deg = 40 %
-    pinion_radius_m: float = 2.0e-3  # assumed
-    port_radius_m: float = 2.4634e-3  # tuned: max effective area ~16 mm2 (paper)
-    gate_overlap_m: float = 0.4524e-3  # tuned: gate covers the port edge at 0 deg
+    pinion_radius_m: float = 1.8363e-3  # tuned: spreads the opening over the servo range
+    port_radius_m: float = 1.8476e-3  # tuned: at most ~16 mm2 orifice-equivalent (paper)
+    gate_overlap_m: float = 0.4485e-3  # tuned: gate covers the port edge at 0 deg
     discharge_coefficient: float = 0.66  # assumed: sharp-edged port
-    leak_area_m2: float = 3.5813e-6  # tuned: 0 % open still vents (paper Table I)
+    leak_area_m2: float = 2.6582e-6  # tuned: 0 % open still vents (Table I)
     servo_s_per_rad: float = 0.1 / math.radians(60.0)  # paper: SG90, 0.1 s / 60 deg
 
 
