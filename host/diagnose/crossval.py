@@ -1,9 +1,9 @@
 """Held-out errors without refitting: one Newton step from the full fit per fold.
 
 Leaving a fold f out of a least-squares fit moves the optimum by approximately
-``d = (J^T J - J_f^T J_f)^-1 J_f^T r_f`` (one Gauss-Newton step from the
-full-data optimum, where ``J^T r = 0``); the fold's held-out residual is then
-``r_f + J_f d``. For a model with a dozen global parameters fitted to
+one Gauss-Newton step of the reduced problem, ``d = -(J_-f^T J_-f)^-1 J_-f^T
+r_-f`` (at an exact full-data optimum this is ``(J^T J - J_f^T J_f)^-1 J_f^T
+r_f``); the fold's held-out residual is then ``r_f + J_f d``. For a model with a dozen global parameters fitted to
 thousands of residuals this is very close to an exact refit (the benchmark
 benchmarks/diagnose_confusion.py reports the check), and it costs no
 simulation at all, which is what makes honest cross-validation affordable for
@@ -58,7 +58,8 @@ def held_out_residuals(
     r = result.residual_fit
     assert jac is not None and r is not None
     lo, hi = result.model.bounds()
-    free = ~(np.isclose(result.theta, lo) | np.isclose(result.theta, hi))
+    tol = 1e-6 * (hi - lo)
+    free = ~((result.theta - lo < tol) | (hi - result.theta < tol))
     j = jac[:, free]
     # normalise columns for conditioning
     norm = np.sqrt(np.sum(j**2, axis=0))
@@ -66,16 +67,21 @@ def held_out_residuals(
     j = j / norm
     jtj = j.T @ j
     out = r.copy()
+    grad = j.T @ r
     for g in np.unique(groups):
         if g in skip:
             continue
         m = groups == g
         jf = j[m]
         h = jtj - jf.T @ jf + RIDGE * np.eye(jtj.shape[0])
+        # Gauss-Newton step of the fit without fold f, from the current point:
+        # d = -(J_-f^T J_-f)^-1 J_-f^T r_-f (equal to (..)^-1 J_f^T r_f at an exact
+        # optimum, and still right when the optimiser stopped on its budget)
+        g_rest = grad - jf.T @ r[m]
         try:
-            d = np.linalg.solve(h, jf.T @ r[m])
+            d = -np.linalg.solve(h, g_rest)
         except np.linalg.LinAlgError:
-            d = np.linalg.lstsq(h, jf.T @ r[m], rcond=None)[0]
+            d = -np.linalg.lstsq(h, g_rest, rcond=None)[0]
         out[m] = r[m] + jf @ d
     return out
 

@@ -25,8 +25,8 @@ from host.models.dynamic.fitting import FitResult, Weights, bic_of, fit
 MAX_CAUSES = 3
 SCREEN_KEEP = 3
 """Candidates fully fitted per round: the best by the linearised score (see :func:`score`)."""
-SCREEN_STEP = 0.05
-"""Finite-difference step of the score, as a fraction of the parameter's range."""
+SCREEN_FRACTIONS = (0.005, 0.02, 0.08, 0.3)
+"""Magnitudes tried by the screen, as fractions of each cause's range (:func:`score`)."""
 
 
 @dataclass
@@ -91,46 +91,34 @@ def _warm_start(current: FitResult, causes: tuple[str, ...]) -> tuple:
 
 
 def score(current: FitResult, name: str) -> float:
-    """Linearised cost reduction if ``name`` were added (a score / Lagrange-multiplier test).
+    """Cost reduction of the best magnitude on a coarse grid, everything else held.
 
-    The cause's column of the Jacobian (one simulation, a small step up from
-    "off") is projected onto what the current parameters cannot already
-    explain; the reduction is ``(j.r)^2 / (j.j)`` of the projected column, and
-    zero if the cost only falls for a negative (unphysical) magnitude. It ranks
-    the candidates so that only the promising ones are refitted in full; the
-    acceptance itself is always decided on the full fit.
+    A cheap screen (four simulations per cause): the cause's magnitude is set
+    to 0.5, 2, 8 and 30 % of its range with every other parameter at the
+    current optimum, and the largest drop of the weighted cost is the score.
+    A local (linearised) score test was tried first and mis-ranked causes whose
+    true magnitude is far from zero (a 15 ms valve delay), because the current
+    parameters absorb the first-order part of such a cause. The score only
+    orders the candidates; acceptance is always decided on the full fit.
     """
+    from host.models.dynamic.fitting import Selection, residual_vector
+
     model, theta0 = _warm_start(current, (*current.model.causes, name))
     p = CATALOGUE[name].magnitude_param
     i = model.names.index(p.name)
-    base_th = theta0.copy()
-    base_th[i] = p.default
-    h = SCREEN_STEP * (p.upper - p.lower)
-    up = base_th.copy()
-    up[i] = p.default + h
-    from host.models.dynamic.fitting import Selection, residual_vector
-
     w = _fit_weights(current)
     sel = Selection.all(model)
-    r0 = residual_vector(model, model.predict(base_th), w, sel)
-    r1 = residual_vector(model, model.predict(up), w, sel)
-    if r0.size != r1.size or not (np.all(np.isfinite(r0)) and np.all(np.isfinite(r1))):
-        return 0.0
-    col = (r1 - r0) / h
-    jac = current.jac_fit
-    if jac is None or jac.shape[0] != col.size:
-        return 0.0
-    norm = np.sqrt(np.sum(jac**2, axis=0))
-    norm[norm == 0] = 1.0
-    q, _ = np.linalg.qr(jac / norm)
-    perp = col - q @ (q.T @ col)
-    jj = float(perp @ perp)
-    if jj <= 0:
-        return 0.0
-    step = -float(perp @ r0) / jj
-    if step <= 0:
-        return 0.0
-    return float(perp @ r0) ** 2 / jj
+    th = theta0.copy()
+    th[i] = p.default
+    r0 = residual_vector(model, model.predict(th), w, sel)
+    c0 = float(r0 @ r0)
+    best = 0.0
+    for frac in SCREEN_FRACTIONS:
+        th[i] = p.default + frac * (p.upper - p.lower)
+        r = residual_vector(model, model.predict(th), w, sel)
+        if r.size == r0.size and np.all(np.isfinite(r)):
+            best = max(best, c0 - float(r @ r))
+    return best
 
 
 def _fit_weights(result: FitResult) -> Weights:
@@ -145,7 +133,17 @@ def _fit_weights(result: FitResult) -> Weights:
 
 
 def scheme_of(name: str) -> str:
-    return "sequence" if CATALOGUE[name].blocked_cv else "trial"
+    """Cross-validation folds for a cause: leave-one-trial-out for every cause.
+
+    Trial k is the k-th run of every block, so leaving it out removes one
+    position from each block and a within-block drift is still predicted for
+    it from the other positions. Holding out blocks of consecutive runs
+    (``crossval.residual_groups(..., "sequence")``) was tried for the drifts;
+    with the one-step approximation it was noisier than the drifts' own signal
+    (a 10 kPa supply droop scored worse held out than without the cause).
+    """
+    del name
+    return "trial"
 
 
 def forward_select(

@@ -308,12 +308,17 @@ def fit(
     k = theta.size
     cov = None
     try:
-        jtj = jac.T @ jac
+        # in column-normalised coordinates: SI columns differ by ten orders of
+        # magnitude, and a pseudo-inverse would silently zero the small ones
+        norm = np.sqrt(np.sum(jac**2, axis=0))
+        norm[norm == 0] = 1.0
+        jn = jac / norm
+        jtj = jn.T @ jn
         s2 = float(resid @ resid) / max(n_eff - k, 1.0)
         active = np.abs(res.active_mask) > 0
-        inv = np.linalg.pinv(jtj[np.ix_(~active, ~active)])
+        inv = np.linalg.pinv(jtj[np.ix_(~active, ~active)], rcond=1e-12)
         cov = np.full((k, k), np.nan)
-        cov[np.ix_(~active, ~active)] = s2 * inv
+        cov[np.ix_(~active, ~active)] = s2 * inv / np.outer(norm[~active], norm[~active])
         cov[active, :] = 0.0
         cov[:, active] = 0.0
     except np.linalg.LinAlgError:

@@ -31,7 +31,8 @@ def parameters_json(result: FitResult) -> dict[str, Any]:
         v = result.value(p.name)
         sd = result.sd(p.name)
         ci = result.ci95(p.name)
-        at_bound = bool(np.isclose(v, p.lower) or np.isclose(v, p.upper))
+        tol = 1e-6 * (p.upper - p.lower)
+        at_bound = bool(v - p.lower < tol or p.upper - v < tol)
         out[p.name] = {
             "value": _json_float(v * p.scale),
             "unit": p.unit,
