@@ -6,6 +6,7 @@ minimum to its maximum in 5 mm steps lets the firmware jump and the bench
 fly. Prints one row per obstacle and the RMS apex error (target <= 3 mm).
 
 Usage: python benchmarks/closed_loop.py [--model dynamic] [--step-mm 5] [--calibration C]
+                                       [--set prime_ms=3000 --set prime_timeout_ms=6000]
 """
 
 from __future__ import annotations
@@ -31,13 +32,21 @@ def main() -> int:
     parser.add_argument("--model", default="dynamic")
     parser.add_argument("--preset", default="paper")
     parser.add_argument("--step-mm", type=float, default=5.0)
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="firmware setting to SET first, e.g. prime_ms=3000 (repeatable)",
+    )
     args = parser.parse_args()
+    settings = {k: int(v) for k, v in (item.split("=", 1) for item in args.set)}
     start = time.monotonic()
     with tempfile.TemporaryDirectory(prefix="ipam-closed-loop-") as tmp:
         chain = build_chain(
             Path(tmp), args.dataset, args.calibration, args.model, stderr_progress("closed-loop")
         )
-        report = closed_loop(chain, args.preset, round(args.step_mm * 10))
+        report = closed_loop(chain, args.preset, round(args.step_mm * 10), settings=settings)
     print("\n".join(report.lines()))
     print(f"({time.monotonic() - start:.0f} s)")
     return 0 if report.all_cleared and report.within_margin and report.rms_mm <= 3.0 else 1

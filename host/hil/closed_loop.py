@@ -69,11 +69,24 @@ def _fly(args: tuple[SimJump, str]) -> Flight:
     return fly(*args)
 
 
+def apply_settings(sim: object, settings: dict[str, int]) -> None:
+    """SET firmware settings (e.g. a rig's priming time) on the simulated board."""
+    for key, value in settings.items():
+        got = sim.command(f"SET {key} {value}", 2)  # type: ignore[attr-defined]
+        if not any(line.startswith("OK SET") for line in got):
+            raise ValueError(f"SET {key} {value} -> {got}")
+
+
 def closed_loop(
-    chain: Chain, preset: str = "paper", step: int = STEP_TENTHS, workers: int | None = None
+    chain: Chain,
+    preset: str = "paper",
+    step: int = STEP_TENTHS,
+    workers: int | None = None,
+    settings: dict[str, int] | None = None,
 ) -> LoopReport:
     """Jump every obstacle of the sweep on ``chain``'s firmware and fly them all."""
     g = chain.generated
+    apply_settings(chain.sim, settings or {})
     jumps = [
         jump_on_sim(chain.sim, o)
         for o in obstacle_sweep(g.min_obstacle_tenths, g.max_obstacle_tenths, step)
