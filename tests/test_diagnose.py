@@ -1,0 +1,172 @@
+"""host diagnose: unit checks, plus the hidden-effect, null and reference tests (slow).
+
+The slow tests make datasets with the virtual bench (``host.bench.generate``)
+and read its truth.json only to score the diagnosis; the library under test
+never sees either.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from host.diagnose.breakdown import error_pattern, phase_labels
+from host.diagnose.crossval import held_out_residuals
+from host.models.causes import CATALOGUE, EXTENSIONS, INHERENT
+
+ROOT = Path(__file__).resolve().parents[1]
+REFERENCE = ROOT / "data" / "reference"
+BENCH_EFFECTS = (
+    "rack_drift",
+    "supply_droop",
+    "valve_delay",
+    "softening",
+    "payload_prestretch",
+    "exhaust_restriction",
+    "blast_leak",
+)
+
+
+# --- fast ---------------------------------------------------------------------------
+def test_catalogue_covers_inherent_dynamics_every_bench_effect_and_none() -> None:
+    assert set(INHERENT) == {"air_spring", "overshoot"}
+    assert set(BENCH_EFFECTS) <= set(EXTENSIONS)
+    assert "none" in CATALOGUE
+    for name, cause in CATALOGUE.items():
+        assert cause.explanation and cause.signature, name
+        assert cause.acts_on in {"contraction", "launch", "both"}
+        assert len(cause.params) <= 2
+        for p in cause.params:
+            assert p.lower <= p.default <= p.upper and p.unit, (name, p.name)
+
+
+def test_phases_follow_the_measured_stroke() -> None:
+    from host.dataset import Trial
+
+    t = np.linspace(0, 0.2, 200)
+    x = 0.03 * np.exp(-t / 0.02) - 0.01 * np.sin(np.clip(t - 0.03, 0, None) * 40) * (t > 0.03)
+    lab = phase_labels(Trial("sofd", 64.0, 1, t, x, 1, 2))
+    assert lab[0] == "onset"
+    assert "main_stroke" in set(lab)
+    assert set(lab[x < 0]) == {"past_rest"}
+    assert lab[-1] in {"rebound", "past_rest"}
+
+
+def test_one_step_held_out_is_exact_for_a_linear_model() -> None:
+    """For linear least squares the Gauss-Newton step is the exact refit."""
+    from types import SimpleNamespace
+
+    rng = np.random.default_rng(0)
+    a = rng.normal(size=(60, 3))
+    y = a @ np.array([1.0, -2.0, 0.5]) + rng.normal(0, 0.1, 60)
+    beta = np.linalg.lstsq(a, y, rcond=None)[0]
+    r = a @ beta - y
+    groups = np.repeat(np.arange(6), 10)
+    model = SimpleNamespace(bounds=lambda: (np.full(3, -10.0), np.full(3, 10.0)))
+    fake = SimpleNamespace(jac_fit=a, residual_fit=r, theta=beta, model=model)
+    ho = held_out_residuals(fake, groups)  # type: ignore[arg-type]
+    for g in range(6):
+        keep = groups != g
+        b = np.linalg.lstsq(a[keep], y[keep], rcond=None)[0]
+        np.testing.assert_allclose(ho[~keep], a[~keep] @ b - y[~keep], atol=1e-6)
+
+
+def test_error_pattern_signs() -> None:
+    rows = [
+        {"angle_deg": 16.0 * p / 10, "percent_open": p, "error_percent": e}
+        for p, e in ((0, 16.0), (20, 24.0), (40, -28.0), (60, -11.0), (80, -1.0), (100, -9.0))
+    ]
+    pat = error_pattern(rows)
+    assert pat["over_predicts_low"] and pat["under_predicts_high"]
+
+
+# --- slow: datasets from the virtual bench ---------------------------------------------
+def _magnitude(name: str, rng: np.random.Generator) -> float:
+    """Random magnitude in the upper half of the bench's documented realistic range.
+
+    The lower half includes magnitudes a few per cent of a tracking pixel or of
+    the launch scatter; how small an effect can be and still be found is what
+    benchmarks/diagnose_confusion.py measures.
+    """
+    from host.bench.effects import EFFECTS
+
+    lo, hi = EFFECTS[name].realistic
+    return float(rng.uniform(lo + 0.5 * (hi - lo), hi))
+
+
+@pytest.fixture(scope="session")
+def bench_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return tmp_path_factory.mktemp("diagnose")
+
+
+def _diagnose(path: Path) -> dict:
+    from host.dataset import load_dataset
+    from host.diagnose.run import diagnose
+
+    return diagnose(load_dataset(path)).doc
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("effect", BENCH_EFFECTS)
+def test_hidden_effect_is_named_first(effect: str, bench_dir: Path) -> None:
+    from host.bench import generate
+
+    rng = np.random.default_rng(
+        abs(hash(effect)) % 2**32
+        if os.environ.get("DIAG_RANDOM")
+        else BENCH_EFFECTS.index(effect) + 100
+    )
+    mag = _magnitude(effect, rng)
+    seed = int(rng.integers(1, 10_000))
+    out = bench_dir / f"{effect}"
+    generate(out, preset="paper", effects={effect: mag}, seed=seed)
+    truth = json.loads((out / "truth.json").read_text())
+    doc = _diagnose(out)
+    first = doc["causes"][0]
+    assert first["name"] == effect and first["accepted"], (effect, mag, seed, doc["accepted"])
+    true = truth["effects"][effect]
+    lo, hi = first["ci95"] or (first["magnitude"], first["magnitude"])
+    assert lo <= true <= hi or abs(first["magnitude"] - true) <= 0.3 * true, (first, true)
+    paper = doc["gain"]["paper"]["launch"]["mean_abs_percent"]
+    extended = doc["gain"]["dynamic_with_causes"]["launch"]["mean_abs_percent"]
+    assert extended <= 0.5 * paper
+
+
+@pytest.mark.slow
+def test_null_datasets_accept_no_bench_effect(bench_dir: Path) -> None:
+    """Ten seeds without a hidden effect: no bench effect may be accepted (FP rate 0)."""
+    from host.bench import generate
+    from host.dataset import load_dataset
+    from host.diagnose.selection import forward_select
+    from host.models.dynamic.fitting import fit
+    from host.models.dynamic.model import DynamicModel
+    from host.models.dynamic.rigging import rigging
+
+    false = []
+    for seed in range(1, 11):
+        out = bench_dir / f"null{seed}"
+        generate(out, preset="paper", effects={}, seed=seed, trials=4)
+        base = fit(DynamicModel(rigging(load_dataset(out))))
+        sel = forward_select(base, max_causes=1)
+        false += [(seed, c) for c in sel.accepted]
+    assert false == []
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not REFERENCE.is_dir(), reason="data/reference not present")
+def test_reference_attributes_the_error_to_inherent_dynamics() -> None:
+    doc = _diagnose(REFERENCE)
+    dyn = doc["gain"]["dynamic"]["launch"]
+    assert dyn["mean_abs_percent"] <= 3.0
+    assert [c for c in doc["accepted"] if c in BENCH_EFFECTS] == []
+    att = doc["attribution"]
+    if att.get("paper_over_predicts_low_openings") and att.get(
+        "paper_under_predicts_high_openings"
+    ):
+        assert set(att["attributed_to"]) == {"air_spring", "overshoot"}
+    else:
+        pytest.xfail(f"the paper model does not show the paper's pattern here: {att}")
