@@ -15,8 +15,10 @@ from host.rig import Rig, RigUnavailable, rig_binary
 
 ECHO_C = r"""
 #include <avr/io.h>
+#include <avr/wdt.h>
 static void put(char c) { while (!(UCSR0A & (1 << UDRE0))); UDR0 = c; }
 int main(void) {
+    MCUSR = 0; wdt_disable();
     UCSR0A = 1 << U2X0; UBRR0 = 16;
     UCSR0B = (1 << RXEN0) | (1 << TXEN0); UCSR0C = 3 << UCSZ00;
     DDRB |= (1 << PB1) | (1 << PB5); DDRD |= 1 << PD7;
@@ -31,6 +33,7 @@ int main(void) {
         if (c == '1') OCR1A = 1999;         /* 1000 us */
         if (c == '2') OCR1A = 3999;         /* 2000 us */
         if (c == 'v') PORTD ^= 1 << PD7;
+        if (c == 2) { wdt_enable(WDTO_15MS); for (;;) {} }  /* hang: the watchdog resets */
         if (c == 1) for (volatile uint32_t i = 0; i < 300000UL; i++) {} /* ~0.3 s deaf */
     }
 }
@@ -108,6 +111,17 @@ def test_flow_control_while_the_firmware_is_deaf(echo_elf: Path) -> None:
         ser.write(burst)
         assert _read_until(ser, len(burst)) == burst
         ser.close()
+
+
+@pytest.mark.avr
+def test_watchdog_reset_is_logged(echo_elf: Path) -> None:
+    with Rig(echo_elf, speed=0) as rig:
+        ser = serial.Serial(rig.port, 115200, timeout=0.1)
+        assert _read_until(ser, 12) == b"READY echo\r\n"
+        ser.write(b"\x02")
+        assert _read_until(ser, 13) == b"\x02READY echo\r\n"
+        ser.close()
+        assert len(rig.trace().resets) == 2
 
 
 @pytest.mark.avr

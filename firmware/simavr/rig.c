@@ -71,6 +71,7 @@ static size_t tx_len;
 static int xoff;
 static pwm_track_t pwm_timer = {.src = 'T'}, pwm_pin = {.src = 'P'};
 static int timer_seen;
+static uint64_t reset_cycle = UINT64_MAX;
 
 static uint64_t sim_us(void) { return avr->cycle * 1000000ull / avr->frequency; }
 
@@ -316,7 +317,7 @@ int main(int argc, char **argv) {
 
     const uint64_t cycles_per_byte = (uint64_t)freq * 10u / 115200u;
     int connected = 0;
-    uint64_t next_feed = 0, wall0 = 0, cyc0 = 0, last_cycle = 0, next_tick_us = 0;
+    uint64_t next_feed = 0, wall0 = 0, cyc0 = 0, next_tick_us = 0;
     int status = 0;
     while (!stop_requested) {
         if (!connected) {
@@ -326,11 +327,11 @@ int main(int argc, char **argv) {
             }
             connected = 1;
             avr_reset(avr);
+            reset_cycle = avr->cycle;
             on_reset_state();
             next_feed = avr->cycle;
             wall0 = wall_us();
             cyc0 = avr->cycle;
-            last_cycle = avr->cycle;
             next_tick_us = 0;
             log_line("RESET %llu\n", (unsigned long long)sim_us());
         }
@@ -344,6 +345,15 @@ int main(int argc, char **argv) {
                 avr_raise_irq(uart_in, b);
             }
             int state = avr_run(avr);
+            /* simavr's watchdog resets through avr_reset(): the PC returns to the
+             * reset vector while the cycle counter runs on */
+            if (avr->pc == 0 && avr->cycle != reset_cycle) {
+                reset_cycle = avr->cycle;
+                pwm_timer.level = pwm_pin.level = 0;
+                pwm_timer.last_width = pwm_pin.last_width = 0;
+                pwm_timer.prev_width = pwm_pin.prev_width = 0;
+                log_line("RESET %llu\n", (unsigned long long)sim_us());
+            }
             if (state == cpu_Done || state == cpu_Crashed) {
                 fprintf(stderr, "rig: the AVR %s at %llu us\n",
                         state == cpu_Done ? "stopped" : "crashed",
@@ -355,14 +365,6 @@ int main(int argc, char **argv) {
                 break;
             }
         }
-        if (avr->cycle < last_cycle) { /* the firmware reset itself (watchdog) */
-            on_reset_state();
-            next_feed = avr->cycle;
-            wall0 = wall_us();
-            cyc0 = avr->cycle;
-            log_line("RESET %llu\n", (unsigned long long)sim_us());
-        }
-        last_cycle = avr->cycle;
         if (sim_us() >= next_tick_us) {
             log_line("TICK %llu\n", (unsigned long long)sim_us());
             next_tick_us = sim_us() - sim_us() % 10000u + 10000u;
