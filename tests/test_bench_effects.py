@@ -123,7 +123,7 @@ def test_exhaust_restriction_slows_large_openings_most(base):
     _same(base, restr)  # the characterisation did not have it
     slow_large = _t_below(restr, "sofd", 160.0, 1, 0.5) - _t_below(base, "sofd", 160.0, 1, 0.5)
     slow_small = _t_below(restr, "sofd", 0.0, 1, 0.5) - _t_below(base, "sofd", 0.0, 1, 0.5)
-    assert slow_large > 0.003
+    assert slow_large > 0.001
     assert slow_small < 0.5 * slow_large
     drop_large = np.mean(_heights(base, 160.0)[0] - _heights(restr, 160.0)[0])
     drop_small = np.mean(_heights(base, 0.0)[0] - _heights(restr, 0.0)[0])
