@@ -23,6 +23,11 @@ from host.models.causes import CATALOGUE, EXTENSIONS
 from host.models.dynamic.fitting import FitResult, Weights, bic_of, fit
 
 MAX_CAUSES = 3
+BIC_STRONG = 6.0
+"""A cause must lower the BIC by more than 6: "strong" evidence on Kass and Raftery's
+(1995) conventional scale for 2 ln(Bayes factor). A mere decrease (the textbook
+rule) let the model's own structural residuals pass for a cause: on a null dataset
+an extra series restriction absorbed the valve's exhaust port at dBIC -1.8."""
 SCREEN_KEEP = 3
 """Candidates fully fitted per round: the best by the linearised score (see :func:`score`)."""
 SCREEN_FRACTIONS = (0.005, 0.02, 0.08, 0.3)
@@ -53,7 +58,7 @@ class Trial:
 
     @property
     def passes(self) -> bool:
-        return self.cv < self.cv_current and self.bic < self.bic_current
+        return self.cv < self.cv_current and self.d_bic < -BIC_STRONG
 
 
 @dataclass
@@ -132,6 +137,33 @@ def _fit_weights(result: FitResult) -> Weights:
     )
 
 
+def _nested_cv(current: FitResult, extended: FitResult, name: str, scheme: str) -> float:
+    """Held-out error of the model *without* the cause, evaluated at the extended fit.
+
+    Both held-out errors are then Gauss-Newton steps from the same point with
+    the same Jacobian (less the cause's columns), so the comparison is not
+    swayed by how far each optimiser happened to get within its budget (on null
+    data, scoring the current model at its own optimum made a cause fitted to
+    zero look 18 % better held out).
+    """
+    from types import SimpleNamespace
+
+    from host.models.dynamic.fitting import Selection, residual_vector
+
+    model = extended.model
+    cause_params = {p.name for p in CATALOGUE[name].params}
+    keep = np.array([n not in cause_params for n in model.names])
+    theta = extended.theta.copy()
+    for i, p in enumerate(model.params):
+        if p.name in cause_params:
+            theta[i] = p.default
+    r0 = residual_vector(model, model.predict(theta), _fit_weights(extended), Selection.all(model))
+    nested = SimpleNamespace(
+        jac_fit=extended.jac_fit[:, keep], residual_fit=r0, theta=theta[keep], model=current.model
+    )
+    return cv_score(nested, scheme)  # type: ignore[arg-type]
+
+
 def scheme_of(name: str) -> str:
     """Cross-validation folds for a cause: leave-one-trial-out for every cause.
 
@@ -159,7 +191,6 @@ def forward_select(
     current = base
     accepted: list[str] = []
     tried: list[Trial] = []
-    cv_cache: dict[tuple[int, str], float] = {}
     screened: dict[int, dict[str, float]] = {}
     for rnd in range(1, max_causes + 1):
         remaining = [c for c in candidates if c not in accepted]
@@ -176,9 +207,6 @@ def forward_select(
             model, theta0 = _warm_start(current, (*current.model.causes, name))
             res = fit(model, theta0=theta0, staged=False, max_nfev=CANDIDATE_NFEV)
             scheme = scheme_of(name)
-            key = (id(current), scheme)
-            if key not in cv_cache:
-                cv_cache[key] = cv_score(current, scheme)
             t = Trial(
                 name=name,
                 round=rnd,
@@ -186,7 +214,7 @@ def forward_select(
                 bic=_bic(res, w_ref),
                 bic_current=bic_cur,
                 cv=cv_score(res, scheme),
-                cv_current=cv_cache[key],
+                cv_current=_nested_cv(current, res, name, scheme),
                 scheme=scheme,
             )
             say(
