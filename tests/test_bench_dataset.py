@@ -96,6 +96,12 @@ def test_truth_lists_parameters_effects_and_nominal_heights(small):
     assert truth["preset"]["sofd"]["leak_area_m2"] > 0
 
 
+def test_reference_readme_says_it_is_synthesized():
+    text = (REFERENCE / "README.md").read_text()
+    assert "None of this data was measured" in text
+    assert "python -m host bench OUT --preset paper --seed 0" in text
+
+
 def test_reference_dataset_loads_and_is_small():
     ds = load_dataset(REFERENCE, require_launch=True)
     assert ds.launch is not None
@@ -114,8 +120,6 @@ def test_reference_is_what_the_documented_command_writes(tmp_path):
     out = tmp_path / "ref"
     generate(out, preset="paper", seed=0)
     for path in sorted(REFERENCE.iterdir()):
-        if path.name == "README.md":
-            continue
         assert (out / path.name).read_bytes() == path.read_bytes(), path.name
 
 
@@ -199,3 +203,12 @@ def test_cli_writes_a_dataset(tmp_path):
     truth = json.loads((out / "truth.json").read_text())
     assert truth["effects"]["rack_drift"] == 0.5
     load_dataset(out)
+
+
+def test_embedded_table1_is_the_shared_one():
+    from host.bench.rig import TABLE1_MM
+
+    shared = {round(angle / 1.6, 6): v for angle, v in _table1().items()}
+    assert sorted(shared) == sorted(TABLE1_MM)
+    for percent, (mean, sd) in TABLE1_MM.items():
+        assert shared[percent] == pytest.approx((mean, sd))

@@ -14,7 +14,7 @@ import numpy as np
 
 from host.bench import effects as fx
 from host.bench import protocol
-from host.bench.rig import PRESETS, RigPreset, rig_toml
+from host.bench.rig import PRESETS, TABLE1_MM, RigPreset, rig_toml
 from host.dataset import writer
 from host.errors import InputError
 
@@ -41,6 +41,12 @@ class Session:
             for j, kind in enumerate(runs.kind)
             if kind == "nominal"
         }
+
+
+def _preset_name(preset: str | RigPreset) -> str:
+    if isinstance(preset, str):
+        return preset
+    return next((k for k, v in PRESETS.items() if v == preset), "custom")
 
 
 def _resolve(preset: str | RigPreset) -> RigPreset:
@@ -127,6 +133,68 @@ def truth(session: Session) -> dict:
     )
 
 
+def readme(session: Session, preset_name: str) -> str:
+    """README.md written into every bench dataset: it says plainly what is real."""
+    eff = {k: v for k, v in session.effects.items() if v != 0.0}
+    cmd = f"python -m host bench OUT --preset {preset_name} --seed {session.seed}"
+    cmd += "".join(f" --effect {k}={v:g}" for k, v in eff.items())
+    n_launch = len(session.launch["height_mm"])
+    lines = [
+        "# Bench dataset (synthesized by the virtual bench)",
+        "",
+        "**None of this data was measured.** These files come from the virtual bench",
+        "(`host bench`), a physics model of the paper's rig; there is no physical rig.",
+        "",
+        "Regenerate, byte for byte (OUT = this directory):",
+        "",
+        f"    {cmd}",
+        "",
+        "## Measured (real), and used here",
+        "",
+        "Only what is in `../shared/reference/`:",
+        "",
+        "- **Table I of the paper**: launch-height mean and sd at 0, 20, 40, 60, 80 and",
+        "  100 % open. The bench's hidden parameters were tuned until its launches",
+        "  reproduce it. `launch.csv` is *not* Table I: it holds synthetic launches.",
+        "- **Rig constants** (`paper_facts.toml`): tube 12.77 mm OD, 1.59 mm wall, 70 mm",
+        "  long; 26 g moving mass; 250 kPa priming; orifice meters 0.425 to 2.125 mm;",
+        "  servo 0 to 160 deg at 1.6 deg per % open; SOFD effective area",
+        "  (orifice-equivalent) about 8.5 mm2 at 64 deg and at most about 16 mm2;",
+        "  960 fps tracking; 100 g payload. `rig.toml` carries these.",
+        "",
+        "## Synthesized (everything in the CSV files)",
+        "",
+        "| file | what the bench simulated |",
+        "|---|---|",
+        "| `static.csv` | displacement at held pressures 0 to 300 kPa, 3 trials, sensor noise |",
+        "| `orifice_drop.csv` | steady pressure drop across the 8 orifice meters, 0 to 300 kPa |",
+        "| `sofd_drop.csv` | the same through the SOFD at 0, 10, ..., 100 % open |",
+        "| `contraction.csv` | tracked strokes from 250 kPa at 960 fps (jitter, dropped "
+        "frames), each orifice meter and each of the six SOFD settings |",
+        f"| `launch.csv` | {n_launch} launches over the six SOFD settings, in session order "
+        "(`sequence`), with the supply reading and the payload mass |",
+        "| `truth.json` | every hidden parameter, each run's drawn scatter and the "
+        "scatter-free heights; for tests only, the tools never read it |",
+        "",
+        "Hidden effects switched on: "
+        + (", ".join(f"`{k}` = {v:g}" for k, v in eff.items()) if eff else "none")
+        + ". Physics, noise, scatter and effects: `docs/BENCH.md`.",
+        "",
+        "## Launch heights against Table I",
+        "",
+        "| % open | paper mean / sd (mm) | this dataset mean / sd (mm) |",
+        "|---|---|---|",
+    ]
+    la = session.launch
+    per_deg = session.rig.sofd.deg_per_percent_open
+    for percent, (mean, sd) in TABLE1_MM.items():
+        h = la["height_mm"][np.isclose(la["angle_deg"], percent * per_deg)]
+        ours = f"{h.mean():.1f} / {h.std(ddof=1):.1f}" if h.size >= 2 else "-"
+        lines.append(f"| {percent:g} | {mean:.1f} / {sd:.1f} | {ours} |")
+    lines.append("")
+    return "\n".join(lines)
+
+
 def _tables(session: Session) -> dict[str, list[writer.Column]]:
     s, o, d, c, la = (
         session.static,
@@ -194,7 +262,7 @@ def generate(
         out_dir,
         rig=rig_toml(session.rig),
         tables=_tables(session),
-        extra_files={"truth.json": text},
+        extra_files={"truth.json": text, "README.md": readme(session, _preset_name(preset))},
     )
     say(f"wrote {out_dir}")
     return session

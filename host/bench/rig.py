@@ -176,6 +176,19 @@ class RigPreset:
 
 PRESETS: dict[str, RigPreset] = {"paper": RigPreset()}
 
+TABLE1_MM: dict[float, tuple[float, float]] = {
+    0.0: (50.395, 7.790),
+    20.0: (68.145, 4.252),
+    40.0: (114.150, 3.978),
+    60.0: (130.702, 6.312),
+    80.0: (138.415, 9.727),
+    100.0: (138.452, 8.169),
+}
+"""Paper, Table I: % open -> (experimental mean, sd) of the launch height, mm.
+The only real launch measurements (../shared/reference/table1_launch_heights.csv);
+the paper preset's hidden parameters are tuned to them. Used in the README the
+bench writes next to its data."""
+
 
 def get_preset(name: str) -> RigPreset:
     """The named preset; KeyError lists nothing, the CLI does that."""
