@@ -77,11 +77,13 @@ class Result:
 
         apex = y_sep + v_sep^2 / (2 g); height = apex - y_final, with y the plate
         height (up) = r (x0 - x). So height = v^2/(2g) - r (x_sep - x_final): the
-        plate's travel after separation is subtracted, as in the paper.
+        plate's travel after separation is subtracted, as in the paper. A payload
+        whose apex stays below the plate's final position never clears the plate
+        (the plate catches it): height 0, as a video would show.
         """
         r = self.travel_ratio
         h = self.v_sep_up_m_s**2 / (2.0 * G_M_PER_S2) - r * (self.x_sep_m - self.x_final_m)
-        return np.where(self.separated, h, 0.0)
+        return np.where(self.separated, np.maximum(h, 0.0), 0.0)
 
     travel_ratio: float = 1.0
 

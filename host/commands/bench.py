@@ -17,6 +17,7 @@ physics model and write a dataset in the contract format:
   OUT/contraction.csv    tracked strokes at 250 kPa, 960 fps (orifices + SOFD)
   OUT/launch.csv         catapult launch heights at 0..100 % open, 8 trials
   OUT/truth.json         every hidden parameter (for tests only)
+  OUT/README.md          says plainly what is measured and what is synthesized
 
 Reads nothing. The same seed gives byte-identical files. The directory is
 written atomically (an existing OUT is replaced whole).
