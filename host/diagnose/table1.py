@@ -56,6 +56,7 @@ def read_table1(path: Path) -> dict[str, np.ndarray]:
             "mean_m": np.array([float(r["experimental_mean_mm"]) for r in rows]) * 1e-3,
             "sd_m": np.array([float(r["experimental_sd_mm"]) for r in rows]) * 1e-3,
             "paper_model_m": np.array([float(r["paper_model_mm"]) for r in rows]) * 1e-3,
+            "paper_error_percent": np.array([float(r["paper_error_percent"]) for r in rows]),
         }
     except (KeyError, ValueError) as exc:
         raise InputError(f"unexpected Table I layout: {exc}", file=path) from exc
@@ -118,8 +119,10 @@ def leave_one_out(
                 "measured_sd_mm": float(sd[i] * 1e3),
                 "predicted_mm": pred * 1e3,
                 "error_percent": 100.0 * (pred - mean[i]) / mean[i],
+                "error_percent_paper_definition": 100.0 * (pred - mean[i]) / pred,
                 "paper_model_mm": float(table["paper_model_m"][i] * 1e3),
                 "paper_error_percent": 100.0 * (table["paper_model_m"][i] - mean[i]) / mean[i],
+                "paper_error_percent_paper_definition": float(table["paper_error_percent"][i]),
                 "fitted": {"plate_mass_g": float(z[0] * 1e3), "cd_scale": float(z[1])},
             }
         )
@@ -129,9 +132,22 @@ def leave_one_out(
         )
     z_all = t1.fit(np.ones(angles.size, bool), mean, sd)
     err = np.array([abs(r["error_percent"]) for r in rows])
+    err_p = np.array([abs(r["error_percent_paper_definition"]) for r in rows])
+    paper_meas = np.array([abs(r["paper_error_percent"]) for r in rows])
     return {
         "rows": rows,
         "dynamic_loo": {"mean_abs_percent": float(err.mean()), "max_abs_percent": float(err.max())},
+        "dynamic_loo_paper_definition": {
+            "mean_abs_percent": float(err_p.mean()),
+            "max_abs_percent": float(err_p.max()),
+        },
+        "paper_vs_measured": {
+            "mean_abs_percent": float(paper_meas.mean()),
+            "max_abs_percent": float(paper_meas.max()),
+        },
+        "error_definitions": "error_percent = (model - measured) / measured; the paper's "
+        "Table I divides by the model instead ((model - measured) / model), which gives its "
+        "15.4 % / 28.4 %",
         "paper": PAPER_ERRORS,
         "fit_all_rows": {"plate_mass_g": float(z_all[0] * 1e3), "cd_scale": float(z_all[1])},
         "free_parameters": list(FREE),
@@ -173,8 +189,15 @@ def run_table1(args: argparse.Namespace, say: Callable[[str], None]) -> int:
                 f"{r['paper_model_mm']:8.1f}  {r['paper_error_percent']:+7.1f}"
             )
         d = result["dynamic_loo"]
+        dp = result["dynamic_loo_paper_definition"]
+        pm = result["paper_vs_measured"]
         print(
             f"dynamic (leave-one-out): mean |%| {d['mean_abs_percent']:.1f}, max "
-            f"{d['max_abs_percent']:.1f}; paper model: mean 15.4, max 28.4"
+            f"{d['max_abs_percent']:.1f} (vs measured); {dp['mean_abs_percent']:.1f} / "
+            f"{dp['max_abs_percent']:.1f} in the paper's definition (vs model)"
+        )
+        print(
+            f"paper model: 15.4 / 28.4 in its own definition; {pm['mean_abs_percent']:.1f} / "
+            f"{pm['max_abs_percent']:.1f} vs measured"
         )
     return 0
