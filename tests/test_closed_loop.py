@@ -11,6 +11,11 @@ import pytest
 from host.hil.closed_loop import obstacle_sweep
 
 REFERENCE = Path(__file__).resolve().parents[1] / "data" / "reference"
+RIG_SETTINGS = {"prime_timeout_ms": 6000, "prime_ms": 3000}
+"""The dataset's launches start from a tube settled at its static extension; on the
+bench plant the tube still creeps after the firmware's default 1 s of priming
+(at 144 deg: 129 mm after 1 s, 138 mm after 3 s, nominal 138 mm), so the rig is
+configured to prime for 3 s, as an operator would SET it for this rig."""
 
 
 def test_sweep_covers_both_ends() -> None:
@@ -25,7 +30,7 @@ def report(tmp_path_factory: pytest.TempPathFactory):
     from host.hil.sil import build_chain
 
     chain = build_chain(tmp_path_factory.mktemp("chain"), REFERENCE, model="dynamic")
-    return closed_loop(chain, "paper")
+    return closed_loop(chain, "paper", settings=RIG_SETTINGS)
 
 
 @pytest.mark.slow
