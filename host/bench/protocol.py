@@ -5,11 +5,17 @@ static characterisation and the steady drop tests first (they are not in the
 sequence), then the tracked contractions (orifice meters, then the SOFD
 settings), then the launches. Each setting is a block of consecutive trials.
 
-Trial-to-trial scatter is physical and drawn per run (see :class:`Scatter`):
-the servo's deadband leaves the rack a little off its commanded position, the
-gate seats a little differently (leak area), the regulator repeats to about a
-kPa, friction on the guide rods varies (plate tilt), and the payload is placed
-by hand (a small extra pre-stretch). Nothing is added to a height.
+Trial-to-trial scatter is physical and drawn per run (see
+:class:`host.bench.rig.Scatter`): the servo's deadband leaves the rack a little
+off its commanded position, the gate seats a little differently (leak area; much
+more so when the rack is driven onto its end stop at 0 deg), the regulator
+settles anywhere in its hysteresis band, guide friction varies, the payload is
+placed by hand (primed extension a little off equilibrium) and off-centre (plate
+tilt: friction that grows with the linkage tension), and the folded tube takes
+one of two fold patterns. Nothing is added to a height.
+
+Effects (:mod:`host.bench.effects`) enter here as changes to these per-run
+values, except the exhaust-path ones, which :func:`run_dynamic` applies.
 """
 
 from __future__ import annotations
