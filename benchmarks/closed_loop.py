@@ -19,7 +19,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from host.hil.closed_loop import closed_loop
+from host.hil.closed_loop import closed_loop, parse_settings
 from host.hil.sil import build_chain, stderr_progress
 
 REFERENCE = Path(__file__).resolve().parents[1] / "data" / "reference"
@@ -40,7 +40,7 @@ def main() -> int:
         help="firmware setting to SET first, e.g. prime_ms=3000 (repeatable)",
     )
     args = parser.parse_args()
-    settings = {k: int(v) for k, v in (item.split("=", 1) for item in args.set)}
+    settings = parse_settings(args.set)
     start = time.monotonic()
     with tempfile.TemporaryDirectory(prefix="ipam-closed-loop-") as tmp:
         chain = build_chain(

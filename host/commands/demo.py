@@ -18,6 +18,9 @@ flies the firmware's valve/servo timeline on the virtual bench, printing every
 step (fits, table CRC, timeline, apex vs obstacle). No hardware needed.
 """
 REFERENCE = Path(__file__).resolve().parents[2] / "data" / "reference"
+REFERENCE_RIG_SETTINGS = ("prime_timeout_ms=6000", "prime_ms=3000")
+"""The reference rig's tube needs ~3 s of priming to settle at the static extension
+its dataset launched from (the firmware's default is 1 s); see docs/HIL.md."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -27,6 +30,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--jump", default="120", metavar="OBSTACLE_MM", help="(120)")
     parser.add_argument("--preset", default="paper", help="virtual bench preset (paper)")
     parser.add_argument("--keep", type=Path, help="keep the scratch folder here")
+    parser.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="firmware setting to SET before the jump (repeatable; default: "
+        + " ".join(REFERENCE_RIG_SETTINGS)
+        + ")",
+    )
 
 
 def _step(title: str) -> None:
@@ -36,6 +47,7 @@ def _step(title: str) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run and print the chain; 0 when the bench cleared the obstacle."""
     from host.calibrate.table import format_table
+    from host.hil.closed_loop import apply_settings, parse_settings
     from host.hil.sil import build_chain, describe_flight, fly, jump_on_sim
 
     try:
@@ -55,6 +67,10 @@ def run(args: argparse.Namespace) -> int:
         g = chain.generated
         print(f"{chain.table_dir}: CRC32 {g.crc:08x}, {len(g.table.apex)} points")
         _step(f"3. firmware core (host build) runs JUMP {format_tenths(obstacle)}")
+        settings = parse_settings(args.set or list(REFERENCE_RIG_SETTINGS))
+        apply_settings(chain.sim, settings)
+        for key, value in settings.items():
+            print(f"SET {key} {value}")
         jump = jump_on_sim(chain.sim, obstacle)
         if not jump.ok:
             lo, hi = g.min_obstacle_tenths, g.max_obstacle_tenths

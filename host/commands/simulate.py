@@ -30,6 +30,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--preset", default="paper", help="virtual bench preset (default paper)")
     parser.add_argument("--seed", type=int, help="draw one launch's physical scatter")
     parser.add_argument("--keep", type=Path, help="keep the scratch folder here")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="firmware setting to SET before the jump, e.g. prime_ms=3000 (repeatable)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -52,6 +59,12 @@ def run(args: argparse.Namespace) -> int:
         else:
             progress("using the shipped table in firmware/")
             sim = FirmwareSim()
+        from host.hil.closed_loop import apply_settings, parse_settings
+
+        try:
+            apply_settings(sim, parse_settings(args.set))
+        except ValueError as exc:
+            raise InputError(str(exc)) from None
         jump = jump_on_sim(sim, obstacle)
         if not jump.ok:
             print(jump.reply)

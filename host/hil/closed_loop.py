@@ -69,6 +69,19 @@ def _fly(args: tuple[SimJump, str]) -> Flight:
     return fly(*args)
 
 
+def parse_settings(items: list[str]) -> dict[str, int]:
+    """``KEY=VALUE`` strings (command-line ``--set``) -> settings; bad ones are InputError."""
+    from host.errors import InputError
+
+    out = {}
+    for item in items:
+        key, _, value = item.partition("=")
+        if not key or not value.isdigit():
+            raise InputError(f"--set {item!r}: expected KEY=VALUE with a whole number")
+        out[key] = int(value)
+    return out
+
+
 def apply_settings(sim: object, settings: dict[str, int]) -> None:
     """SET firmware settings (e.g. a rig's priming time) on the simulated board."""
     for key, value in settings.items():
