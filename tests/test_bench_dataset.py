@@ -212,3 +212,11 @@ def test_embedded_table1_is_the_shared_one():
     assert sorted(shared) == sorted(TABLE1_MM)
     for percent, (mean, sd) in TABLE1_MM.items():
         assert shared[percent] == pytest.approx((mean, sd))
+
+
+def test_cli_rejects_unknown_preset_and_bad_trials(tmp_path):
+    res = _cli(str(tmp_path / "x"), "--preset", "moon-rig")
+    assert res.returncode == 2 and "paper" in res.stderr
+    res = _cli(str(tmp_path / "x"), "--trials", "0")
+    assert res.returncode == 2 and "1..50" in res.stderr
+    assert not (tmp_path / "x").exists()
