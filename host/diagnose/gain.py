@@ -24,11 +24,12 @@ def _launch_groups(result: FitResult) -> np.ndarray:
     """Fold labels: one fold per launch angle; contraction residuals are never held out."""
     ds = result.model.rigging.dataset
     n_c = sum(t.displacement_m[::FRAME_STEP].size for t in ds.contraction.trials)
+    n_p = len(ds.contraction.trials)  # the primed-extension block is never held out here
     if ds.launch is None:
-        return np.full(n_c, -1)
+        return np.full(n_c + n_p, -1)
     angles = np.array(ds.launch.angles())
     lab = np.searchsorted(angles, ds.launch.angle_deg)
-    return np.concatenate([np.full(n_c, -1), lab])
+    return np.concatenate([np.full(n_c, -1), lab, np.full(n_p, -1)])
 
 
 def held_out_heights_m(result: FitResult) -> np.ndarray:

@@ -150,14 +150,41 @@ def launch_residuals(model: DynamicModel, pred: Prediction) -> np.ndarray:
     return pred.height_m - launch.height_m
 
 
+PRIMED_WINDOW_S = 0.002
+"""Frames before this time are the primed extension (the valve has barely moved)."""
+SIGMA_PRIMED_M = 0.3e-3
+"""Scale of a primed-extension residual: tracking jitter over two frames plus the
+static curve's own fit error (~0.15 + 0.25 mm)."""
+
+
+def primed_residuals(model: DynamicModel, pred: Prediction) -> np.ndarray:
+    """Per contraction trial: mean (model - data) over the frames before the valve moves.
+
+    The primed extension is a static equilibrium read off each trial; its error is
+    tracking noise, not the smooth model error of the stroke, so it gets its own
+    block at the noise scale instead of the effective-sample-size discount. It is
+    what carries a supply droop or a softening tube (both change the primed
+    extension run by run).
+    """
+    out = []
+    for i, t in enumerate(model.rigging.dataset.contraction.trials):
+        m = t.time_s <= PRIMED_WINDOW_S
+        if not m.any():
+            m = np.arange(t.time_s.size) < 2
+        out.append(float(np.mean(pred.contraction_m[i][m] - t.displacement_m[m])))
+    return np.array(out)
+
+
 def residual_vector(
     model: DynamicModel, pred: Prediction, weights: Weights, sel: Selection
 ) -> np.ndarray:
+    """[contraction frames (every FRAME_STEP-th), launches, primed extensions], weighted."""
     rc = contraction_residuals(model, pred)
     wc = np.sqrt(weights.ess_fraction) / weights.sigma_contraction_m
     parts = [r[::FRAME_STEP] * wc for r, keep in zip(rc, sel.trials, strict=True) if keep]
     rl = launch_residuals(model, pred)[sel.launches] / weights.sigma_launch_m
-    return np.concatenate([*parts, rl])
+    rp = primed_residuals(model, pred)[sel.trials] / SIGMA_PRIMED_M
+    return np.concatenate([*parts, rl, rp])
 
 
 def lag1(residuals: list[np.ndarray]) -> float:
@@ -191,6 +218,10 @@ def bic_of(pred: Prediction, model: DynamicModel, weights: Weights, k: int) -> f
     if rl.size:
         total += rl.size * np.log(max(float(rl @ rl) / rl.size, 1e-30))
         n_eff += rl.size
+    rp = primed_residuals(model, pred)
+    if rp.size:
+        total += rp.size * np.log(max(float(rp @ rp) / rp.size, 1e-30))
+        n_eff += rp.size
     return float(total + k * np.log(n_eff))
 
 
@@ -302,7 +333,7 @@ def fit(
     fac[:n_cr] = (np.sqrt(w_est.ess_fraction) / w_est.sigma_contraction_m) / (
         np.sqrt(w.ess_fraction) / w.sigma_contraction_m
     )
-    fac[n_cr:] = w.sigma_launch_m / w_est.sigma_launch_m
+    fac[n_cr : n_cr + n_l] = w.sigma_launch_m / w_est.sigma_launch_m
     jac = jac * fac[:, None]
     resid = res.fun * fac
     k = theta.size
