@@ -37,23 +37,23 @@ uint32_t servo_move(uint16_t angle)
     if (settled) {
         span_lo = span_hi = angle_now; /* the last move finished */
     }
-    uint32_t settle;
     if (angle == angle_now) {
         /* Already there or on its way (an abort re-commands the closed gate): the
-         * running move's time stands; a zero travel still takes the base time. */
+         * gate does not move, so when it is there stays as it was; the caller
+         * waits for that, and at least the base time of a zero travel. */
+        hal_servo_write_us(pulse_of(angle));
         uint32_t left = settled ? 0u : settled_at - now;
-        settle = left > settle_of(0u) ? left : settle_of(0u);
-    } else {
-        if (angle_now < span_lo) {
-            span_lo = angle_now;
-        } else if (angle_now > span_hi) {
-            span_hi = angle_now;
-        }
-        uint32_t from_lo = distance(angle, span_lo);
-        uint32_t from_hi = distance(angle, span_hi);
-        angle_now = angle;
-        settle = settle_of(from_lo > from_hi ? from_lo : from_hi);
+        return left > settle_of(0u) ? left : settle_of(0u);
     }
+    if (angle_now < span_lo) {
+        span_lo = angle_now;
+    } else if (angle_now > span_hi) {
+        span_hi = angle_now;
+    }
+    uint32_t from_lo = distance(angle, span_lo);
+    uint32_t from_hi = distance(angle, span_hi);
+    angle_now = angle;
+    uint32_t settle = settle_of(from_lo > from_hi ? from_lo : from_hi);
     hal_servo_write_us(pulse_of(angle)); /* after angle_now: the host HAL logs both */
     settled_at = now + settle;
     return settle;
