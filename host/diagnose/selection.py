@@ -57,8 +57,19 @@ class Trial:
         return 1.0 - self.cv / self.cv_current if self.cv_current > 0 else 0.0
 
     @property
+    def excludes_off(self) -> bool:
+        """The magnitude's 95 % interval excludes the "off" value of the cause."""
+        p = CATALOGUE[self.name].magnitude_param
+        v = self.result.value(p.name)
+        tol = 1e-6 * (p.upper - p.lower)
+        if p.upper - v < tol:
+            return True
+        ci = self.result.ci95(p.name)
+        return ci is not None and ci[0] > p.default + tol
+
+    @property
     def passes(self) -> bool:
-        return self.cv < self.cv_current and self.d_bic < -BIC_STRONG
+        return self.cv < self.cv_current and self.d_bic < -BIC_STRONG and self.excludes_off
 
 
 @dataclass

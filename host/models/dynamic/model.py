@@ -36,6 +36,7 @@ BASE_PARAMS: tuple[Param, ...] = (
     Param("coulomb_n", "N", 0.0, 3.0, 0.0, 0.1, 1.0, "N"),
     Param("valve_open_s", "ms", 0.0, 0.005, 0.0, 0.002, 1e3, "s"),
     Param("plate_mass_kg", "g", 0.0, 0.4, 0.0, 0.05, 1e3, "kg"),
+    Param("primed_offset_m", "mm", -0.003, 0.003, 0.0, 0.0, 1e3, "m"),
 )
 """Base parameters of the dynamic model (beyond the causes).
 
@@ -48,7 +49,11 @@ per cent and the linear Cd(radius) absorbs it (a separate port area was found
 inseparable from Cd and from an uncharacterised restriction). Launch-only: the
 plate's mass (plate and linkage, which no contraction run sees); the plate's
 guide friction is lumped into the viscous term (the two were inseparable from
-six launch heights, |r| > 0.97).
+six launch heights, |r| > 0.97). ``primed_offset_m``: the primed extension of
+every run sits a constant amount off the static curve (friction holds the cap
+short or long depending on how the pressure was reached); without it the
+primed-extension residuals carry a constant bias that a drift-type cause
+(softening) would absorb on a dataset that has no drift.
 """
 
 
@@ -280,7 +285,7 @@ class DynamicModel:
         load_att = np.where(is_l, (m_tube + ratio * (m_plate + payload_kg)) * G_M_PER_S2, 0.0)
         load_free = np.where(is_l, (m_tube + ratio * m_plate) * G_M_PER_S2, 0.0)
         force0 = (inp.p0_gauge_pa * a_bore + load_att) / inp.stiffness_scale
-        x0 = self.rigging.elastic.extension_m(force0) + inp.x0_offset_m
+        x0 = self.rigging.elastic.extension_m(force0) + inp.x0_offset_m + values["primed_offset_m"]
         p0_abs = inp.p0_gauge_pa + P_ATM_PA
         mat = integrate.run_matrix(inp.setting.size)
         c = integrate.col
