@@ -4,8 +4,9 @@ Leaving a fold f out of a least-squares fit moves the optimum by approximately
 one Gauss-Newton step of the reduced problem, ``d = -(J_-f^T J_-f)^-1 J_-f^T
 r_-f`` (at an exact full-data optimum this is ``(J^T J - J_f^T J_f)^-1 J_f^T
 r_f``); the fold's held-out residual is then ``r_f + J_f d``. For a model
-with a dozen global parameters fitted to thousands of residuals this is very close to an exact refit (the benchmark
-benchmarks/diagnose_confusion.py reports the check), and it costs no
+with a dozen global parameters fitted to thousands of residuals this is very
+close to an exact refit (the benchmark benchmarks/diagnose_confusion.py reports
+the check), and it costs no
 simulation at all, which is what makes honest cross-validation affordable for
 every candidate cause. Parameters at a bound are held fixed.
 """

@@ -174,7 +174,7 @@ def simulate(
     lib = _library()
     runs = np.ascontiguousarray(runs, dtype=float)
     n_runs = runs.shape[0]
-    n_steps = int(round(t_end_s / dt_s))
+    n_steps = round(t_end_s / dt_s)
     n_steps -= n_steps % stride
     n_out = n_steps // stride + 1
     g = np.array(

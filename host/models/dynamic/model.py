@@ -198,8 +198,9 @@ class DynamicModel:
         When strokes reach well past rest length, the fastest of them end on the
         housing: the lowest per-trial minima (their 20 % quantile among trials
         deeper than 5 mm) mark the contact (stiff: the cap penetrates it by ~1
-        mm). The fold limit is then searched within -2/+3 mm of that quantile. Without this the bounce at the contact makes the least squares
-        surface multi-modal and the optimiser can settle with the fold limit at
+        mm). The fold limit is then searched within -2/+3 mm of that quantile.
+        Without this the bounce at the contact makes the least squares surface
+        multi-modal and the optimiser can settle with the fold limit at
         a few mm, tracking the bounce with damping instead.
         """
         minima = np.array(
@@ -345,7 +346,7 @@ class DynamicModel:
 
     def _sim_split(self, glob_c, glob_l, uniq, is_l) -> integrate.SimResult:
         n = uniq.shape[0]
-        n_out = int(round(self.t_end_s / DT_S)) // STRIDE + 1
+        n_out = round(self.t_end_s / DT_S) // STRIDE + 1
         x = np.zeros((n_out, n))
         sep = np.zeros(n, bool)
         xs = np.zeros(n)

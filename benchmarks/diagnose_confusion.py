@@ -1,0 +1,116 @@
+"""Confusion matrix of hidden effect vs named cause, over seeds and two noise levels.
+
+Usage: python benchmarks/diagnose_confusion.py [--seeds N] [--trials T] [--effects a,b]
+
+For each noise level ("nominal": the paper preset; "double": tracking jitter,
+gauge noise and the physical trial-to-trial scatter doubled), each effect
+(plus "none") and each seed, the virtual bench makes a dataset with that
+effect at a random magnitude from the upper half of its realistic range; the
+diagnosis (dynamic fit + forward selection, without the paper model) names
+the first accepted cause, or "none". Rows: hidden effect; columns: named
+cause. Accuracy is the diagonal's share. This is a measurement script, not a
+test: the bench is imported only to make data and truth.json is not read.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from host.bench import generate, get_preset
+from host.bench.effects import EFFECTS
+from host.dataset import load_dataset
+from host.diagnose.selection import forward_select
+from host.models.dynamic.fitting import fit
+from host.models.dynamic.model import DynamicModel
+from host.models.dynamic.rigging import rigging
+
+
+def noisy(level: str):
+    preset = get_preset("paper")
+    if level == "nominal":
+        return preset
+    n = preset.noise
+    noise = dataclasses.replace(
+        n,
+        marker_jitter_m=2 * n.marker_jitter_m,
+        displacement_m=2 * n.displacement_m,
+        differential_pa=2 * n.differential_pa,
+        supply_gauge_pa=2 * n.supply_gauge_pa,
+    )
+    sc = preset.scatter
+    scatter = dataclasses.replace(
+        sc,
+        **{
+            f.name: 2 * getattr(sc, f.name)
+            for f in dataclasses.fields(sc)
+            if isinstance(getattr(sc, f.name), float)
+        },
+    )
+    return dataclasses.replace(preset, noise=noise, scatter=scatter)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--trials", type=int, default=None)
+    ap.add_argument("--effects", default=",".join(["none", *EFFECTS]))
+    ap.add_argument("--levels", default="nominal,double")
+    args = ap.parse_args()
+    effects = args.effects.split(",")
+    names = ["none", *EFFECTS]
+    rng = np.random.default_rng(2026)
+    for level in args.levels.split(","):
+        preset = noisy(level)
+        matrix = {e: dict.fromkeys(names, 0) for e in effects}
+        t0 = time.perf_counter()
+        with tempfile.TemporaryDirectory() as tmp:
+            for e in effects:
+                for s in range(args.seeds):
+                    seed = int(rng.integers(1, 100_000))
+                    mag = 0.0
+                    if e != "none":
+                        lo, hi = EFFECTS[e].realistic
+                        mag = float(rng.uniform(lo + 0.5 * (hi - lo), hi))
+                    out = Path(tmp) / f"{e}_{s}"
+                    generate(
+                        out,
+                        preset=preset,
+                        effects={} if e == "none" else {e: mag},
+                        seed=seed,
+                        trials=args.trials,
+                    )
+                    base = fit(DynamicModel(rigging(load_dataset(out))))
+                    sel = forward_select(base, max_causes=1)
+                    named = sel.accepted[0] if sel.accepted else "none"
+                    matrix[e][named] += 1
+                    print(
+                        f"{level} {e} {mag:.3g} seed {seed}: {named}", file=sys.stderr, flush=True
+                    )
+        print(
+            f"\nnoise level: {level} ({args.seeds} seeds per row, {time.perf_counter() - t0:.0f} s)"
+        )
+        short = [n[:8] for n in names]
+        print("hidden \\ named".ljust(22) + " ".join(f"{s:>8}" for s in short))
+        correct = total = 0
+        for e in effects:
+            row = matrix[e]
+            print(f"{e:22s}" + " ".join(f"{row[n]:8d}" for n in names))
+            correct += row[e]
+            total += sum(row.values())
+        print(f"accuracy {correct}/{total} = {correct / max(total, 1):.0%}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
