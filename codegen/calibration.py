@@ -41,8 +41,8 @@ class Calibration:
     curve_angle_deg: tuple[float, ...]
     curve_height_mm: tuple[float, ...]
     curve_height_sd_mm: tuple[float, ...] | None
-    launch_sd_mm: tuple[float, ...]
-    """Measured launch standard deviations (rows with a measurement only)."""
+    launch_sd_mm: tuple[tuple[float, float], ...]
+    """(commanded angle deg, measured launch sd mm) of the rows with a measurement."""
 
 
 def calibration_load(path: str | Path) -> Calibration:
@@ -133,7 +133,10 @@ def calibration_parse(doc: Any, *, sha256: str, file: str | Path | None = None) 
             value = number(sd, f"launch_table[{i}].measured_sd_mm")
             if value < 0:
                 raise fail(f"launch_table[{i}].measured_sd_mm", "expected sd >= 0")
-            launch_sd.append(value)
+            angle = number(
+                get(row, "angle_deg", f"launch_table[{i}]."), f"launch_table[{i}].angle_deg"
+            )
+            launch_sd.append((angle, value))
     return Calibration(
         sha256=sha256,
         model=text(get(doc, "model", ""), "model"),

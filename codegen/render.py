@@ -16,6 +16,7 @@ import numpy as np
 
 from codegen.calibration import Calibration
 from codegen.lookup import SLOPE_SHIFT, table_crc32
+from codegen.margin import margin_choose
 from codegen.table import BuiltTable, table_build
 from host.errors import InputError
 
@@ -46,9 +47,13 @@ def _tenths(value: float) -> int:
 
 
 def render_tables(
-    cal: Calibration, margin: tuple[int, str], points: int | None, host_version: str
+    cal: Calibration, margin: str, points: int | None, host_version: str
 ) -> Generated:
-    """Build the table for ``cal`` and render both files."""
+    """Build the table for ``cal`` and render both files.
+
+    ``margin`` is ``"auto"`` or a number of mm (``--margin-mm``); the auto rule
+    depends on the angles the built table commands, so it is applied here.
+    """
     # whole degrees, as the servo-limit settings hold them: every table angle is within
     servo_min = math.ceil(cal.servo_min_deg - 1e-9)
     servo_max = math.floor(cal.servo_max_deg + 1e-9)
@@ -56,7 +61,7 @@ def render_tables(
     inside = (angles >= servo_min - 1e-9) & (angles <= servo_max + 1e-9)
     built = table_build(angles[inside], np.asarray(cal.curve_height_mm)[inside], points)
     table = built.table
-    margin_t, source = margin
+    margin_t, source = margin_choose(cal, margin, table.angle[-1] / 10)
     lo = max(0, table.apex[0] - margin_t)
     hi = table.apex[-1] - margin_t
     if hi <= lo:

@@ -14,7 +14,10 @@ from codegen.lookup import table_crc32, table_make
 from host.cli import main
 
 REPO = Path(__file__).resolve().parents[1]
-PROVISIONAL = REPO / "codegen" / "provisional_calibration.json"
+PROVISIONAL = REPO / "tests" / "data" / "paper_shaped_calibration.json"
+"""A hand-written calibration shaped like the paper's curve, with no measured launches."""
+REFERENCE = REPO / "data" / "reference_calibration.json"
+"""The calibration of the shipped table (``host calibrate data/reference --model dynamic``)."""
 
 
 def calibration(**changes) -> dict:
@@ -48,9 +51,15 @@ def arrays(source: str) -> dict[str, list[int]]:
     }
 
 
-def test_shipped_table_is_what_the_provisional_calibration_generates(capsys):
-    assert main(["codegen", str(PROVISIONAL), "-o", str(REPO / "firmware"), "--check"]) == 0
+def test_shipped_table_is_what_the_reference_calibration_generates(capsys):
+    assert main(["codegen", str(REFERENCE), "-o", str(REPO / "firmware"), "--check"]) == 0
     assert "matches" in capsys.readouterr().out
+
+
+def test_shipped_table_clears_the_readme_obstacle():
+    """The README's `JUMP 120` must be inside the shipped table's clearable range."""
+    header, _ = generated(REPO / "firmware")
+    assert int(define(header, "JUMP_TABLE_MAX_OBSTACLE_TENTHS").rstrip("u")) >= 1200
 
 
 def test_output_is_byte_identical_and_stamped(tmp_path, capsys):
@@ -103,6 +112,40 @@ def test_auto_margin_uses_measured_launch_scatter(tmp_path):
     assert main(["codegen", str(write(tmp_path, doc)), "-o", str(tmp_path / "fw")]) == 0
     header, _ = generated(tmp_path / "fw")
     assert define(header, "JUMP_TABLE_MARGIN_TENTHS") == "81u"  # 2 x 4.04 = 8.08, rounded up
+
+
+def test_auto_margin_ignores_scatter_beyond_the_tables_top_angle(tmp_path):
+    """Past the curve's peak the table never commands an angle, so its scatter does not count.
+
+    The paper-shaped curve peaks at 128 deg; a large sd measured at 160 deg only
+    enters through the interpolation between 128 and 160 deg, i.e. not at all.
+    """
+    doc = calibration()
+    for row in doc["launch_table"]:
+        row["measured_sd_mm"] = 3.0
+    doc["launch_table"][-1]["measured_sd_mm"] = 30.0  # the full-open row, at 160 deg
+    assert doc["launch_table"][-1]["angle_deg"] == 160.0
+    assert main(["codegen", str(write(tmp_path, doc)), "-o", str(tmp_path / "fw")]) == 0
+    header, source = generated(tmp_path / "fw")
+    top_angle = max(arrays(source)["jump_table_angle"]) / 10
+    assert top_angle <= 128.0
+    assert define(header, "JUMP_TABLE_MARGIN_TENTHS") == "60u"
+
+
+def test_auto_margin_interpolates_scatter_in_angle(tmp_path):
+    """sd is linear in commanded angle between measured settings: the top angle's share counts."""
+    doc = calibration()
+    for row in doc["launch_table"]:
+        row["measured_sd_mm"] = 2.0
+    at_96 = next(r for r in doc["launch_table"] if r["angle_deg"] == 96.0)
+    at_128 = next(r for r in doc["launch_table"] if r["angle_deg"] == 128.0)
+    at_96["measured_sd_mm"], at_128["measured_sd_mm"] = 2.0, 10.0
+    assert main(["codegen", str(write(tmp_path, doc)), "-o", str(tmp_path / "fw")]) == 0
+    header, source = generated(tmp_path / "fw")
+    top_angle = max(arrays(source)["jump_table_angle"]) / 10
+    expected_sd = 2.0 + 8.0 * (top_angle - 96.0) / 32.0
+    margin = int(define(header, "JUMP_TABLE_MARGIN_TENTHS").rstrip("u"))
+    assert margin == math.ceil(2 * expected_sd * 10 - 1e-9)
 
 
 def test_given_margin_and_points(tmp_path):

@@ -33,7 +33,7 @@ from host.cli import main
 from host.dataset import load_dataset
 
 ROOT = Path(__file__).resolve().parent.parent
-PROVISIONAL = ROOT / "codegen" / "provisional_calibration.json"
+PROVISIONAL = ROOT / "tests" / "data" / "paper_shaped_calibration.json"
 
 
 def run_cli(argv: list[str]) -> tuple[int, str, str]:

@@ -55,7 +55,7 @@ def test_lookup_stays_in_budget_for_a_large_table(budget_run, tmp_path):
     for a in angles:
         top = max(top, 20 + 0.8 * a + 3 * math.sin(0.9 * a))
         heights.append(round(top + 0.05 * a, 3))
-    doc = json.loads((REPO / "codegen" / "provisional_calibration.json").read_text())
+    doc = json.loads((REPO / "tests" / "data" / "paper_shaped_calibration.json").read_text())
     doc["height_curve"]["height_mm"] = heights
     cal = tmp_path / "calibration.json"
     cal.write_text(json.dumps(doc))

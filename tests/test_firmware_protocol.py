@@ -2,21 +2,21 @@
 
 from __future__ import annotations
 
-import json
+import hashlib
 from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from codegen.calibration import calibration_parse
+from codegen.calibration import calibration_load
 from codegen.lookup import table_lookup
-from codegen.margin import margin_choose
 from codegen.render import render_tables
 from host.sim import BuildError, FirmwareSim, library_build
 
 REPO = Path(__file__).resolve().parents[1]
-PROVISIONAL = REPO / "codegen" / "provisional_calibration.json"
+REFERENCE = REPO / "data" / "reference_calibration.json"
+"""The calibration the shipped table was generated from."""
 
 
 @pytest.fixture(scope="module")
@@ -36,8 +36,8 @@ def fw(library) -> FirmwareSim:
 
 @pytest.fixture(scope="module")
 def shipped():
-    cal = calibration_parse(json.loads(PROVISIONAL.read_text()), sha256="0" * 64)
-    return render_tables(cal, margin_choose(cal, "auto"), None, "0.1.0")
+    cal = calibration_load(REFERENCE)
+    return render_tables(cal, "auto", None, "0.1.0")
 
 
 def replies(lines: list[str]) -> list[str]:
@@ -57,10 +57,11 @@ def test_info_id_and_table_describe_the_flashed_table(fw, shipped):
     table = shipped.built.table
     (info,) = fw.command("INFO?")
     assert info == (
-        f"OK INFO ipam-sofd 0.1.0 TABLE {crc} POINTS {len(table.apex)} MIN 24.0 MAX 130.8 "
-        "MARGIN 6.0 SUPPLY 250.0 PAYLOAD 100.0"
+        f"OK INFO ipam-sofd 0.1.0 TABLE {crc} POINTS {len(table.apex)} MIN 33.1 MAX 121.5 "
+        "MARGIN 16.9 SUPPLY 250.0 PAYLOAD 100.0"
     )
-    assert fw.command("ID?")[0].startswith("OK ID MODEL paper CAL ")
+    sha = hashlib.sha256(REFERENCE.read_bytes()).hexdigest()[:12]
+    assert fw.command("ID?") == [f"OK ID MODEL dynamic CAL {sha} HOST 0.1.0"]
     rows = fw.command("TABLE?")
     assert rows[-1] == f"OK TABLE {len(table.apex)} {crc}"
     expected = [
@@ -99,9 +100,9 @@ def test_overlong_line_gives_one_error_and_the_next_line_works(fw):
         ("JUMP 5.", "ERR SYNTAX NUMBER"),
         ("JUMP", "ERR SYNTAX ARGS"),
         ("JUMP 50 60", "ERR SYNTAX ARGS"),
-        ("JUMP 10", "ERR RANGE 24.0 130.8"),
-        ("JUMP 130.9", "ERR RANGE 24.0 130.8"),
-        ("JUMP 99999999999", "ERR RANGE 24.0 130.8"),
+        ("JUMP 10", "ERR RANGE 33.1 121.5"),
+        ("JUMP 121.6", "ERR RANGE 33.1 121.5"),
+        ("JUMP 99999999999", "ERR RANGE 33.1 121.5"),
         ("ANGLE 160.1", "ERR RANGE 0.0 160.0"),
         ("ANGLE 45.5", "OK ANGLE 45.5"),
         ("FLY 3", "ERR UNKNOWN FLY"),
@@ -115,8 +116,8 @@ def test_replies_to_single_lines(fw, line, reply):
 
 def test_jump_reply_uses_the_table_and_the_margin(fw, shipped):
     lines = fw.command("jump 120")
-    angle = table_lookup(shipped.built.table, 1200 + 60)
-    assert lines[0] == f"OK JUMP 120.0 TARGET 126.0 ANGLE {angle / 10:.1f}"
+    angle = table_lookup(shipped.built.table, 1200 + 169)
+    assert lines[0] == f"OK JUMP 120.0 TARGET 136.9 ANGLE {angle / 10:.1f}"
     assert [line.split()[2] for line in lines[1:]] == ["PRIME", "SERVO"]
 
 

@@ -11,7 +11,7 @@ from host.cli import main
 from host.sim import BuildError, FirmwareSim, library_build
 
 REPO = Path(__file__).resolve().parents[1]
-PROVISIONAL = REPO / "codegen" / "provisional_calibration.json"
+PROVISIONAL = REPO / "tests" / "data" / "paper_shaped_calibration.json"
 DEFAULTS = {
     "prime_ms": 1000,
     "prime_timeout_ms": 3000,

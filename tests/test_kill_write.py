@@ -210,7 +210,7 @@ def calibrations(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, 
     """A dataset, two calibrations that give different tables (old, new), and its fit."""
     base = tmp_path_factory.mktemp("killcal")
     ds = build_dataset(base / "ds")
-    old = ROOT / "codegen" / "provisional_calibration.json"
+    old = ROOT / "tests" / "data" / "paper_shaped_calibration.json"
     doc = json.loads(old.read_text())
     doc["height_curve"]["height_mm"] = [h * 1.1 for h in doc["height_curve"]["height_mm"]]
     new = base / "higher.json"

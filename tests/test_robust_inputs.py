@@ -466,7 +466,7 @@ def test_swapped_pressure_and_displacement_loads_with_a_new_hash(tmp_path: Path)
 
 
 def _calibration_text() -> str:
-    return (ROOT / "codegen" / "provisional_calibration.json").read_text()
+    return (ROOT / "tests" / "data" / "paper_shaped_calibration.json").read_text()
 
 
 @st.composite

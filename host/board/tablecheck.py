@@ -21,12 +21,11 @@ def expected_crc(
     """(crc, source): from a calibration.json via codegen, else the generated header."""
     if calibration is not None:
         from codegen.calibration import calibration_load
-        from codegen.margin import margin_choose
         from codegen.render import render_tables
         from host import __version__
 
         cal = calibration_load(calibration)
-        gen = render_tables(cal, margin_choose(cal, "auto"), None, __version__)
+        gen = render_tables(cal, "auto", None, __version__)
         return gen.crc32, str(calibration)
     generated = load_generated(firmware_dir)
     return generated.crc, generated.source

@@ -7,7 +7,6 @@ import difflib
 from pathlib import Path
 
 from codegen.calibration import calibration_load
-from codegen.margin import margin_choose
 from codegen.render import Generated, render_tables
 from codegen.table import TOLERANCE_MM, TableError
 from host import __version__
@@ -51,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     """Generate (or check) the table files; 0 ok, 1 check failed."""
     cal = calibration_load(args.calibration)
     try:
-        gen = render_tables(cal, margin_choose(cal, args.margin_mm), args.points, __version__)
+        gen = render_tables(cal, args.margin_mm, args.points, __version__)
     except TableError as exc:
         raise InputError(str(exc), file=args.calibration) from None
     if args.check:

@@ -146,13 +146,12 @@ def calibrate(dataset: Path, out: Path, model: str, progress: Progress) -> Path:
 def generate_table(calibration: Path, table_dir: Path) -> list[str]:
     """``host codegen`` through its Python API into ``table_dir``; returns summary lines."""
     from codegen.calibration import calibration_load
-    from codegen.margin import margin_choose
     from codegen.render import render_tables
     from host import __version__
     from host.atomic import write_text
 
     cal = calibration_load(calibration)
-    gen = render_tables(cal, margin_choose(cal, "auto"), None, __version__)
+    gen = render_tables(cal, "auto", None, __version__)
     for rel, text in gen.files.items():
         write_text(table_dir / rel, text)
     t = gen.built.table
