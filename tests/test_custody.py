@@ -10,9 +10,9 @@ Each link carries a hash of the one before it:
 
 For every link we build a mismatch and show it is detected and *named* with both
 hashes; for the last link (the board) we show ``host jump`` refuses to fire, the
-valve pin never moves on the simavr rig, and ``--force`` overrides it. Links the
-toolchain does not check yet are marked ``xfail(strict=True)`` with the reason,
-so the gap is visible in every test run and turns into a failure once fixed.
+valve pin never moves on the simavr rig, and ``--force`` overrides it. The dataset
+link is checked again at JUMP time (``host jump --dataset``), before the port
+is opened.
 """
 
 from __future__ import annotations
@@ -235,25 +235,46 @@ def test_matching_chain_jumps(chain: dict[str, Path], board_b: Path) -> None:
         assert "DONE" in out and "warning" not in out
 
 
-# ---- links the toolchain does not check (yet) ------------------------------------------
+# ---- link 1 again, at JUMP time ---------------------------------------------------------
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="host jump takes no --dataset: the dataset -> calibration link is not checked "
-    "at JUMP time (only by host report)",
-)
-def test_jump_checks_the_dataset_link(chain: dict[str, Path]) -> None:
-    status, _, err = run_cli(
-        [
-            "jump",
-            "100",
-            "--port",
-            "/dev/null",
-            "--calibration",
-            str(chain["cal_a"]),
-            "--dataset",
-            str(chain["ds"]),
-        ]
-    )
-    assert status != 2 or "unrecognized" not in err
+def test_jump_refuses_a_calibration_fitted_to_other_data(
+    chain: dict[str, Path], tmp_path: Path
+) -> None:
+    """Link 1 at JUMP time: refused before the port is opened, both hashes named."""
+    other = build_dataset(tmp_path / "other")
+    (other / "static.csv").write_text((other / "static.csv").read_text() + "3,300,54.1\n")
+    missing_port = str(tmp_path / "no-such-port")  # opening it would be another error
+    argv = ["jump", "100", "--port", missing_port, "--calibration", str(chain["cal_a"])]
+    status, out, err = run_cli([*argv, "--dataset", str(other)])
+    assert status == 1
+    lines = err.strip().splitlines()
+    want, have = load_dataset(chain["ds"]).sha256, load_dataset(other).sha256
+    assert len(lines) == 1 and want in lines[0] and have in lines[0], err
+    assert "--force" in lines[0] and "no-such-port" not in err
+    assert out == ""
+
+
+def test_jump_dataset_link_force_and_match(chain: dict[str, Path], tmp_path: Path) -> None:
+    """The matching dataset passes silently; --force overrides a mismatch and warns."""
+    from codegen.calibration import calibration_load
+    from codegen.render import render_tables
+    from host.board.fake import FakeBoard
+
+    gen = render_tables(calibration_load(chain["cal_a"]), "auto", None, "0.1.0")
+    other = build_dataset(tmp_path / "other")
+    (other / "static.csv").write_text((other / "static.csv").read_text() + "3,300,54.1\n")
+    with FakeBoard(gen.built.table, margin_tenths=gen.margin_tenths) as fb:
+        argv = ["jump", "100", "--port", fb.port, "--calibration", str(chain["cal_a"])]
+        status, out, err = run_cli([*argv, "--dataset", str(chain["ds"])])
+        assert status == 0, err
+        assert "warning" not in out and "DONE" in out
+        status, out, err = run_cli([*argv, "--dataset", str(other), "--force"])
+        assert status == 0, err
+        assert "warning: dataset" in out and "--force" in out
+
+
+def test_jump_dataset_needs_a_calibration(chain: dict[str, Path]) -> None:
+    status, _, err = run_cli(["jump", "100", "--port", "/dev/null", "--dataset", str(chain["ds"])])
+    assert status == 2
+    assert "--dataset needs --calibration" in err

@@ -55,3 +55,19 @@ class TableMismatch(BoardError):
         )
         self.board_crc = board_crc
         self.expected_crc = expected_crc
+
+
+class DatasetMismatch(BoardError):
+    """The calibration behind the table was fitted to another dataset than the given one.
+
+    Raised before the port is opened: a table fitted to last month's bench data
+    jumps to last month's heights, and nothing on the board can tell.
+    """
+
+    def __init__(self, calibration: str, recorded: str, dataset: str, actual: str) -> None:
+        super().__init__(
+            f"calibration {calibration} was fitted to dataset sha256 {recorded}, but {dataset} "
+            f"has sha256 {actual}; recalibrate or pass --force"
+        )
+        self.recorded = recorded
+        self.actual = actual

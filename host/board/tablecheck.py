@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from host.board.client import Board
-from host.board.errors import TableMismatch
+from host.board.errors import DatasetMismatch, TableMismatch
 from host.board.generated import FIRMWARE_DIR, load_generated
 
 
@@ -29,6 +29,37 @@ def expected_crc(
         return gen.crc32, str(calibration)
     generated = load_generated(firmware_dir)
     return generated.crc, generated.source
+
+
+def check_dataset(calibration: Path, dataset: Path, force: bool) -> str | None:
+    """Raise :class:`DatasetMismatch` unless ``calibration`` records ``dataset``'s sha256.
+
+    The dataset identity is :func:`host.dataset.dataset_sha256` (the contract's
+    files only), the same hash ``host calibrate`` records. Returns a warning
+    when ``force`` overrides a mismatch.
+    """
+    import json
+
+    from host.dataset import dataset_sha256
+    from host.errors import InputError
+
+    if not dataset.is_dir():
+        raise InputError("expected a dataset directory", file=dataset)
+    try:
+        doc = json.loads(calibration.read_text(encoding="utf-8"))
+        recorded = doc["dataset"]["sha256"]
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
+        raise InputError(
+            "no dataset.sha256 to check the dataset against", file=calibration
+        ) from None
+    if not isinstance(recorded, str):
+        raise InputError("expected a string", file=calibration, column="dataset.sha256")
+    actual, _ = dataset_sha256(dataset)
+    if actual == recorded:
+        return None
+    if not force:
+        raise DatasetMismatch(str(calibration), recorded, str(dataset), actual)
+    return f"warning: dataset {dataset} sha256 {actual} != {recorded} in {calibration} (--force)"
 
 
 def check_table(board: Board, crc: int, source: str, force: bool) -> str | None:

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 
 from host.board import Board
 from host.board.cliopts import add_port_arguments, add_table_arguments, with_board
+from host.board.errors import DatasetMismatch
 from host.board.protocol import ProtocolError, format_tenths, parse_tenths
-from host.board.tablecheck import check_table, expected_crc
+from host.board.tablecheck import check_dataset, check_table, expected_crc
 from host.errors import InputError
 
 HELP = "JUMP over an obstacle on the board: CRC check, then the event timeline"
@@ -18,6 +21,11 @@ or --calibration's), sends JUMP OBSTACLE once and prints the reply and the
 PRIME/SERVO/EXHAUST/DONE timeline. Never re-sends: after a timeout, ask the
 board with `host send --no-reset --port PORT STATUS?`. Exit 1 on an ERR reply,
 an ABORTED sequence or a port problem.
+
+With --dataset DIR (needs --calibration), the chain is checked from the data
+on: the calibration must record DIR's sha256 (the contract files' hash that
+`host calibrate` stores), else the jump is refused before the port is opened,
+naming both hashes. --force overrides either refusal and says so.
 """
 
 
@@ -26,6 +34,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("obstacle", metavar="OBSTACLE_MM", help="obstacle height in mm")
     add_port_arguments(parser)
     add_table_arguments(parser)
+    parser.add_argument(
+        "--dataset",
+        type=Path,
+        help="also check that --calibration was fitted to this dataset (sha256)",
+    )
     parser.add_argument(
         "--sequence-timeout", type=float, default=15.0, help="seconds to wait for DONE"
     )
@@ -39,9 +52,20 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(
             f"obstacle {args.obstacle!r}: a height in mm, one decimal at most"
         ) from None
+    dataset_warning = None
+    if args.dataset is not None:
+        if args.calibration is None:
+            raise InputError("--dataset needs --calibration: the calibration links data to table")
+        try:
+            dataset_warning = check_dataset(args.calibration, args.dataset, args.force)
+        except DatasetMismatch as exc:
+            print(f"host jump: {exc}", file=sys.stderr)
+            return 1
     crc, source = expected_crc(args.calibration, args.firmware_dir)
 
     def body(board: Board) -> int:
+        if dataset_warning:
+            print(dataset_warning)
         warning = check_table(board, crc, source, args.force)
         if warning:
             print(warning)
