@@ -141,9 +141,9 @@ def test_closed_exhaust_holds_the_primed_state(skeleton: Path) -> None:
     x = model.contraction_at(theta, "orifice", 0.425e-3, t)
     # 10 ms through the smallest meter: the tube has barely started to move
     assert abs(x[-1] - x[0]) < 1.5e-3
-    assert x[0] == pytest.approx(
-        rigging(ds).elastic.extension_m(ds.rig.supply_pressure_pa * ds.rig.bore_area_m2), abs=1e-6
-    )
+    # the primed state: the static curve at the supply pressure, plus the fitted offset
+    static = rigging(ds).elastic.extension_m(ds.rig.supply_pressure_pa * ds.rig.bore_area_m2)
+    assert x[0] == pytest.approx(static + TRUE["primed_offset_m"], abs=1e-6)
 
 
 def test_plugin_returns_json_ready_modelfit(self_data: Path) -> None:

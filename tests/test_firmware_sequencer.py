@@ -100,7 +100,8 @@ def test_hardware_commands_are_busy_during_a_jump_but_queries_are_not(fw):
 
 @pytest.mark.parametrize("how", ["line", "realtime"])
 def test_abort_while_primed_closes_the_gate_before_venting(fw, how):
-    fw.command("JUMP 120", 300)
+    fw.command("JUMP 120", 1)
+    fw.run(settle_ms(int(fw.timeline[-1].angle_deg * 10)) + 20)  # gate arrived, still primed
     angle = fw.timeline[-1].angle_deg
     if how == "line":
         assert fw.command("ABORT", 1) == ["OK ABORT"]

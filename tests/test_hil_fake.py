@@ -21,7 +21,7 @@ from host.hil.runner import failed, run_checks, summary
 @pytest.fixture
 def fake():
     g = load_generated()
-    with FakeBoard(g.table, margin_tenths=g.margin_tenths, cal_sha=g.cal_sha) as fb:
+    with FakeBoard(g.table, margin_tenths=g.margin_tenths, cal_sha=g.cal_sha, model=g.model) as fb:
         yield fb
 
 

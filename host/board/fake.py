@@ -55,11 +55,13 @@ class FakeBoard:
         margin_tenths: int = 60,
         name: str = "ipam-sofd",
         cal_sha: str = "000000000000",
+        model: str = "paper",
     ):
         self.table = table
         self.margin = margin_tenths
         self.name = name
         self.cal_sha = cal_sha
+        self.model = model
         self.crc = table_crc32(table)
         self._master, slave = os.openpty()
         tty.setraw(slave)
@@ -169,7 +171,7 @@ class FakeBoard:
             "STATUS?": self._status,
             "INFO?": self._info,
             "TABLE?": self._table,
-            "ID?": lambda a: self._send(f"OK ID MODEL paper CAL {self.cal_sha} HOST 0.1.0"),
+            "ID?": lambda a: self._send(f"OK ID MODEL {self.model} CAL {self.cal_sha} HOST 0.1.0"),
             "SET": self._set,
             "GET": self._get,
             "SAVE": lambda a: self._send("OK SAVE"),
