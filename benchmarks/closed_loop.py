@@ -6,7 +6,7 @@ minimum to its maximum in 5 mm steps lets the firmware jump and the bench
 fly. Prints one row per obstacle and the RMS apex error (target <= 3 mm).
 
 Usage: python benchmarks/closed_loop.py [--model dynamic] [--step-mm 5] [--calibration C]
-                                       [--set prime_ms=3000 --set prime_timeout_ms=6000]
+                                       [--set prime_timeout_ms=6000 --set prime_ms=3000]
 """
 
 from __future__ import annotations
