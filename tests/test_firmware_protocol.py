@@ -12,26 +12,11 @@ from hypothesis import strategies as st
 from codegen.calibration import calibration_load
 from codegen.lookup import table_lookup
 from codegen.render import render_tables
-from host.sim import BuildError, FirmwareSim, library_build
+from host.sim import FirmwareSim
 
 REPO = Path(__file__).resolve().parents[1]
 REFERENCE = REPO / "data" / "reference_calibration.json"
 """The calibration the shipped table was generated from."""
-
-
-@pytest.fixture(scope="module")
-def library() -> Path:
-    try:
-        return library_build()
-    except BuildError as exc:
-        pytest.skip(f"no host C build: {exc}")
-
-
-@pytest.fixture
-def fw(library) -> FirmwareSim:
-    sim = FirmwareSim(library=library)
-    sim.read_lines()
-    return sim
 
 
 @pytest.fixture(scope="module")

@@ -2,31 +2,14 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from host.sim import BuildError, FirmwareSim, library_build
+from host.sim import FirmwareSim
 
 PRIME_MS, TIMEOUT_MS, EXHAUST_MS = 1000, 3000, 500
 SETTLE_BASE_MS, SETTLE_MS_PER_DEG, SERVO_RANGE_DEG = 50, 3, 160
-
-
-@pytest.fixture(scope="module")
-def library() -> Path:
-    try:
-        return library_build()
-    except BuildError as exc:
-        pytest.skip(f"no host C build: {exc}")
-
-
-@pytest.fixture
-def fw(library) -> FirmwareSim:
-    sim = FirmwareSim(library=library)
-    sim.read_lines()
-    return sim
 
 
 def settle_ms(travel_tenths: int) -> int:

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from host.cli import main
-from host.sim import BuildError, FirmwareSim, library_build
+from host.sim import FirmwareSim
 
 REPO = Path(__file__).resolve().parents[1]
 PROVISIONAL = REPO / "tests" / "data" / "paper_shaped_calibration.json"
@@ -23,21 +23,6 @@ DEFAULTS = {
     "servo_min_deg": 0,
     "servo_max_deg": 160,
 }
-
-
-@pytest.fixture(scope="module")
-def library() -> Path:
-    try:
-        return library_build()
-    except BuildError as exc:
-        pytest.skip(f"no host C build: {exc}")
-
-
-@pytest.fixture
-def fw(library) -> FirmwareSim:
-    sim = FirmwareSim(library=library)
-    sim.read_lines()
-    return sim
 
 
 def test_defaults(fw):
