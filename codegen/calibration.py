@@ -45,6 +45,20 @@ class Calibration:
     """(commanded angle deg, measured launch sd mm) of the rows with a measurement."""
 
 
+def servo_range_deg(cal: Calibration) -> tuple[int, int]:
+    """The servo range in whole degrees, as the firmware's servo-limit settings hold it."""
+    return math.ceil(cal.servo_min_deg - 1e-9), math.floor(cal.servo_max_deg + 1e-9)
+
+
+def servo_range_mask(cal: Calibration) -> Any:
+    """Boolean mask of the curve samples inside :func:`servo_range_deg`."""
+    import numpy as np
+
+    lo, hi = servo_range_deg(cal)
+    angles = np.asarray(cal.curve_angle_deg)
+    return (angles >= lo - 1e-9) & (angles <= hi + 1e-9)
+
+
 def calibration_load(path: str | Path) -> Calibration:
     """Read ``path`` and validate it; the sha256 stamp is of the file's bytes."""
     path = Path(path)

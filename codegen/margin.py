@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from codegen.calibration import Calibration
+from codegen.calibration import Calibration, servo_range_mask
 from host.errors import InputError
 
 MARGIN_MAX_MM = 1000.0
@@ -37,7 +37,7 @@ def margin_choose(cal: Calibration, requested: str, top_angle_deg: float) -> tup
         if not (math.isfinite(value) and 0.0 <= value <= MARGIN_MAX_MM):
             raise InputError(f"--margin-mm must be within 0..{MARGIN_MAX_MM:g}")
         return math.floor(value * 10 + 0.5), "given on the command line"
-    angles = np.asarray(cal.curve_angle_deg)[_servo_range_mask(cal)]
+    angles = np.asarray(cal.curve_angle_deg)[servo_range_mask(cal)]
     used = angles <= top_angle_deg + 1e-9
     span = np.append(angles[used], top_angle_deg)
     if cal.launch_sd_mm:
@@ -47,7 +47,7 @@ def margin_choose(cal: Calibration, requested: str, top_angle_deg: float) -> tup
         sd = float(np.max(np.interp(span, at, sds)))
         source = f"2 x measured launch sd up to {top_angle_deg:g} deg, the table's top angle"
     elif cal.curve_height_sd_mm is not None:
-        curve_sd = np.asarray(cal.curve_height_sd_mm)[_servo_range_mask(cal)]
+        curve_sd = np.asarray(cal.curve_height_sd_mm)[servo_range_mask(cal)]
         sd = float(np.max(np.interp(span, angles, curve_sd)))
         source = f"2 x model height sd up to {top_angle_deg:g} deg, the table's top angle"
     else:
@@ -55,11 +55,3 @@ def margin_choose(cal: Calibration, requested: str, top_angle_deg: float) -> tup
             "--margin-mm auto needs measured launch sd or height_curve.height_sd_mm; give a number"
         )
     return math.ceil(2 * sd * 10 - 1e-9), source
-
-
-def _servo_range_mask(cal: Calibration) -> np.ndarray:
-    """Curve samples inside the whole-degree servo range (as the table builder takes them)."""
-    angles = np.asarray(cal.curve_angle_deg)
-    lo = math.ceil(cal.servo_min_deg - 1e-9)
-    hi = math.floor(cal.servo_max_deg + 1e-9)
-    return (angles >= lo - 1e-9) & (angles <= hi + 1e-9)

@@ -14,7 +14,7 @@ from pathlib import Path
 import jinja2
 import numpy as np
 
-from codegen.calibration import Calibration
+from codegen.calibration import Calibration, servo_range_deg, servo_range_mask
 from codegen.lookup import SLOPE_SHIFT, table_crc32
 from codegen.margin import margin_choose
 from codegen.table import BuiltTable, table_build
@@ -55,10 +55,9 @@ def render_tables(
     depends on the angles the built table commands, so it is applied here.
     """
     # whole degrees, as the servo-limit settings hold them: every table angle is within
-    servo_min = math.ceil(cal.servo_min_deg - 1e-9)
-    servo_max = math.floor(cal.servo_max_deg + 1e-9)
+    servo_min, servo_max = servo_range_deg(cal)
     angles = np.asarray(cal.curve_angle_deg)
-    inside = (angles >= servo_min - 1e-9) & (angles <= servo_max + 1e-9)
+    inside = servo_range_mask(cal)
     built = table_build(angles[inside], np.asarray(cal.curve_height_mm)[inside], points)
     table = built.table
     margin_t, source = margin_choose(cal, margin, table.angle[-1] / 10)
