@@ -35,6 +35,12 @@ MIN_DROP_SUPPLY_PA = 50e3
 
 ELASTIC_POINTS = 400
 
+RESOLVED_STEP = 0.9
+"""A smaller meter's ratio must be below 0.9x the next larger one's. Neighbouring
+meters differ by 0.24 mm in radius, so resolved ratios differ by a factor
+(r_small / r_large)^2 <= 0.62 (0.79 for the two largest); a ratio within 10 % of its
+larger neighbour is the drop test's noise floor, not a hole."""
+
 
 def _psi(ratio: np.ndarray) -> np.ndarray:
     """Isentropic nozzle flow function (choked below the critical ratio)."""
@@ -113,6 +119,34 @@ def area_ratios(drop: DropData) -> AreaRatios:
     )
 
 
+def resolved_meters(meters: AreaRatios) -> tuple[np.ndarray, np.ndarray]:
+    """(radius, ratio) of the meters whose drop-test ratio is resolved, radius ascending.
+
+    A meter's ratio must grow with its radius (a bigger hole passes more air).
+    The smallest meters break that: the reference restriction then sees a
+    pressure difference of the order of the differential sensor's noise, and
+    the readings that survive the drop filter are the ones noise pushed up, so
+    their ratio has a floor (on the bench ~0.13-0.18 for the 0.425 and 0.668 mm
+    meters, whose resolved ratios would be ~0.04 and ~0.10). Walking down from
+    the largest meter, a meter is kept only while its ratio stays below a
+    fraction ``RESOLVED_STEP`` of the next larger kept meter's; the first one that does not
+    and every smaller one are dropped (they are below what the test resolves).
+    """
+    order = np.argsort(meters.setting)
+    rad = meters.setting[order]
+    rat = meters.ratio[order]
+    keep = np.zeros(rad.size, bool)
+    above = np.inf
+    for i in range(rad.size - 1, -1, -1):
+        ok = bool(np.isfinite(rat[i]) and rat[i] < RESOLVED_STEP * above)
+        if not ok and np.isfinite(above):
+            break
+        if ok:
+            keep[i] = True
+            above = rat[i]
+    return rad[keep], rat[keep]
+
+
 @dataclass(frozen=True)
 class ElasticLaw:
     """F_el(x) = A_bore p_static(x) on a uniform grid, from x(p = 0) upward."""
@@ -186,12 +220,16 @@ class Rigging:
         meter the ratio extrapolates in proportion: area = largest meter's area x
         ratio / its ratio (continuing the radius instead would carry the meters'
         falling Cd into a device that is not a bigger orifice). Below the
-        smallest meter, likewise in proportion.
+        smallest usable meter, likewise in proportion.
+
+        Only meters whose ratio is resolved enter (:func:`resolved_meters`):
+        sorting all meters by their measured ratio let the smallest meter's
+        unresolved ratio (inflated to ~4x its true value) land in the middle of
+        the SOFD's range, which put the closed gate's area ~12 % low and made
+        heights at 0-32 deg look like a blast leak.
         """
         r = np.asarray(ratio, float)
-        order = np.argsort(self.orifice.ratio)
-        rat = self.orifice.ratio[order]
-        rad = self.orifice.setting[order]
+        rad, rat = resolved_meters(self.orifice)
         inside = np.asarray(meter_area(np.interp(r, rat, rad)), float)
         above = np.asarray(meter_area(np.array(rad[-1])), float) * r / rat[-1]
         below = np.asarray(meter_area(np.array(rad[0])), float) * r / rat[0]
