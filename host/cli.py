@@ -14,6 +14,8 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.util
+import os
+import signal
 import sys
 import types
 from collections.abc import Sequence
@@ -77,7 +79,21 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``host`` console script; returns the exit status."""
+    """Entry point of the ``host`` console script; returns the exit status.
+
+    A reader that goes away early (``host ... | head``) ends the command quietly
+    with the shell's SIGPIPE status instead of a BrokenPipeError traceback.
+    """
+    try:
+        return _main(argv)
+    except BrokenPipeError:
+        # Later flushes (at interpreter exit) must not hit the closed pipe again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
+
+
+def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     command = next((a for a in argv if not a.startswith("-")), None)
     parser = build_parser(command if command in COMMANDS else None)
