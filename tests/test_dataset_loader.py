@@ -132,6 +132,17 @@ def test_non_numeric_value(ds: Path) -> None:
     expect_error(ds, "static.csv:5", "column 'pressure_kpa'", "expected a number", "'abc'")
 
 
+def test_unbalanced_quote_names_the_line_where_it_opened(ds: Path) -> None:
+    replace_line(ds / "static.csv", 5, '1,"100,0.5')
+    error = expect_error(ds, "static.csv:5", "column 'pressure_kpa'", "unbalanced quote")
+    assert "runs on to line" in str(error)
+
+
+def test_quoted_cells_on_one_line_are_fine(ds: Path) -> None:
+    replace_line(ds / "static.csv", 3, '"1","25","3.125000"')
+    assert load_dataset(ds).static.pressure_pa[1] == pytest.approx(25e3)
+
+
 @pytest.mark.parametrize("bad", ["nan", "NaN", "inf", "-Infinity"])
 def test_nan_or_infinity(ds: Path, bad: str) -> None:
     replace_line(ds / "contraction.csv", 7, f"orifice,0.425,1,0.001,{bad},1")

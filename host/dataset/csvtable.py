@@ -112,9 +112,13 @@ def read_table(
     lines: list[int] = []
     first_error: tuple[int, InputError] | None = None
     unterminated_last = 0 if text.endswith(("\n", "\r")) else _last_line(text)
+    row_start = 1
     try:
         for row in rows:
+            start, row_start = row_start, rows.line_num + 1
             cells = [c.strip() for c in row]
+            if first_error is None:
+                _check_quotes(cells, header, name, start, rows.line_num)
             if not any(cells):
                 continue
             if header is None:
@@ -151,6 +155,27 @@ def read_table(
     if first_error is not None:
         raise first_error[1]
     return Table(name, out, lines, frozenset(index))
+
+
+def _check_quotes(
+    cells: list[str], header: list[str] | None, name: str, start: int, end: int
+) -> None:
+    """A cell spanning lines is an unbalanced quote: name where it opened.
+
+    No contract field may hold a line break, so a quoted cell that runs on past
+    its line means its closing quote is missing. The csv module would then read
+    the rest of the file as that one cell and report its *end*; the useful place
+    is the line where the quote opened.
+    """
+    for i, cell in enumerate(cells):
+        if "\n" in cell or "\r" in cell:
+            column = header[i] if header is not None and i < len(header) else None
+            raise InputError(
+                f"unbalanced quote: a quoted cell opens here and runs on to line {end}",
+                file=name,
+                line=start,
+                column=column,
+            )
 
 
 def _row_shape_problem(cells: list[str], width: int, last_unterminated: bool) -> str | None:
