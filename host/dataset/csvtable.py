@@ -113,11 +113,12 @@ def read_table(
     first_error: tuple[int, InputError] | None = None
     unterminated_last = 0 if text.endswith(("\n", "\r")) else _last_line(text)
     row_start = 1
+    quoted = '"' in text  # only a quote can make a cell span lines
     try:
         for row in rows:
             start, row_start = row_start, rows.line_num + 1
             cells = [c.strip() for c in row]
-            if first_error is None:
+            if quoted and first_error is None:
                 _check_quotes(cells, header, name, start, rows.line_num)
             if not any(cells):
                 continue
