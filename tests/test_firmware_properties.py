@@ -30,6 +30,7 @@ from __future__ import annotations
 import ctypes
 import re
 import zlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import pytest
@@ -162,14 +163,13 @@ class FirmwareMachine(RuleBasedStateMachine):
         self.manual = False  # a manual prime runs
         self.supply = False
         self.supply_since = 0
-        self.angle = 0
-        self.settled_at = 0
-        self.span = (0, 0)
+        self.gate = Gate()  # where the gate physically may be (safety checks)
+        self.known = Gate()  # what the firmware can know of it (liveness deadlines)
         self.exempt_until = -1  # ms of a manual EXHAUST reply: that vent is ordered
         self.abort_vent_by: int | None = None
         self.saved: dict[str, int] | None = None  # what the last SAVE wrote
         self.expect_defaults = True
-        self._after_boot()
+        self._after_boot(first=True)
 
     # ---- stimulus ------------------------------------------------------------------
 
@@ -236,10 +236,13 @@ class FirmwareMachine(RuleBasedStateMachine):
     # ---- the abort invariant ---------------------------------------------------------
 
     def _abort_checked(self, data: bytes) -> None:
-        lo, hi = self._span_at(self.sim.millis)
+        # The vent deadline is what the firmware can know: after a reset it cannot
+        # know where the gate stopped, so it must wait out a travel from either end.
+        known = self.known
+        lo, hi = known.span_at(self.sim.millis)
         travel = max(abs(self._min_angle() - lo), abs(self._min_angle() - hi))
-        if self._min_angle() == self.angle:
-            vent_by = max(self.settled_at, self.sim.millis + self._settle(0))
+        if self._min_angle() == known.angle:
+            vent_by = max(known.settled_at, self.sim.millis + self._settle(0))
         else:
             vent_by = self.sim.millis + self._settle(travel)
         self._send(data)
@@ -260,16 +263,9 @@ class FirmwareMachine(RuleBasedStateMachine):
     def _min_angle(self) -> int:
         return lib_call(self.sim, "settings_get", 7) * 10
 
-    def _span_at(self, ms: int) -> tuple[int, int]:
-        if ms >= self.settled_at:
-            return (self.angle, self.angle)
-        return (min(self.span[0], self.angle), max(self.span[1], self.angle))
-
     def _servo_to(self, ms: int, angle: int) -> None:
-        lo, hi = self._span_at(ms)
-        self.span = (lo, hi)
-        self.settled_at = ms + self._settle(max(abs(angle - lo), abs(angle - hi)))
-        self.angle = angle
+        for gate in (self.gate, self.known):
+            gate.move(ms, angle, self._settle)
 
     def _check_outputs(self) -> None:
         assert self.sim.lost == 0 and not self.sim.hung
@@ -278,7 +274,7 @@ class FirmwareMachine(RuleBasedStateMachine):
         timeout = lib_call(self.sim, "settings_get", 1)
         for s in self.sim.timeline[self.seen :]:
             angle = round(s.angle_deg * 10)
-            if angle != self.angle:
+            if angle != self.gate.angle:
                 self._servo_to(s.ms, angle)
             if s.supply and not self.supply:
                 assert self.abort_vent_by is None, "valve opened again during an abort"
@@ -287,8 +283,9 @@ class FirmwareMachine(RuleBasedStateMachine):
                 self.supply = False
                 assert s.ms - self.supply_since <= timeout, "SUPPLY longer than the timeout"
                 if s.ms != self.exempt_until:
-                    assert s.ms >= self.settled_at, (
-                        f"EXHAUST at {s.ms} ms before the servo settled at {self.settled_at} ms"
+                    assert s.ms >= self.gate.settled_at, (
+                        f"EXHAUST at {s.ms} ms before the servo settled at "
+                        f"{self.gate.settled_at} ms"
                     )
         self.seen = len(self.sim.timeline)
         now = self.sim.millis - 1
@@ -342,7 +339,7 @@ class FirmwareMachine(RuleBasedStateMachine):
         image = bytes(self.sim.eeprom_read(i) for i in range(IMAGE_LEN + 4))
         assert image_valid(image), "SAVE wrote an image whose CRC does not check"
 
-    def _after_boot(self, watchdog: bool = False) -> None:
+    def _after_boot(self, watchdog: bool = False, first: bool = False) -> None:
         self.pending = []
         self.busy = self.manual = self.supply = False
         self.abort_vent_by = None
@@ -356,13 +353,49 @@ class FirmwareMachine(RuleBasedStateMachine):
         assert got == want, (got, want)
         self.seen = len(self.sim.timeline)
         self.supply = False
-        # At boot the gate may be anywhere within the limits until a full travel passed.
-        lo, hi = got["servo_min_deg"] * 10, got["servo_max_deg"] * 10
-        self.angle = lib_call(self.sim, "servo_angle")
-        self.span = (lo, hi)
-        self.settled_at = self.sim.millis + self._settle(hi - lo)
+        # A reset does not move the gate: it is wherever the last commands left it,
+        # possibly outside the limits the reset loaded (limits SET, not saved); at
+        # the first power-on anywhere in 0..180 deg. Then the firmware commands the
+        # minimum-flow angle.
+        now, angle = self.sim.millis, lib_call(self.sim, "servo_angle")
+        physical = FULL_RANGE if first else self.gate.span_at(now)
+        self.gate = Gate.at_boot(now, angle, physical, self._settle)
+        self.known = Gate.at_boot(now, angle, FULL_RANGE, self._settle)
         for line in lines[1:]:
             self._stream(line)
+
+
+FULL_RANGE = (0, 1800)
+"""The servo's mechanical range in 0.1 deg (the widest the limit settings allow)."""
+
+
+@dataclass
+class Gate:
+    """Where the SOFD gate may be: a move cut short leaves it anywhere between the
+    angles commanded since it last settled (docs/SAFETY.md, the servo model)."""
+
+    angle: int = 0
+    span: tuple[int, int] = (0, 0)
+    settled_at: int = 0
+
+    def span_at(self, ms: int) -> tuple[int, int]:
+        if ms >= self.settled_at:
+            return (self.angle, self.angle)
+        return (min(self.span[0], self.angle), max(self.span[1], self.angle))
+
+    def move(self, ms: int, angle: int, settle: Callable[[int], int]) -> None:
+        lo, hi = self.span_at(ms)
+        self.span = (lo, hi)
+        self.settled_at = ms + settle(max(abs(angle - lo), abs(angle - hi)))
+        self.angle = angle
+
+    @classmethod
+    def at_boot(
+        cls, ms: int, angle: int, was: tuple[int, int], settle: Callable[[int], int]
+    ) -> Gate:
+        """The firmware commands ``angle`` at boot; the gate is somewhere in ``was``."""
+        lo, hi = min(was[0], angle), max(was[1], angle)
+        return cls(angle, (lo, hi), ms + settle(max(angle - lo, hi - angle)))
 
 
 def image_valid(image: bytes) -> bool:

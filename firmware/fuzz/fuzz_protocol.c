@@ -51,6 +51,15 @@
 #define DRAIN_LIMIT_MS 60000u /* longest possible tail: timeout + exhaust, with room */
 #define TIME_BUDGET_MS 6000u /* cap on virtual time per input: ~1 us per simulated ms */
 
+
+/* The SOFD gate: a move cut short leaves it anywhere between the angles commanded
+ * since it last settled. */
+typedef struct {
+    uint16_t angle;      /* last commanded angle, 0.1 deg */
+    uint32_t settled_at; /* when the servo is sure to be at `angle` */
+    uint16_t lo, hi;     /* where the servo may be while moving */
+} gate_t;
+
 static struct {
     /* line model (invariant 1) */
     uint32_t line_len;
@@ -64,9 +73,8 @@ static struct {
     uint32_t now;
     bool supply;
     uint32_t supply_since;
-    uint16_t angle;          /* last commanded angle, 0.1 deg */
-    uint32_t settled_at;     /* when the servo is sure to be at `angle` */
-    uint16_t pos_lo, pos_hi; /* where the servo may be while moving */
+    gate_t gate;             /* where the gate physically may be (safety checks) */
+    gate_t known;            /* what the firmware can know of it (vent deadlines) */
     bool exempt_exhaust;     /* a manual EXHAUST reply was sent this tick */
     /* sequence tracking (invariants 4, 5) */
     bool in_jump;
@@ -74,6 +82,7 @@ static struct {
     uint32_t abort_deadline;
     uint32_t time_used;
     bool watchdog_expected; /* the harness itself asked for a watchdog reset */
+    bool booted;            /* past the first power-on (the gate's place is known) */
 } h;
 
 static void fail(const char *what)
@@ -81,10 +90,13 @@ static void fail(const char *what)
     fprintf(stderr, "INVARIANT VIOLATED at %u ms: %s\n", (unsigned)h.now, what);
     fprintf(stderr, "  model: supply %d since %u, angle %u settled at %u (span %u..%u), "
                     "jump %d abort %d vent by %u\n",
-            h.supply, (unsigned)h.supply_since, h.angle, (unsigned)h.settled_at, h.pos_lo,
-            h.pos_hi, h.in_jump, h.aborting, (unsigned)h.abort_deadline);
+            h.supply, (unsigned)h.supply_since, h.gate.angle, (unsigned)h.gate.settled_at,
+            h.gate.lo, h.gate.hi, h.in_jump, h.aborting, (unsigned)h.abort_deadline);
     abort();
 }
+
+/* The servo's mechanical range in 0.1 deg (the widest the limit settings allow). */
+#define FULL_RANGE_TENTHS 1800u
 
 static uint32_t settle_ms(uint32_t travel_tenths)
 {
@@ -211,28 +223,46 @@ static void tx_drain(void)
 /* When a command to `angle` at `ms` is sure to have settled, and the span the
  * servo may occupy meanwhile (spec: settle_base_ms + settle_ms_per_deg * travel,
  * travel from the farthest place the servo may still be). */
-static uint32_t settle_deadline(uint32_t ms, uint16_t angle, uint16_t *lo, uint16_t *hi)
+static uint32_t settle_deadline(const gate_t *g, uint32_t ms, uint16_t angle, uint16_t *lo,
+                                uint16_t *hi)
 {
-    *lo = h.pos_lo;
-    *hi = h.pos_hi;
-    if (angle == h.angle) { /* already heading there: no new travel */
-        return ms + settle_ms(0u) > h.settled_at ? ms + settle_ms(0u) : h.settled_at;
+    *lo = g->lo;
+    *hi = g->hi;
+    if (angle == g->angle) { /* already heading there: no new travel */
+        return ms + settle_ms(0u) > g->settled_at ? ms + settle_ms(0u) : g->settled_at;
     }
-    if (ms >= h.settled_at) {
-        *lo = *hi = h.angle; /* the previous move finished */
-    } else if (h.angle < *lo) {
-        *lo = h.angle;
-    } else if (h.angle > *hi) {
-        *hi = h.angle;
+    if (ms >= g->settled_at) {
+        *lo = *hi = g->angle; /* the previous move finished */
+    } else if (g->angle < *lo) {
+        *lo = g->angle;
+    } else if (g->angle > *hi) {
+        *hi = g->angle;
     }
     uint32_t travel = dist(angle, *lo) > dist(angle, *hi) ? dist(angle, *lo) : dist(angle, *hi);
     return ms + settle_ms(travel);
 }
 
+static void gate_command(gate_t *g, uint32_t ms, uint16_t angle)
+{
+    g->settled_at = settle_deadline(g, ms, angle, &g->lo, &g->hi);
+    g->angle = angle;
+}
+
 static void servo_command(uint32_t ms, uint16_t angle)
 {
-    h.settled_at = settle_deadline(ms, angle, &h.pos_lo, &h.pos_hi);
-    h.angle = angle;
+    gate_command(&h.gate, ms, angle);
+    gate_command(&h.known, ms, angle);
+}
+
+/* The firmware commands `angle` at boot; the gate is somewhere in lo..hi. */
+static void gate_boot(gate_t *g, uint16_t angle, uint16_t lo, uint16_t hi)
+{
+    g->angle = angle;
+    g->lo = angle < lo ? angle : lo;
+    g->hi = angle > hi ? angle : hi;
+    uint32_t travel = dist(angle, g->lo) > dist(angle, g->hi) ? dist(angle, g->lo)
+                                                                : dist(angle, g->hi);
+    g->settled_at = h.now + settle_ms(travel);
 }
 
 static void timeline_drain(void)
@@ -242,7 +272,7 @@ static void timeline_drain(void)
     while ((n = sim_timeline_take(samples, 256u)) != 0u) {
         for (uint32_t i = 0; i < n; i++) {
             const sim_sample_t *s = &samples[i];
-            if (s->angle != h.angle) {
+            if (s->angle != h.gate.angle) {
                 servo_command(s->ms, s->angle);
             }
             if (s->valve && !h.supply) {
@@ -256,7 +286,7 @@ static void timeline_drain(void)
                 if (s->ms - h.supply_since > settings_get(SETTING_PRIME_TIMEOUT_MS)) {
                     fail("SUPPLY longer than prime_timeout_ms");
                 }
-                if (!h.exempt_exhaust && s->ms < h.settled_at) {
+                if (!h.exempt_exhaust && s->ms < h.gate.settled_at) {
                     fail("EXHAUST before the servo had settled");
                 }
             }
@@ -318,12 +348,22 @@ static void after_reset(void)
         fail("a partial line left after boot");
     }
     settings_rule_check();
-    /* At boot the servo may be anywhere it was last commanded to (within the
-     * limits); the firmware commands the minimum-flow angle. */
-    h.angle = servo_angle();
-    h.pos_lo = servo_min_angle();
-    h.pos_hi = servo_max_angle();
-    h.settled_at = h.now + settle_ms((uint32_t)(h.pos_hi - h.pos_lo));
+    /* A reset does not move the gate: it is wherever the last commands left it,
+     * which may be outside the limits the reset loaded (limits SET but not
+     * saved). The first power-on knows nothing: anywhere in 0..180 deg. The
+     * firmware cannot know where the gate stopped either, so its deadlines
+     * (`known`) start from the whole range. It then commands minimum flow. */
+    uint16_t lo = 0u, hi = FULL_RANGE_TENTHS;
+    if (h.booted) {
+        lo = h.gate.lo < h.gate.angle ? h.gate.lo : h.gate.angle;
+        hi = h.gate.hi > h.gate.angle ? h.gate.hi : h.gate.angle;
+        if (h.now >= h.gate.settled_at) {
+            lo = hi = h.gate.angle; /* the last move had finished */
+        }
+    }
+    h.booted = true;
+    gate_boot(&h.gate, servo_angle(), lo, hi);
+    gate_boot(&h.known, servo_angle(), 0u, FULL_RANGE_TENTHS);
 }
 
 /* One millisecond of virtual time, then every check. `abort_sent` says an ABORT
@@ -333,7 +373,7 @@ static void tick_checked(bool abort_sent)
     /* An abort re-commands the minimum-flow angle even when the gate is already
      * on its way there; the vent deadline is that command's settle time. */
     uint16_t lo, hi;
-    uint32_t vent_by = settle_deadline(h.now, servo_min_angle(), &lo, &hi);
+    uint32_t vent_by = settle_deadline(&h.known, h.now, servo_min_angle(), &lo, &hi);
     sim_run(1);
     h.time_used++;
     h.exempt_exhaust = false;
@@ -351,7 +391,7 @@ static void tick_checked(bool abort_sent)
         }
         h.in_jump = false;
         h.aborting = sequencer_busy();
-        h.abort_deadline = vent_by > h.settled_at ? vent_by : h.settled_at;
+        h.abort_deadline = vent_by > h.known.settled_at ? vent_by : h.known.settled_at;
         if (!h.aborting && h.supply) {
             fail("an abort left the valve on SUPPLY with nothing to end it");
         }

@@ -3,6 +3,9 @@
 #include "hal.h"
 #include "settings.h"
 
+/* The servo's mechanical range in 0.1 deg: the widest the limit settings allow. */
+#define SERVO_FULL_RANGE_TENTHS 1800u
+
 static uint16_t angle_now;
 /* Where the servo may physically be while a move has not settled: a move cut
  * short by the next one leaves it anywhere between the angles commanded since it
@@ -60,12 +63,16 @@ uint32_t servo_move(uint16_t angle)
 }
 
 /* After a reset the servo is wherever it was last commanded (a watchdog reset
- * can come mid-JUMP): anywhere within the limits until one full travel passed. */
+ * can come mid-JUMP), and that may be outside the limits the reset loaded:
+ * limits SET but not saved are gone after a reset, the gate they moved is not.
+ * So it may be anywhere in 0..180 deg until one travel from the far end passed. */
 void servo_init(void)
 {
     angle_now = servo_min_angle();
-    span_lo = servo_min_angle();
-    span_hi = servo_max_angle();
+    span_lo = 0u;
+    span_hi = SERVO_FULL_RANGE_TENTHS;
     hal_servo_write_us(pulse_of(angle_now));
-    settled_at = hal_millis() + settle_of((uint32_t)(span_hi - span_lo));
+    uint32_t from_lo = distance(angle_now, span_lo);
+    uint32_t from_hi = distance(angle_now, span_hi);
+    settled_at = hal_millis() + settle_of(from_lo > from_hi ? from_lo : from_hi);
 }
