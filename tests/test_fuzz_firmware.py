@@ -58,25 +58,33 @@ def test_every_seed_passes_the_invariants(harness: Path) -> None:
     assert "INVARIANT" not in proc.stderr
 
 
-def test_harness_catches_a_bug_it_found(harness: Path, tmp_path: Path) -> None:
-    """Not vacuous: rebuilt on the firmware before fix f46bd15, the regression seed fails.
+FIXES = [
+    # SET servo_min_deg moves the gate into the new limits; without it a manual
+    # prime's timeout vents before the gate is closed.
+    ("f46bd15", "commands_settings.c", "regress_servo_outside_new_limits"),
+    # after a reset the gate may be outside the limits the reset loaded (limits SET,
+    # not saved); without it a JUMP right after the reset exhausts too early.
+    ("9241891", "servo.c", "regress_gate_outside_saved_limits"),
+]
 
-    That commit made ``SET servo_min_deg`` move the gate into the new limits; without
-    it a manual prime's timeout vents before the gate is closed, and the harness
-    must say so.
-    """
+
+@pytest.mark.parametrize(("commit", "source", "seed_name"), FIXES)
+def test_harness_catches_a_bug_it_found(
+    harness: Path, tmp_path: Path, commit: str, source: str, seed_name: str
+) -> None:
+    """Not vacuous: rebuilt on the firmware before a fix, that fix's regression seed fails."""
     old = subprocess.run(
-        ["git", "show", "f46bd15^:firmware/src/commands_settings.c"],
+        ["git", "show", f"{commit}^:firmware/src/{source}"],
         cwd=ROOT,
         capture_output=True,
         text=True,
         check=False,
     )
     if old.returncode != 0:
-        pytest.skip("git history with commit f46bd15 is not available")
+        pytest.skip(f"git history with commit {commit} is not available")
     src = tmp_path / "src"
     shutil.copytree(ROOT / "firmware" / "src", src)
-    (src / "commands_settings.c").write_text(old.stdout)
+    (src / source).write_text(old.stdout)
     binary = tmp_path / "fuzz_old"
     subprocess.run(
         [
@@ -96,7 +104,7 @@ def test_harness_catches_a_bug_it_found(harness: Path, tmp_path: Path) -> None:
         check=True,
         capture_output=True,
     )
-    seed = FUZZ / "corpus" / "regress_servo_outside_new_limits"
+    seed = FUZZ / "corpus" / seed_name
     proc = subprocess.run([str(binary), str(seed)], capture_output=True, text=True, check=False)
     assert proc.returncode != 0
     assert "INVARIANT VIOLATED" in proc.stderr and "EXHAUST before the servo" in proc.stderr
