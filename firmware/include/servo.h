@@ -10,7 +10,7 @@ void servo_init(void);
 /* Command `angle` (0.1 deg, within the servo limits); returns the settle time
  * in ms for the travel from the farthest place the servo may still be: the
  * previous angle, or anywhere on an unfinished move (or, after a reset, anywhere
- * within the limits until a full travel time has passed). */
+ * in 0..180 deg until a travel from the far end has passed). */
 uint32_t servo_move(uint16_t angle);
 
 /* The angle last commanded, in 0.1 deg. */
