@@ -16,14 +16,14 @@ from host.dataset import load_dataset
 
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = ROOT / "data" / "reference"
-TABLE1 = ROOT.parent / "shared" / "reference" / "table1_launch_heights.csv"
+TABLE1 = ROOT / "data" / "paper" / "table1_launch_heights.csv"
+"""The project's copy of Table I (data/paper/README.md)."""
+SHARED_TABLE1 = ROOT.parent / "shared" / "reference" / "table1_launch_heights.csv"
 ANGLES = (0.0, 32.0, 64.0, 96.0, 128.0, 160.0)  # 0..100 % open at 1.6 deg per %
 
 
-def _table1() -> dict[float, tuple[float, float]]:
-    if not TABLE1.exists():
-        pytest.skip("../shared/reference/table1_launch_heights.csv not available")
-    with TABLE1.open(newline="") as fh:
+def _table1(path: Path = TABLE1) -> dict[float, tuple[float, float]]:
+    with path.open(newline="") as fh:
         return {
             float(r["percent_open"]) * 1.6: (
                 float(r["experimental_mean_mm"]),
@@ -203,6 +203,12 @@ def test_cli_writes_a_dataset(tmp_path):
     truth = json.loads((out / "truth.json").read_text())
     assert truth["effects"]["rack_drift"] == 0.5
     load_dataset(out)
+
+
+def test_project_table1_is_the_shared_one():
+    if not SHARED_TABLE1.exists():
+        pytest.skip("../shared/reference/table1_launch_heights.csv not available")
+    assert TABLE1.read_bytes() == SHARED_TABLE1.read_bytes()
 
 
 def test_embedded_table1_is_the_shared_one():

@@ -32,7 +32,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="leave-one-out of the dynamic model on Table I (no dataset)",
     )
-    parser.add_argument("--table", help="Table I CSV for --table1 (default: ../shared/reference)")
+    parser.add_argument(
+        "--table", help="Table I CSV for --table1 (default: data/paper/table1_launch_heights.csv)"
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 

@@ -37,9 +37,8 @@ from host.models.dynamic.fitting import fit
 from host.models.dynamic.model import DynamicModel
 from host.models.dynamic.rigging import rigging
 
-DEFAULT_TABLE = (
-    Path(__file__).resolve().parents[3] / "shared" / "reference" / "table1_launch_heights.csv"
-)
+DEFAULT_TABLE = Path(__file__).resolve().parents[2] / "data" / "paper" / "table1_launch_heights.csv"
+"""The project's copy of the paper's Table I (data/paper/README.md)."""
 DEFAULT_STANDIN = Path(__file__).resolve().parents[2] / "data" / "reference"
 PAPER_ERRORS = {"mean_abs_percent": 15.4, "max_abs_percent": 28.4}
 FREE = ("plate_mass_kg", "cd_scale")
