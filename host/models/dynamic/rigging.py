@@ -106,7 +106,13 @@ class AreaRatios:
 
     def at(self, setting: np.ndarray | float) -> np.ndarray:
         """Ratio at any setting: linear between measured settings, held outside."""
-        return np.interp(np.asarray(setting, float), self.setting, self.ratio)
+        x = np.asarray(setting, float)
+        if self.setting.size < 3:
+            return np.interp(x, self.setting, self.ratio)
+        from scipy.interpolate import PchipInterpolator
+
+        inside = PchipInterpolator(self.setting, self.ratio, extrapolate=False)(x)
+        return np.where(np.isfinite(inside), inside, np.interp(x, self.setting, self.ratio))
 
 
 def area_ratios(drop: DropData) -> AreaRatios:
