@@ -19,7 +19,7 @@ from host.diagnose.gain import (
 )
 from host.diagnose.selection import SelectionResult, forward_select, magnitude, ranking
 from host.models.causes import CATALOGUE, EXTENSIONS, INHERENT
-from host.models.dynamic.fitting import FitResult, fit
+from host.models.dynamic.fitting import FitResult, fit_multistart
 from host.models.dynamic.model import DynamicModel
 from host.models.dynamic.rigging import rigging
 
@@ -144,7 +144,7 @@ def diagnose(
     paper, paper_error = _paper_fit(dataset, say)
     say("diagnose: fitting the dynamic model (inherent dynamics: air spring, overshoot)")
     model = DynamicModel(rigging(dataset))
-    base = fit(model)
+    base = fit_multistart(model)
     say(f"diagnose: trying {len(candidates)} candidate causes")
     sel = forward_select(base, candidates=candidates, progress=say)
     final = sel.final

@@ -20,7 +20,7 @@ import numpy as np
 
 from host.diagnose.crossval import cv_score
 from host.models.causes import CATALOGUE, EXTENSIONS
-from host.models.dynamic.fitting import FitResult, Weights, bic_of, fit
+from host.models.dynamic.fitting import FitResult, Weights, bic_of, fit, fit_multistart
 
 MAX_CAUSES = 3
 BIC_STRONG = 6.0
@@ -104,6 +104,26 @@ def _warm_start(current: FitResult, causes: tuple[str, ...]) -> tuple:
         if name in prev:
             theta[i] = prev[name]
     return model, theta
+
+
+def _candidate_fit(current: FitResult, name: str) -> FitResult:
+    """The extended model's best fit: warm start from the nested optimum, or cold starts.
+
+    The warm start (cause just off, all parameters polished) cannot lose to the
+    nested model. But a cause that the base parameters partly absorb has its
+    optimum in another basin: on a bench dataset with a 0.74 exhaust restriction
+    the base fit moved Cd and the polytropic index to mimic it, and from there
+    the restriction stayed at 0.01, while a staged fit started with the
+    restriction on found it at 0.82. So the extended model is also fitted from
+    the same starting points as the base (:func:`fit_multistart`, the cause at
+    its start value) and the lower cost is kept.
+    """
+    model, theta0 = _warm_start(current, (*current.model.causes, name))
+    warm = fit(model, theta0=theta0, staged=False, max_nfev=CANDIDATE_NFEV)
+    p = CATALOGUE[name].magnitude_param
+    start = {p.name: p.start}
+    cold = fit_multistart(model, fixed=start)
+    return cold if cold.cost < warm.cost else warm
 
 
 def score(current: FitResult, name: str) -> float:
@@ -198,6 +218,11 @@ def forward_select(
     progress: Callable[[str], None] | None = None,
 ) -> SelectionResult:
     say = progress or (lambda _m: None)
+    if not base.extra.get("multistart"):
+        # candidates are also fitted from cold starts (_candidate_fit); the nested
+        # model must get the same starts, or a candidate wins by its basin alone
+        again = fit_multistart(base.model)
+        base = again if again.cost < base.cost else base
     w_ref = base.weights
     current = base
     accepted: list[str] = []
@@ -215,8 +240,7 @@ def forward_select(
         order = sorted(remaining, key=lambda n: -scores[n])
         screened[rnd] = {n: scores[n] for n in order}
         for name in order[:keep]:
-            model, theta0 = _warm_start(current, (*current.model.causes, name))
-            res = fit(model, theta0=theta0, staged=False, max_nfev=CANDIDATE_NFEV)
+            res = _candidate_fit(current, name)
             scheme = scheme_of(name)
             t = Trial(
                 name=name,

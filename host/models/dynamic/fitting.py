@@ -375,3 +375,49 @@ def fit(
         jac_fit=res.jac / scale[None, :],
         residual_fit=res.fun.copy(),
     )
+
+
+MULTISTART_POLYTROPIC = (1.35,)
+"""Extra starting values of the polytropic index for :func:`fit_multistart`.
+
+The contractions fix the exhaust time, which trades discharge (``cd_small``,
+``cd_large``) against trapped-air stiffness (``polytropic_index``, dead volume):
+the least-squares surface has several basins along that valley, and which one
+the staged fit reaches from ``model.start()`` is decided by rounding (a 1e-15
+relative change of one drop-test ratio moved a bench fit from cost 220 to 253).
+One start near the adiabatic end of the range (the default starts at 1.2)
+reaches the other basin on the data measured (data/reference: cost 194.6 ->
+190.4)."""
+
+
+def fit_multistart(
+    model: DynamicModel,
+    *,
+    theta0: np.ndarray | None = None,
+    fixed: dict[str, float] | None = None,
+) -> FitResult:
+    """The lowest-cost staged fit over a few starting points (see MULTISTART_POLYTROPIC).
+
+    Used by ``host diagnose``, whose comparisons between nested models are only
+    meaningful if each is fitted to its own optimum, not to whichever basin a
+    single start happened to fall in. ``fixed`` overrides start values (a
+    cause's magnitude). ``host calibrate`` keeps the single fit for speed.
+    """
+    base_start = model.start() if theta0 is None else np.asarray(theta0, float).copy()
+    for name, value in (fixed or {}).items():
+        base_start[model.names.index(name)] = value
+    starts = [base_start]
+    if "polytropic_index" in model.names:
+        i = model.names.index("polytropic_index")
+        for n in MULTISTART_POLYTROPIC:
+            th = base_start.copy()
+            th[i] = n
+            starts.append(th)
+    best: FitResult | None = None
+    for th in starts:
+        res = fit(model, theta0=th)
+        if best is None or res.cost < best.cost:
+            best = res
+    assert best is not None
+    best.extra["multistart"] = True
+    return best
