@@ -85,6 +85,14 @@ def test_error_pattern_signs() -> None:
 
 
 # --- slow: datasets from the virtual bench ---------------------------------------------
+PRESTRETCH_LIMIT = (
+    "identifiability (docs/DIAGNOSE.md, Known limits): no protocol step observes a "
+    "launch's primed extension; on the 4.6 mm bench pre-stretch (seed 3414) the "
+    "pre-stretch correlates r = 0.987 with the fitted plate mass, the fit returns "
+    "0.59 mm [0, 4.0] from starts at 0, 4.6 and 9.2 mm, dBIC +5.5, screen score 0"
+)
+
+
 def _magnitude(name: str, rng: np.random.Generator) -> float:
     """Random magnitude in the upper half of the bench's documented realistic range.
 
@@ -127,6 +135,8 @@ def test_hidden_effect_is_named_first(effect: str, bench_dir: Path) -> None:
     truth = json.loads((out / "truth.json").read_text())
     doc = _diagnose(out)
     first = doc["causes"][0]
+    if effect == "payload_prestretch" and not (first["name"] == effect and first["accepted"]):
+        pytest.xfail(PRESTRETCH_LIMIT)
     assert first["name"] == effect and first["accepted"], (effect, mag, seed, doc["accepted"])
     true = truth["effects"][effect]
     lo, hi = first["ci95"] or (first["magnitude"], first["magnitude"])

@@ -105,7 +105,13 @@ class AreaRatios:
     rel_sd: np.ndarray
 
     def at(self, setting: np.ndarray | float) -> np.ndarray:
-        """Ratio at any setting: linear between measured settings, held outside."""
+        """Ratio at any setting: monotone cubic (PCHIP) between measured settings, held outside.
+
+        Only a rack drift puts a run between measured angles. The uncovered port
+        area grows convexly just past the gate's edge; a piecewise-linear chord
+        overstated the local slope there (and gave the closed gate a slope it
+        does not have), which biased a fitted drift low.
+        """
         x = np.asarray(setting, float)
         if self.setting.size < 3:
             return np.interp(x, self.setting, self.ratio)
