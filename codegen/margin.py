@@ -37,7 +37,8 @@ def margin_choose(cal: Calibration, requested: str, top_angle_deg: float) -> tup
         if not (math.isfinite(value) and 0.0 <= value <= MARGIN_MAX_MM):
             raise InputError(f"--margin-mm must be within 0..{MARGIN_MAX_MM:g}")
         return math.floor(value * 10 + 0.5), "given on the command line"
-    angles = np.asarray(cal.curve_angle_deg)[servo_range_mask(cal)]
+    inside = servo_range_mask(cal)
+    angles = np.asarray(cal.curve_angle_deg)[inside]
     used = angles <= top_angle_deg + 1e-9
     span = np.append(angles[used], top_angle_deg)
     if cal.launch_sd_mm:
@@ -47,7 +48,7 @@ def margin_choose(cal: Calibration, requested: str, top_angle_deg: float) -> tup
         sd = float(np.max(np.interp(span, at, sds)))
         source = f"2 x measured launch sd up to {top_angle_deg:g} deg, the table's top angle"
     elif cal.curve_height_sd_mm is not None:
-        curve_sd = np.asarray(cal.curve_height_sd_mm)[servo_range_mask(cal)]
+        curve_sd = np.asarray(cal.curve_height_sd_mm)[inside]
         sd = float(np.max(np.interp(span, angles, curve_sd)))
         source = f"2 x model height sd up to {top_angle_deg:g} deg, the table's top angle"
     else:

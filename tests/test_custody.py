@@ -81,16 +81,22 @@ def define(fw: Path, name: str) -> str:
 # ---- link 1: dataset -> calibration ----------------------------------------------------
 
 
+@pytest.fixture
+def other(tmp_path: Path) -> Path:
+    """A dataset that differs from chain A's by one static row (another sha256)."""
+    ds = build_dataset(tmp_path / "other")
+    (ds / "static.csv").write_text((ds / "static.csv").read_text() + "3,300,54.1\n")
+    return ds
+
+
 def test_calibration_records_the_dataset_hash(chain: dict[str, Path]) -> None:
     doc = json.loads(chain["cal_a"].read_text())
     assert doc["dataset"]["sha256"] == load_dataset(chain["ds"]).sha256
 
 
 def test_report_names_both_hashes_for_a_dataset_mismatch(
-    chain: dict[str, Path], tmp_path: Path
+    chain: dict[str, Path], tmp_path: Path, other: Path
 ) -> None:
-    other = build_dataset(tmp_path / "other")
-    (other / "static.csv").write_text((other / "static.csv").read_text() + "3,300,54.1\n")
     status, _, err = run_cli(
         ["report", str(other), str(chain["cal_a"]), "-o", str(tmp_path / "report")]
     )
@@ -239,11 +245,9 @@ def test_matching_chain_jumps(chain: dict[str, Path], board_b: Path) -> None:
 
 
 def test_jump_refuses_a_calibration_fitted_to_other_data(
-    chain: dict[str, Path], tmp_path: Path
+    chain: dict[str, Path], tmp_path: Path, other: Path
 ) -> None:
     """Link 1 at JUMP time: refused before the port is opened, both hashes named."""
-    other = build_dataset(tmp_path / "other")
-    (other / "static.csv").write_text((other / "static.csv").read_text() + "3,300,54.1\n")
     missing_port = str(tmp_path / "no-such-port")  # opening it would be another error
     argv = ["jump", "100", "--port", missing_port, "--calibration", str(chain["cal_a"])]
     status, out, err = run_cli([*argv, "--dataset", str(other)])
@@ -255,15 +259,13 @@ def test_jump_refuses_a_calibration_fitted_to_other_data(
     assert out == ""
 
 
-def test_jump_dataset_link_force_and_match(chain: dict[str, Path], tmp_path: Path) -> None:
+def test_jump_dataset_link_force_and_match(chain: dict[str, Path], other: Path) -> None:
     """The matching dataset passes silently; --force overrides a mismatch and warns."""
     from codegen.calibration import calibration_load
     from codegen.render import render_tables
     from host.board.fake import FakeBoard
 
     gen = render_tables(calibration_load(chain["cal_a"]), "auto", None, "0.1.0")
-    other = build_dataset(tmp_path / "other")
-    (other / "static.csv").write_text((other / "static.csv").read_text() + "3,300,54.1\n")
     with FakeBoard(gen.built.table, margin_tenths=gen.margin_tenths) as fb:
         argv = ["jump", "100", "--port", fb.port, "--calibration", str(chain["cal_a"])]
         status, out, err = run_cli([*argv, "--dataset", str(chain["ds"])])
@@ -278,3 +280,14 @@ def test_jump_dataset_needs_a_calibration(chain: dict[str, Path]) -> None:
     status, _, err = run_cli(["jump", "100", "--port", "/dev/null", "--dataset", str(chain["ds"])])
     assert status == 2
     assert "--dataset needs --calibration" in err
+
+
+def test_jump_dataset_check_needs_the_recorded_hash(chain: dict[str, Path], tmp_path: Path) -> None:
+    doc = json.loads(chain["cal_a"].read_text())
+    del doc["dataset"]["sha256"]
+    cal = tmp_path / "no_hash.json"
+    cal.write_text(json.dumps(doc))
+    argv = ["jump", "100", "--port", "/dev/null", "--calibration", str(cal)]
+    status, _, err = run_cli([*argv, "--dataset", str(chain["ds"])])
+    assert status == 2
+    assert "no_hash.json" in err and "dataset.sha256" in err

@@ -38,20 +38,14 @@ def check_dataset(calibration: Path, dataset: Path, force: bool) -> str | None:
     files only), the same hash ``host calibrate`` records. Returns a warning
     when ``force`` overrides a mismatch.
     """
-    import json
-
     from host.dataset import dataset_sha256
     from host.errors import InputError
+    from host.report.inputs import read_calibration
 
     if not dataset.is_dir():
         raise InputError("expected a dataset directory", file=dataset)
-    try:
-        doc = json.loads(calibration.read_text(encoding="utf-8"))
-        recorded = doc["dataset"]["sha256"]
-    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
-        raise InputError(
-            "no dataset.sha256 to check the dataset against", file=calibration
-        ) from None
+    section = read_calibration(calibration)["dataset"]
+    recorded = section.get("sha256") if isinstance(section, dict) else None
     if not isinstance(recorded, str):
         raise InputError("expected a string", file=calibration, column="dataset.sha256")
     actual, _ = dataset_sha256(dataset)
