@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -113,12 +114,19 @@ class AreaRatios:
         does not have), which biased a fitted drift low.
         """
         x = np.asarray(setting, float)
-        if self.setting.size < 3:
+        if self._pchip is None:
             return np.interp(x, self.setting, self.ratio)
+        inside = self._pchip(x)
+        return np.where(np.isfinite(inside), inside, np.interp(x, self.setting, self.ratio))
+
+    @cached_property
+    def _pchip(self) -> Callable[[np.ndarray], np.ndarray] | None:
+        """Built once: ``at`` runs in every model evaluation."""
+        if self.setting.size < 3:
+            return None
         from scipy.interpolate import PchipInterpolator
 
-        inside = PchipInterpolator(self.setting, self.ratio, extrapolate=False)(x)
-        return np.where(np.isfinite(inside), inside, np.interp(x, self.setting, self.ratio))
+        return PchipInterpolator(self.setting, self.ratio, extrapolate=False)
 
 
 def area_ratios(drop: DropData) -> AreaRatios:
@@ -220,6 +228,11 @@ class Rigging:
     orifice: AreaRatios
     sofd: AreaRatios
 
+    @cached_property
+    def resolved_meters(self) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`resolved_meters` of the orifice meters, once (used in every evaluation)."""
+        return resolved_meters(self.orifice)
+
     def equivalent_area_m2(
         self, ratio: np.ndarray, meter_area: Callable[[np.ndarray], np.ndarray]
     ) -> np.ndarray:
@@ -241,7 +254,7 @@ class Rigging:
         heights at 0-32 deg look like a blast leak.
         """
         r = np.asarray(ratio, float)
-        rad, rat = resolved_meters(self.orifice)
+        rad, rat = self.resolved_meters
         inside = np.asarray(meter_area(np.interp(r, rat, rad)), float)
         above = np.asarray(meter_area(np.array(rad[-1])), float) * r / rat[-1]
         below = np.asarray(meter_area(np.array(rad[0])), float) * r / rat[0]
