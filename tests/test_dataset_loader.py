@@ -92,6 +92,36 @@ def test_launch_optional_and_optional_columns_optional(ds: Path) -> None:
     assert launch is not None and not launch.has_sequence and np.isnan(launch.supply_pa[0])
 
 
+def test_extensions_primed_displacement_and_weighed_plate(ds: Path) -> None:
+    """launch.csv's primed_displacement_mm (empty = not measured) and rig.toml's
+    [catapult] plate_mass_g are optional; without them nothing changes."""
+    base = load_dataset(ds)
+    assert base.rig.plate_mass_kg is None
+    assert base.launch is not None and not base.launch.has_primed
+    (ds / "launch.csv").write_text(
+        "angle_deg,trial,height_mm,primed_displacement_mm\n64,1,100.5,51.25\n64,2,99.0,\n"
+    )
+    rewrite(
+        ds / "rig.toml", lambda s: s.replace("[catapult]\n", "[catapult]\nplate_mass_g = 61.5\n")
+    )
+    loaded = load_dataset(ds)
+    assert loaded.rig.plate_mass_kg == pytest.approx(0.0615)
+    assert loaded.rig.extra == {}
+    launch = loaded.launch
+    assert launch is not None and launch.has_primed
+    assert launch.primed_m[0] == pytest.approx(0.05125) and np.isnan(launch.primed_m[1])
+
+
+def test_bad_extension_values_are_named(ds: Path) -> None:
+    (ds / "launch.csv").write_text(
+        "angle_deg,trial,height_mm,primed_displacement_mm\n64,1,100.5,x\n"
+    )
+    expect_error(ds, "launch.csv:2", "column 'primed_displacement_mm'", "expected a number")
+    (ds / "launch.csv").write_text("angle_deg,trial,height_mm\n64,1,100.5\n")
+    rewrite(ds / "rig.toml", lambda s: s.replace("[catapult]\n", "[catapult]\nplate_mass_g = -3\n"))
+    expect_error(ds, "rig.toml", "plate_mass_g")
+
+
 def test_hash_ignores_non_contract_files(ds: Path) -> None:
     before = load_dataset(ds).sha256
     (ds / "truth.json").write_text("{}")

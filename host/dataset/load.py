@@ -251,6 +251,7 @@ def _load_launch(path: Path, rig: Rig, required: bool) -> LaunchData | None:
             Column("sequence", "int", required=False),
             Column("supply_kpa", required=False),
             Column("payload_g", required=False),
+            Column("primed_displacement_mm", required=False),
         ],
         allow_empty=True,
     )
@@ -270,6 +271,7 @@ def _load_launch(path: Path, rig: Rig, required: bool) -> LaunchData | None:
         sequence=_ints(t, "sequence"),
         supply_pa=_floats(t, "supply_kpa", KPA),
         payload_kg=_floats(t, "payload_g", 1e-3),
+        primed_m=_floats(t, "primed_displacement_mm", MM),
         has_sequence="sequence" in t.present,
         has_supply="supply_kpa" in t.present,
         has_payload="payload_g" in t.present,

@@ -32,6 +32,7 @@ _KEYS: list[tuple[str, str, bool, float, float, bool]] = [
     ("sofd", "deg_per_percent_open", False, 1.0, 0.0, False),
     ("catapult", "payload_mass_g", True, G, 0.0, True),
     ("catapult", "plate_travel_per_stroke", True, 1.0, 0.0, False),
+    ("catapult", "plate_mass_g", False, G, 0.0, False),
     ("tracking", "frame_rate_hz", True, 1.0, 0.0, False),
 ]
 
@@ -131,6 +132,7 @@ def load_rig(path: Path) -> Rig:
         deg_per_percent_open=values["deg_per_percent_open"],
         payload_mass_kg=values["payload_mass_g"],  # type: ignore[arg-type]
         plate_travel_per_stroke=values["plate_travel_per_stroke"],  # type: ignore[arg-type]
+        plate_mass_kg=values["plate_mass_g"],
         frame_rate_hz=values["frame_rate_hz"],  # type: ignore[arg-type]
         extra=extra,
     )

@@ -45,6 +45,9 @@ class Rig:
     plate_travel_per_stroke: float
     frame_rate_hz: float
     extra: dict[str, Any] = field(default_factory=dict)
+    plate_mass_kg: float | None = None
+    """Weighed mass of the catapult plate and linkage (optional extension): when
+    given, the dynamic model holds it instead of fitting it."""
 
     @property
     def bore_radius_m(self) -> float:
@@ -146,9 +149,17 @@ class LaunchData:
     sequence: IntArray
     supply_pa: FloatArray
     payload_kg: FloatArray
+    primed_m: FloatArray
+    """Tracked displacement from rest just before the exhaust (extension positive);
+    NaN where not measured. Observes a launch's primed extension, which the heights
+    alone cannot separate from the plate's mass (docs/DATASET.md)."""
     has_sequence: bool
     has_supply: bool
     has_payload: bool
+
+    @property
+    def has_primed(self) -> bool:
+        return bool(np.isfinite(self.primed_m).any())
 
     def angles(self) -> list[float]:
         """Distinct commanded angles, ascending."""
