@@ -226,3 +226,25 @@ def test_cli_rejects_unknown_preset_and_bad_trials(tmp_path):
     res = _cli(str(tmp_path / "x"), "--trials", "0")
     assert res.returncode == 2 and "1..50" in res.stderr
     assert not (tmp_path / "x").exists()
+
+
+def test_launches_record_the_primed_displacement_and_the_plate_is_weighed(
+    tmp_path: Path,
+) -> None:
+    """The launch video's frames before the exhaust give the primed cap: measured =
+    the run's true primed extension (pre-stretch included) + the tracker's noise on a
+    10-frame average; rig.toml carries the plate's weighed mass."""
+    out = tmp_path / "d"
+    generate(out, preset="paper", effects={"payload_prestretch": 5.0}, seed=11)
+    ds = load_dataset(out)
+    truth = json.loads((out / "truth.json").read_text())["runs"]
+    kind = np.array(truth["kind"])
+    true_mm = np.array(truth["primed_extension_mm"], float)[kind == "launch"]
+    assert ds.launch is not None and ds.launch.has_primed
+    err_mm = ds.launch.primed_m * 1e3 - true_mm
+    jitter_mm = get_preset("paper").noise.marker_jitter_m * 1e3
+    assert abs(err_mm.mean()) < 3 * jitter_mm / np.sqrt(10 * err_mm.size)
+    assert 0.5 < err_mm.std() / (jitter_mm / np.sqrt(10)) < 1.5
+    pre_mm = np.array(truth["prestretch_mm"], float)[kind == "launch"]
+    assert pre_mm.mean() == pytest.approx(5.0, abs=0.5)
+    assert ds.rig.plate_mass_kg == pytest.approx(get_preset("paper").catapult.plate_kg)

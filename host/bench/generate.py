@@ -160,7 +160,9 @@ def readme(session: Session, preset_name: str) -> str:
         "  long; 26 g moving mass; 250 kPa priming; orifice meters 0.425 to 2.125 mm;",
         "  servo 0 to 160 deg at 1.6 deg per % open; SOFD effective area",
         "  (orifice-equivalent) about 8.5 mm2 at 64 deg and at most about 16 mm2;",
-        "  960 fps tracking; 100 g payload. `rig.toml` carries these.",
+        "  960 fps tracking; 100 g payload. `rig.toml` carries these, and one",
+        "  number the paper does not give: `plate_mass_g`, the bench's assumed plate",
+        "  and linkage (60 g), written as a weighed value would be.",
         "",
         "## Synthesized (everything in the CSV files)",
         "",
@@ -172,7 +174,8 @@ def readme(session: Session, preset_name: str) -> str:
         "| `contraction.csv` | tracked strokes from 250 kPa at 960 fps (jitter, dropped "
         "frames), each orifice meter and each of the six SOFD settings |",
         f"| `launch.csv` | {n_launch} launches over the six SOFD settings, in session order "
-        "(`sequence`), with the supply reading and the payload mass |",
+        "(`sequence`), with the supply reading, the payload mass and the primed "
+        "displacement tracked before each exhaust |",
         "| `truth.json` | every hidden parameter, each run's drawn scatter and the "
         "scatter-free heights; for tests only, the tools never read it |",
         "",
@@ -237,6 +240,7 @@ def _tables(session: Session) -> dict[str, list[writer.Column]]:
             ("sequence", la["sequence"], "%d"),
             ("supply_kpa", la["supply_kpa"], "%.2f"),
             ("payload_g", la["payload_g"], "%.1f"),
+            ("primed_displacement_mm", la["primed_displacement_mm"], "%.3f"),
         ],
     }
 

@@ -414,11 +414,22 @@ def contraction_table(rig: RigPreset, dyn: DynamicResult, seed: int) -> dict[str
     return {k: np.concatenate(v) for k, v in cols.items()}
 
 
+PRIMED_FRAMES = 10
+"""Frames of the launch video before the exhaust that the primed displacement
+averages (~10 ms at 960 fps: the cap is at rest there)."""
+
+
 def launch_table(rig: RigPreset, dyn: DynamicResult, seed: int) -> dict[str, np.ndarray]:
     """Launch heights (no added noise: the scatter is physical) and supply readings."""
     rng = noise.stream(seed, "launch_gauge")
     sel = np.asarray(dyn.runs.kind) == "launch"
     supply = np.asarray(dyn.runs.supply_pa)[sel]
+    # the launch video's frames before the exhaust: the primed cap, averaged
+    # over PRIMED_FRAMES tracked frames (their own stream, so adding this column
+    # left every other number of a seed unchanged)
+    tracker = noise.stream(seed, "launch_primed")
+    primed_sd = rig.noise.marker_jitter_m / math.sqrt(PRIMED_FRAMES)
+    primed = dyn.x0_m[sel] + tracker.normal(0.0, primed_sd, int(sel.sum()))
     return {
         "angle_deg": np.asarray(dyn.runs.setting)[sel],
         "trial": np.asarray(dyn.runs.trial)[sel],
@@ -426,4 +437,5 @@ def launch_table(rig: RigPreset, dyn: DynamicResult, seed: int) -> dict[str, np.
         "sequence": np.asarray(dyn.runs.sequence)[sel],
         "supply_kpa": noise.gauge(rng, supply, rig.noise.supply_gauge_pa) * 1e-3,
         "payload_g": np.full(int(sel.sum()), rig.catapult.payload_kg * 1e3),
+        "primed_displacement_mm": primed * 1e3,
     }

@@ -216,6 +216,7 @@ def rig_toml(preset: RigPreset) -> dict:
         "catapult": {
             "payload_mass_g": round(preset.catapult.payload_kg * 1e3, 6),
             "plate_travel_per_stroke": float(preset.catapult.travel_ratio),
+            "plate_mass_g": round(preset.catapult.plate_kg * 1e3, 1),  # weighed
         },
         "tracking": {"frame_rate_hz": float(preset.noise.frame_rate_hz)},
     }
