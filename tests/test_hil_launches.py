@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from host.board import Board
@@ -29,6 +30,28 @@ def test_appends_rows_with_sequence(board: Board, tmp_path: Path) -> None:
     assert lines[0].startswith("angle_deg,trial,height_mm")
     assert lines[2].split(",")[2:4] == ["81.5", "8"]
     assert lines[-1].split(",")[3] == "10"
+
+
+def test_rows_follow_the_files_own_columns(board: Board, tmp_path: Path) -> None:
+    """A file with reordered and extra columns (the bench writes primed_displacement_mm,
+    which the recorder cannot measure) gets rows in its own order, unknown cells empty,
+    and still loads as a dataset file."""
+    from host.dataset.load import _load_launch
+    from host.dataset.rigfile import load_rig
+
+    rig = load_rig(Path(__file__).resolve().parents[1] / "data" / "reference" / "rig.toml")
+    (tmp_path / "launch.csv").write_text(
+        "trial,angle_deg,height_mm,primed_displacement_mm,sequence\n1,10.0,50.0,51.2,7\n"
+    )
+    assert record_launches(board, tmp_path, [800], 1, lambda _: "81.5") == 1
+    lines = (tmp_path / "launch.csv").read_text().splitlines()
+    trial, angle, height, primed, sequence = lines[-1].split(",")
+    assert (trial, height, primed, sequence) == ("1", "81.5", "", "8")
+    assert float(angle) > 0
+    launch = _load_launch(tmp_path / "launch.csv", rig, required=True)
+    assert launch is not None and launch.height_m.size == 2
+    assert np.isnan(launch.primed_m[1]) and launch.primed_m[0] == pytest.approx(51.2e-3)
+    assert launch.has_primed
 
 
 def test_new_file_gets_header(board: Board, tmp_path: Path) -> None:

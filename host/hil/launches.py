@@ -3,8 +3,9 @@
 This is how measurements flow back into ``host calibrate``: the harness fires a
 JUMP, asks the operator (or any callable standing in for a sensor) for the
 height the payload reached, and appends ``angle_deg, trial, height_mm,
-sequence, supply_kpa, payload_g`` rows. The file is rewritten atomically so an
-interrupted session never leaves half a row.
+sequence, supply_kpa, payload_g`` rows, in the existing file's column order
+(columns it does not measure are left empty). The file is rewritten atomically
+so an interrupted session never leaves half a row.
 """
 
 from __future__ import annotations
@@ -30,6 +31,12 @@ def _existing(path: Path) -> tuple[str, list[dict[str, str]]]:
     return text, list(csv.DictReader(io.StringIO(text)))
 
 
+def _header(text: str) -> list[str]:
+    """The existing file's column names (stripped, BOM dropped), or [] for a new file."""
+    first = next(csv.reader(io.StringIO(text.lstrip("\ufeff"))), [])
+    return [name.strip() for name in first]
+
+
 def record_launches(
     board: Board, dataset: Path, obstacles_tenths: Sequence[int], trials: int, ask: Ask
 ) -> int:
@@ -40,6 +47,7 @@ def record_launches(
     text, rows = _existing(path)
     if rows and not set(HEADER[:3]) <= set(rows[0]):
         raise InputError(f"launch.csv lacks the columns {HEADER[:3]}", file=path)
+    header = _header(text) or list(HEADER)
     info = parse_info(board.require("INFO?"))
     sequence = max((int(r.get("sequence") or 0) for r in rows), default=0)
     trial_of: dict[str, int] = {}
@@ -61,10 +69,17 @@ def record_launches(
                 raise InputError(f"not a height in mm: {answer!r}") from None
             sequence += 1
             trial_of[angle] = trial_of.get(angle, 0) + 1
-            added.append(
-                f"{angle},{trial_of[angle]},{height:.1f},{sequence},"
-                f"{format_tenths(info.supply_tenths)},{format_tenths(info.payload_tenths)}"
-            )
+            cells = {
+                "angle_deg": angle,
+                "trial": str(trial_of[angle]),
+                "height_mm": f"{height:.1f}",
+                "sequence": str(sequence),
+                "supply_kpa": format_tenths(info.supply_tenths),
+                "payload_g": format_tenths(info.payload_tenths),
+            }
+            # in the file's own column order; a column the recorder does not
+            # measure (primed_displacement_mm, a user's extra column) stays empty
+            added.append(",".join(cells.get(name, "") for name in header))
     if added:
         if not text:
             text = ",".join(HEADER) + "\n"
