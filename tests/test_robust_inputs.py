@@ -480,7 +480,9 @@ def calibration_damage(draw: st.DrawFn) -> tuple[str, bytes]:
     if how == "bytes":
         at = draw(st.integers(0, len(data)))
         return how, data[:at] + draw(st.sampled_from([b"\xff", b"\xc3\x28", b"\x80"])) + data[at:]
-    numbers = [m.span() for m in re.finditer(r"(?<![\w.])-?\d+(\.\d+)?(?![\w.])", text)]
+    # JSON numbers only: a run of digits inside a string (the all-zero dataset sha256
+    # of the hand-written file) is text, and a longer text there is still valid
+    numbers = [m.span() for m in re.finditer(r'(?<![\w."])-?\d+(\.\d+)?(?![\w."])', text)]
     start, end = draw(st.sampled_from(numbers))
     if how == "nan":
         value = draw(st.sampled_from(["NaN", "Infinity", "-Infinity", "1e999"]))
