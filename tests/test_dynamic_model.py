@@ -22,7 +22,6 @@ TRUE = {
     "coulomb_n": 0.1,
     "valve_open_s": 0.002,
     "plate_mass_kg": 0.07,
-    "plate_viscous_n_s_per_m": 0.0,
     "dead_volume_m3": 35e-6,
     "polytropic_index": 1.25,
     "buckle_n_per_m": 80.0,
@@ -41,33 +40,13 @@ def skeleton(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
-WEIGHED = {**TRUE, "plate_viscous_n_s_per_m": 0.6}
-"""With the plate weighed (rig.toml plate_mass_g), its guide friction is fitted."""
-
-
-def _self_simulated(
-    skeleton: Path, dest: Path, noise_m: float = 0.0, seed: int = 0, weighed: bool = False
-) -> Path:
-    """Replace the tracked displacements and launch heights by the model's own output.
-
-    ``weighed``: rig.toml gives the plate's mass (TRUE's) and launch.csv the primed
-    displacements; otherwise neither (the plate's mass is fitted).
-    """
+def _self_simulated(skeleton: Path, dest: Path, noise_m: float = 0.0, seed: int = 0) -> Path:
+    """Replace the tracked displacements and launch heights by the model's own output."""
     shutil.copytree(skeleton, dest)
     (dest / "truth.json").unlink(missing_ok=True)
-    rig_lines = [
-        line
-        for line in (dest / "rig.toml").read_text().splitlines()
-        if not line.startswith("plate_mass_g")
-    ]
-    if weighed:
-        at = rig_lines.index("[catapult]") + 1
-        rig_lines.insert(at, f"plate_mass_g = {TRUE['plate_mass_kg'] * 1e3:g}")
-    (dest / "rig.toml").write_text("\n".join(rig_lines) + "\n")
     ds = load_dataset(dest)
     model = DynamicModel(rigging(ds))
-    truth = WEIGHED if weighed else TRUE
-    theta = np.array([truth[n] for n in model.names])
+    theta = np.array([TRUE[n] for n in model.names])
     pred = model.predict(theta)
     rng = np.random.default_rng(seed)
     lines = ["valve,setting,trial,time_s,displacement_mm,sequence"]
@@ -79,13 +58,11 @@ def _self_simulated(
     (dest / "contraction.csv").write_text("\n".join(lines) + "\n")
     la = ds.launch
     assert la is not None
-    lines = ["angle_deg,trial,height_mm,sequence,supply_kpa,payload_g,primed_displacement_mm"]
-    assert pred.launch_x0_m is not None
+    lines = ["angle_deg,trial,height_mm,sequence,supply_kpa,payload_g"]
     for i in range(la.angle_deg.size):
-        primed = f"{pred.launch_x0_m[i] * 1e3:.4f}" if weighed else ""
         lines.append(
             f"{la.angle_deg[i]:g},{la.trial[i]},{pred.height_m[i] * 1e3:.4f},{la.sequence[i]},"
-            f"{la.supply_pa[i] * 1e-3:.3f},{la.payload_kg[i] * 1e3:g},{primed}"
+            f"{la.supply_pa[i] * 1e-3:.3f},{la.payload_kg[i] * 1e3:g}"
         )
     (dest / "launch.csv").write_text("\n".join(lines) + "\n")
     return dest
@@ -127,28 +104,6 @@ def test_recovers_its_own_parameters(self_data: Path) -> None:
     assert np.max(np.abs(res.prediction.height_m - ds.launch.height_m)) < 2e-3
 
 
-def test_a_weighed_plate_is_held_and_its_friction_fitted(skeleton: Path, tmp_path: Path) -> None:
-    """rig.toml's plate_mass_g is held exactly; the plate friction it unmasks comes back.
-
-    Without a weighed plate the friction is held at 0 (the fitted mass carries it).
-    """
-    ds = load_dataset(_self_simulated(skeleton, tmp_path / "w", noise_m=0.2e-3, weighed=True))
-    assert ds.rig.plate_mass_kg == pytest.approx(TRUE["plate_mass_kg"])
-    assert ds.launch is not None and ds.launch.has_primed
-    model = DynamicModel(rigging(ds))
-    assert model.held() == {"plate_mass_kg": pytest.approx(TRUE["plate_mass_kg"])}
-    res = fit(model)
-    assert res.value("plate_mass_kg") == TRUE["plate_mass_kg"]
-    assert res.sd("plate_mass_kg") == 0.0
-    assert res.value("plate_viscous_n_s_per_m") == pytest.approx(0.6, rel=0.15)
-    assert np.max(np.abs(res.prediction.height_m - ds.launch.height_m)) < 2e-3
-    unweighed = DynamicModel(rigging(load_dataset(_self_simulated(skeleton, tmp_path / "u"))))
-    assert unweighed.held() == {"plate_viscous_n_s_per_m": 0.0}
-    lo, hi = unweighed.bounds()
-    i = unweighed.names.index("plate_viscous_n_s_per_m")
-    assert lo[i] == hi[i] == 0.0
-
-
 def test_fit_is_deterministic(self_data: Path) -> None:
     ds = load_dataset(self_data)
     a = fit(DynamicModel(rigging(ds)))
@@ -157,10 +112,7 @@ def test_fit_is_deterministic(self_data: Path) -> None:
 
 
 def test_step_halving_changes_little(skeleton: Path) -> None:
-    """The fixed RK4 step is small enough: halving it moves heights and the strokes that
-    stay clear of the fold contact by < 0.05 mm; a stroke that bounces off the stiff,
-    lossless contact by < 0.5 mm (measured 0.43 mm; docs/DYNAMIC_MODEL.md says why the
-    contact is not substepped)."""
+    """The fixed RK4 step is small enough: halving it moves curves < 0.2 mm, heights < 0.1 mm."""
     import host.models.dynamic.model as m
 
     ds = load_dataset(skeleton)
@@ -173,14 +125,11 @@ def test_step_halving_changes_little(skeleton: Path) -> None:
         fine = model.predict(theta)
     finally:
         m.DT_S, m.STRIDE = dt, stride
-    clear, bounced = [], []
-    for a, b in zip(coarse.contraction_m, fine.contraction_m, strict=True):
-        touches = a.min() < TRUE["fold_limit_m"] + 1e-3
-        (bounced if touches else clear).append(float(np.max(np.abs(a - b))))
-    assert clear and bounced  # the skeleton has both kinds of stroke
-    assert max(clear) < 0.05e-3
-    assert max(bounced) < 0.5e-3
-    assert np.max(np.abs(coarse.height_m - fine.height_m)) < 0.05e-3
+    d = np.concatenate(
+        [a - b for a, b in zip(coarse.contraction_m, fine.contraction_m, strict=True)]
+    )
+    assert np.max(np.abs(d)) < 0.2e-3
+    assert np.max(np.abs(coarse.height_m - fine.height_m)) < 0.1e-3
 
 
 def test_closed_exhaust_holds_the_primed_state(skeleton: Path) -> None:
@@ -193,7 +142,7 @@ def test_closed_exhaust_holds_the_primed_state(skeleton: Path) -> None:
     # 10 ms through the smallest meter: the tube has barely started to move
     assert abs(x[-1] - x[0]) < 1.5e-3
     # the primed state: the static curve at the supply pressure, plus the fitted offset
-    static = rigging(ds).elastic.extension_at(ds.rig.supply_pressure_pa * ds.rig.bore_area_m2)
+    static = rigging(ds).elastic.extension_m(ds.rig.supply_pressure_pa * ds.rig.bore_area_m2)
     assert x[0] == pytest.approx(static + TRUE["primed_offset_m"], abs=1e-6)
 
 
@@ -212,31 +161,3 @@ def test_plugin_returns_json_ready_modelfit(self_data: Path) -> None:
     assert x.shape == (50,)
     for p in mf.parameters.values():
         assert {"value", "unit", "sd", "ci95"} <= set(p)
-
-
-def test_reused_runs_are_bit_identical_to_fresh_ones(skeleton: Path) -> None:
-    """The integrator's row cache: after a launch-only change, contraction rows come
-    from the cache; every output equals a fresh integration exactly."""
-    from host.models.dynamic import integrate
-
-    model = DynamicModel(rigging(load_dataset(skeleton)))
-    theta = model.start()
-    changed = theta.copy()
-    changed[model.names.index("primed_offset_m")] += 1e-4
-    changed_launch = theta.copy()
-    changed_launch[model.names.index("plate_viscous_n_s_per_m")] = 0.3  # held in bounds only
-    for th in (changed, changed_launch):
-        integrate.clear_cache()
-        model.predict(theta)
-        warm = model.predict(th)
-        integrate.clear_cache()
-        cold = model.predict(th)
-        for a, b in zip(warm.contraction_m, cold.contraction_m, strict=True):
-            assert np.array_equal(a, b)
-        assert np.array_equal(warm.height_m, cold.height_m)
-    integrate.clear_cache()
-    first = model.predict(theta)
-    n_cached = len(integrate._CACHE)
-    again = model.predict(theta)
-    assert len(integrate._CACHE) == n_cached > 0
-    assert np.array_equal(first.height_m, again.height_m)

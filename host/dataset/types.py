@@ -46,8 +46,9 @@ class Rig:
     frame_rate_hz: float
     extra: dict[str, Any] = field(default_factory=dict)
     plate_mass_kg: float | None = None
-    """Weighed mass of the catapult plate and linkage (optional extension): when
-    given, the dynamic model holds it instead of fitting it."""
+    """Weighed mass of the catapult plate and linkage (optional extension, None when
+    absent). Read and written (the bench weighs its plate) so a model can hold it;
+    the shipped dynamic model still fits an effective plate mass (docs/DIAGNOSE.md)."""
 
     @property
     def bore_radius_m(self) -> float:
@@ -152,7 +153,8 @@ class LaunchData:
     primed_m: FloatArray
     """Tracked displacement from rest just before the exhaust (extension positive);
     NaN where not measured. Observes a launch's primed extension, which the heights
-    alone cannot separate from the plate's mass (docs/DATASET.md)."""
+    alone cannot separate from the plate's mass (docs/DATASET.md; not yet used by
+    the shipped dynamic model)."""
     has_sequence: bool
     has_supply: bool
     has_payload: bool

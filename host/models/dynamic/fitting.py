@@ -28,12 +28,6 @@ from host.models.dynamic.model import DynamicModel, Prediction
 
 START_SIGMA_CONTRACTION_M = 1.0e-3
 START_SIGMA_LAUNCH_M = 5e-3
-START_SIGMA_LAUNCH_PRIMED_M = 0.5e-3
-"""Start scale of a launch's primed-displacement residual: payload placement moves
-the primed cap by a fraction of a mm from launch to launch (estimated from the
-residuals after the first pass)."""
-MIN_SIGMA_LAUNCH_PRIMED_M = 0.05e-3
-"""Floor: the tracker's own noise on an average of ten frames."""
 START_ESS_FRACTION = 0.02
 DIFF_STEP = 1e-2
 FRAME_STEP = 3
@@ -54,24 +48,13 @@ class Weights:
     sigma_contraction_m: float
     sigma_launch_m: float
     ess_fraction: float  # contraction N_eff / N
-    sigma_launch_primed_m: float = START_SIGMA_LAUNCH_PRIMED_M
 
     def to_json(self) -> dict[str, float]:
         return {
             "sigma_contraction_mm": self.sigma_contraction_m * 1e3,
             "sigma_launch_mm": self.sigma_launch_m * 1e3,
             "contraction_ess_fraction": self.ess_fraction,
-            "sigma_launch_primed_mm": self.sigma_launch_primed_m * 1e3,
         }
-
-    @staticmethod
-    def from_json(doc: dict[str, float]) -> Weights:
-        return Weights(
-            doc["sigma_contraction_mm"] * 1e-3,
-            doc["sigma_launch_mm"] * 1e-3,
-            doc["contraction_ess_fraction"],
-            doc.get("sigma_launch_primed_mm", START_SIGMA_LAUNCH_PRIMED_M * 1e3) * 1e-3,
-        )
 
 
 @dataclass
@@ -192,42 +175,16 @@ def primed_residuals(model: DynamicModel, pred: Prediction) -> np.ndarray:
     return np.array(out)
 
 
-def launch_primed_measured(model: DynamicModel) -> np.ndarray:
-    """Mask over launches: those whose primed displacement was tracked."""
-    launch = model.rigging.dataset.launch
-    if launch is None:
-        return np.zeros(0, bool)
-    return np.isfinite(launch.primed_m)
-
-
-def launch_primed_residuals(model: DynamicModel, pred: Prediction) -> np.ndarray:
-    """Per launch: simulated minus tracked primed displacement (NaN where not tracked).
-
-    A launch's primed extension is where the static curve, the load of plate and
-    payload and any pre-stretch put the cap. The heights alone let a heavier plate
-    stand in for a pre-stretch (both raise the primed extension of the model, one
-    lowers the heights, the other raises them, and the fit traded them at r =
-    0.987); the tracked primed displacement pins the extension itself.
-    """
-    launch = model.rigging.dataset.launch
-    if launch is None or pred.launch_x0_m is None:
-        return np.zeros(0)
-    return pred.launch_x0_m - launch.primed_m
-
-
 def residual_vector(
     model: DynamicModel, pred: Prediction, weights: Weights, sel: Selection
 ) -> np.ndarray:
-    """[contraction frames (every FRAME_STEP-th), launches, primed extensions of the
-    contraction trials, tracked primed displacements of the launches], weighted."""
+    """[contraction frames (every FRAME_STEP-th), launches, primed extensions], weighted."""
     rc = contraction_residuals(model, pred)
     wc = np.sqrt(weights.ess_fraction) / weights.sigma_contraction_m
     parts = [r[::FRAME_STEP] * wc for r, keep in zip(rc, sel.trials, strict=True) if keep]
     rl = launch_residuals(model, pred)[sel.launches] / weights.sigma_launch_m
     rp = primed_residuals(model, pred)[sel.trials] / SIGMA_PRIMED_M
-    primed = sel.launches & launch_primed_measured(model)
-    rq = launch_primed_residuals(model, pred)[primed] / weights.sigma_launch_primed_m
-    return np.concatenate([*parts, rl, rp, rq])
+    return np.concatenate([*parts, rl, rp])
 
 
 def lag1(residuals: list[np.ndarray]) -> float:
@@ -242,13 +199,10 @@ def estimate_weights(model: DynamicModel, pred: Prediction, sel: Selection) -> W
     rho = lag1(rc)
     rl = launch_residuals(model, pred)[sel.launches]
     sig_l = float(np.sqrt(np.mean(rl**2))) if rl.size else START_SIGMA_LAUNCH_M
-    rq = launch_primed_residuals(model, pred)[sel.launches & launch_primed_measured(model)]
-    sig_q = float(np.sqrt(np.mean(rq**2))) if rq.size else START_SIGMA_LAUNCH_PRIMED_M
     return Weights(
         sigma_contraction_m=max(float(np.sqrt(np.mean(allc**2))), 1e-5),
         sigma_launch_m=max(sig_l, 0.5e-3),
         ess_fraction=max((1 - rho) / (1 + rho), 1e-3),
-        sigma_launch_primed_m=max(sig_q, MIN_SIGMA_LAUNCH_PRIMED_M),
     )
 
 
@@ -268,10 +222,6 @@ def bic_of(pred: Prediction, model: DynamicModel, weights: Weights, k: int) -> f
     if rp.size:
         total += rp.size * np.log(max(float(rp @ rp) / rp.size, 1e-30))
         n_eff += rp.size
-    rq = launch_primed_residuals(model, pred)[launch_primed_measured(model)]
-    if rq.size:
-        total += rq.size * np.log(max(float(rq @ rq) / rq.size, 1e-30))
-        n_eff += rq.size
     return float(total + k * np.log(n_eff))
 
 
@@ -283,7 +233,7 @@ def launch_only(model: DynamicModel) -> np.ndarray:
     for cause in model.causes:
         if CATALOGUE[cause].acts_on == "launch":
             names.update(p.name for p in CATALOGUE[cause].params)
-    names.update(("plate_mass_kg", "plate_viscous_n_s_per_m"))
+    names.add("plate_mass_kg")
     return np.array([n in names for n in model.names])
 
 
@@ -355,43 +305,35 @@ def fit(
     theta = model.start() if theta0 is None else np.clip(np.asarray(theta0, float), lo, hi)
     w = weights or Weights(START_SIGMA_CONTRACTION_M, START_SIGMA_LAUNCH_M, START_ESS_FRACTION)
     lmask = launch_only(model)
-    movable = lo < hi  # a held parameter (measured on the rig) has equal bounds
     nfev = 0
     no_l = Selection(sel.trials, np.zeros_like(sel.launches))
     no_c = Selection(np.zeros_like(sel.trials), sel.launches)
-    if staged and sel.trials.any() and (~lmask & movable).any():
-        theta, res = _solve(model, theta, ~lmask & movable, no_l, w, STAGE_A_NFEV, STAGE_A_TOL)
+    if staged and sel.trials.any() and (~lmask).any():
+        theta, res = _solve(model, theta, ~lmask, no_l, w, STAGE_A_NFEV, STAGE_A_TOL)
         nfev += res.nfev
-    if staged and sel.launches.any() and (lmask & movable).any():
-        theta, res = _solve(model, theta, lmask & movable, no_c, w, max_nfev, 1e-6)
+    if staged and sel.launches.any() and lmask.any():
+        theta, res = _solve(model, theta, lmask, no_c, w, max_nfev, 1e-6)
         nfev += res.nfev
+    everything = np.ones(theta.size, bool)
     theta, res = _solve(
-        model, theta, movable, sel, w, max_nfev if not staged else POLISH_NFEV, POLISH_TOL
+        model, theta, everything, sel, w, max_nfev if not staged else POLISH_NFEV, POLISH_TOL
     )
     nfev += res.nfev
     scale = _scales(model)
-    # held parameters: zero Jacobian columns, reported as at a bound (no variance)
-    jac_movable = np.zeros((res.fun.size, theta.size))
-    jac_movable[:, movable] = res.jac
-    at_bound = np.ones(theta.size, bool)
-    at_bound[movable] = np.abs(res.active_mask) > 0
     pred = model.predict(theta)
     w_est = estimate_weights(model, pred, sel)
     rc = contraction_residuals(model, pred)
     n_c = int(sum(r[::FRAME_STEP].size for r, k in zip(rc, sel.trials, strict=True) if k))
     n_l = int(np.count_nonzero(sel.launches))
-    n_q = int(np.count_nonzero(sel.launches & launch_primed_measured(model)))
-    n_eff = n_c * w_est.ess_fraction + n_l + n_q
+    n_eff = n_c * w_est.ess_fraction + n_l
     # covariance with the residual-based scales: rescale the Jacobian blocks
-    jac = jac_movable / scale[None, :]
+    jac = res.jac / scale[None, :]
     n_cr = int(sum(r[::FRAME_STEP].size for r, k in zip(rc, sel.trials, strict=True) if k))
     fac = np.ones(jac.shape[0])
     fac[:n_cr] = (np.sqrt(w_est.ess_fraction) / w_est.sigma_contraction_m) / (
         np.sqrt(w.ess_fraction) / w.sigma_contraction_m
     )
     fac[n_cr : n_cr + n_l] = w.sigma_launch_m / w_est.sigma_launch_m
-    if n_q:
-        fac[-n_q:] = w.sigma_launch_primed_m / w_est.sigma_launch_primed_m
     jac = jac * fac[:, None]
     resid = res.fun * fac
     k = theta.size
@@ -404,7 +346,7 @@ def fit(
         jn = jac / norm
         jtj = jn.T @ jn
         s2 = float(resid @ resid) / max(n_eff - k, 1.0)
-        active = at_bound
+        active = np.abs(res.active_mask) > 0
         inv = np.linalg.pinv(jtj[np.ix_(~active, ~active)], rcond=1e-12)
         cov = np.full((k, k), np.nan)
         cov[np.ix_(~active, ~active)] = s2 * inv / np.outer(norm[~active], norm[~active])
@@ -430,7 +372,7 @@ def fit(
             "fit_sigma_launch_m": w.sigma_launch_m,
             "fit_contraction_weight_per_m": np.sqrt(w.ess_fraction) / w.sigma_contraction_m,
         },
-        jac_fit=jac_movable / scale[None, :],
+        jac_fit=res.jac / scale[None, :],
         residual_fit=res.fun.copy(),
     )
 

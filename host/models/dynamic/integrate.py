@@ -17,7 +17,6 @@ import os
 import shutil
 import subprocess
 import tempfile
-from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -168,28 +167,10 @@ def col(name: str) -> int:
     return RUN_FIELDS.index(name)
 
 
-CACHE_ROWS = 1024
-"""Simulated runs kept for reuse (~15 MB at most). A finite-difference Jacobian
-perturbs one parameter at a time; a parameter only launches see (the plate, a
-launch-only cause) or one SOFD angle's drop ratio leaves most rows of the run
-matrix unchanged, and those rows are taken from here instead of integrated
-again. Keyed by the exact bytes of the globals, the elastic table, the step and
-the row, so a hit is bit-identical to a fresh integration."""
-_CACHE: OrderedDict[bytes, tuple[np.ndarray, np.ndarray]] = OrderedDict()
-
-
-def clear_cache() -> None:
-    _CACHE.clear()
-
-
 def simulate(
     glob: Globals, runs: np.ndarray, t_end_s: float, dt_s: float, stride: int
 ) -> SimResult:
-    """Integrate every row of ``runs`` from its primed rest state to ``t_end_s``.
-
-    Rows integrated before with the same globals and step come from the cache
-    (:data:`CACHE_ROWS`); only the others reach the kernel.
-    """
+    """Integrate every row of ``runs`` from its primed rest state to ``t_end_s``."""
     lib = _library()
     runs = np.ascontiguousarray(runs, dtype=float)
     n_runs = runs.shape[0]
@@ -226,8 +207,8 @@ def simulate(
     ev = np.zeros((n_runs, 4))
     dp = ctypes.POINTER(ctypes.c_double)
 
-    def integrate(sub: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
-        sub = np.ascontiguousarray(sub)
+    def chunk(rows: slice) -> int:
+        sub = np.ascontiguousarray(runs[rows])
         xo = np.zeros((n_out, sub.shape[0]))
         eo = np.zeros((sub.shape[0], 4))
         rc = lib.simulate(
@@ -241,30 +222,11 @@ def simulate(
             xo.ctypes.data_as(dp),
             eo.ctypes.data_as(dp),
         )
-        return xo, eo, int(rc)
+        x_out[:, rows] = xo
+        ev[rows] = eo
+        return int(rc)
 
-    head = hashlib.blake2b(
-        g.tobytes() + force.tobytes() + np.array([dt_s, n_steps, stride], float).tobytes(),
-        digest_size=16,
-    ).digest()
-    keys = [head + runs[i].tobytes() for i in range(n_runs)]
-    todo = []
-    for i, key in enumerate(keys):
-        hit = _CACHE.get(key)
-        if hit is None:
-            todo.append(i)
-            continue
-        _CACHE.move_to_end(key)
-        x_out[:, i], ev[i] = hit
-    rc = 0
-    if todo:
-        xo, eo, rc = integrate(runs[todo])
-        x_out[:, todo], ev[todo] = xo, eo
-        if rc == 0:  # a failed integration is never reused
-            for j, i in enumerate(todo):
-                _CACHE[keys[i]] = (xo[:, j].copy(), eo[j].copy())
-            while len(_CACHE) > CACHE_ROWS:
-                _CACHE.popitem(last=False)
+    rc = chunk(slice(0, n_runs))
     return SimResult(
         t_s=np.arange(n_out) * dt_s * stride,
         x_m=x_out,

@@ -23,10 +23,8 @@ from host.models.dynamic.rigging import Rigging
 DT_S = 5e-4
 """Fixed RK4 step. Fastest dynamics: the exhaust empties the chamber in ~4 ms at
 full opening, the tube's free oscillation has a period of ~40 ms and the fold
-contact ~5 ms. Halving the step changes launch heights by < 0.02 mm and
-trajectories by < 0.01 mm except after a stroke bounces off the fold contact,
-where it moves them by up to 0.45 mm (tests/test_dynamic_model.py; why the
-contact is not substepped: docs/DYNAMIC_MODEL.md, "Integration and speed")."""
+contact ~5 ms. Halving the step changes the fitted trajectories by < 0.15 mm
+(max) and launch heights by < 0.05 mm (checked in tests/test_dynamic_model.py)."""
 STRIDE = 1
 """Output every step (0.5 ms), finer than the 960 Hz frames."""
 
@@ -38,7 +36,6 @@ BASE_PARAMS: tuple[Param, ...] = (
     Param("coulomb_n", "N", 0.0, 3.0, 0.0, 0.1, 1.0, "N"),
     Param("valve_open_s", "ms", 0.0, 0.005, 0.0, 0.002, 1e3, "s"),
     Param("plate_mass_kg", "g", 0.0, 0.4, 0.0, 0.05, 1e3, "kg"),
-    Param("plate_viscous_n_s_per_m", "N s/m", 0.0, 30.0, 0.0, 0.5, 1.0, "N s/m"),
     Param("primed_offset_m", "mm", -0.003, 0.003, 0.0, 0.0, 1e3, "m"),
 )
 """Base parameters of the dynamic model (beyond the causes).
@@ -52,11 +49,7 @@ per cent and the linear Cd(radius) absorbs it (a separate port area was found
 inseparable from Cd and from an uncharacterised restriction). Launch-only: the
 plate's mass (plate and linkage, which no contraction run sees); the plate's
 guide friction is lumped into the viscous term (the two were inseparable from
-six launch heights, |r| > 0.97), unless the rig weighed the plate: then the
-plate's mass is held at the weighed value and its guide friction
-(``plate_viscous_n_s_per_m``, acting on launches only, reflected through the
-linkage as ratio^2) is fitted instead; without a weighed plate it is held at 0
-(:meth:`DynamicModel.held`). ``primed_offset_m``: the primed extension of
+six launch heights, |r| > 0.97). ``primed_offset_m``: the primed extension of
 every run sits a constant amount off the static curve (friction holds the cap
 short or long depending on how the pressure was reached); without it the
 primed-extension residuals carry a constant bias that a drift-type cause
@@ -153,7 +146,6 @@ class Prediction:
     ok: bool
     sim: integrate.SimResult | None = None
     run_index: np.ndarray | None = None
-    launch_x0_m: np.ndarray | None = None  # per launch: the primed extension simulated
 
 
 @dataclass
@@ -198,25 +190,7 @@ class DynamicModel:
                 th[names.index("fold_limit_m")] = fold[0]
         if ds.rig.moving_mass_kg:
             th[names.index("moving_mass_kg")] = ds.rig.moving_mass_kg
-        for name, value in self.held().items():
-            th[names.index(name)] = value
         return th
-
-    def held(self) -> dict[str, float]:
-        """Parameters the rig measured, held at their measured value instead of fitted.
-
-        The plate's mass, when ``rig.toml`` gives it (``[catapult] plate_mass_g``):
-        from six launch angles alone a heavier plate and a pre-stretched tube are
-        near-interchangeable, and a kitchen scale settles the one of them that can
-        be weighed. The fitted plate mass was an effective one: it also carried
-        the plate's guide friction (95 g fitted for a 60 g bench plate). So with
-        the mass held, the plate's friction is fitted; without it, the friction is
-        held at 0 and the mass carries both, as before.
-        """
-        rig = self.rigging.dataset.rig
-        if rig.plate_mass_kg is not None:
-            return {"plate_mass_kg": rig.plate_mass_kg}
-        return {"plate_viscous_n_s_per_m": 0.0}
 
     def fold_from_data(self) -> tuple[float, float, float] | None:
         """(start, lower, upper) of the fold limit read off the deepest tracked points.
@@ -242,12 +216,9 @@ class DynamicModel:
         return float(np.clip(q + 0.0005, lo, hi)), lo, hi
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Bounds of every parameter; a held parameter's two bounds are its value."""
         lo = np.array([p.lower for p in self.params])
         hi = np.array([p.upper for p in self.params])
         names = self.names
-        for name, value in self.held().items():
-            lo[names.index(name)] = hi[names.index(name)] = value
         if "fold_limit_m" in names:
             fold = self.fold_from_data()
             if fold is not None:
@@ -315,7 +286,7 @@ class DynamicModel:
         load_att = np.where(is_l, (m_tube + ratio * (m_plate + payload_kg)) * G_M_PER_S2, 0.0)
         load_free = np.where(is_l, (m_tube + ratio * m_plate) * G_M_PER_S2, 0.0)
         force0 = (inp.p0_gauge_pa * a_bore + load_att) / inp.stiffness_scale
-        x0 = self.rigging.elastic.extension_at(force0) + inp.x0_offset_m + values["primed_offset_m"]
+        x0 = self.rigging.elastic.extension_m(force0) + inp.x0_offset_m + values["primed_offset_m"]
         p0_abs = inp.p0_gauge_pa + P_ATM_PA
         mat = integrate.run_matrix(inp.setting.size)
         c = integrate.col
@@ -358,16 +329,13 @@ class DynamicModel:
         rig = self.rigging.dataset.rig
         el = self.rigging.elastic
         visc = values["viscous_n_s_per_m"]
-        coulomb = values["coulomb_n"]
-        if launch:
-            visc += rig.plate_travel_per_stroke**2 * values["plate_viscous_n_s_per_m"]
         return integrate.Globals(
             bore_area_m2=rig.bore_area_m2,
             rest_length_m=rig.tube_length_m,
             dead_volume_m3=g.get("dead_volume_m3", 0.0),
             polytropic_index=g.get("polytropic_index", 1.0),
             viscous_n_s_per_m=visc,
-            coulomb_n=coulomb,
+            coulomb_n=values["coulomb_n"],
             buckle_n_per_m=g.get("buckle_n_per_m", 0.0),
             fold_limit_m=g.get("fold_limit_m", -1.0),
             travel_ratio=rig.plate_travel_per_stroke,
@@ -416,14 +384,13 @@ class DynamicModel:
         )
         payload = np.concatenate([np.zeros(nc), runs.launch_payload_kg])
         keep = np.concatenate([np.full(nc, contractions), np.full(runs.n_launch, launches)])
-        x0 = np.full(keep.size, np.nan)
         if not keep.all():
             tpl = {k: v[keep] for k, v in runs.inputs_template.items()}
-            res, idx_k, x0[keep] = self.simulate_runs(theta, tpl, p0[keep], payload[keep])
+            res, idx_k, _ = self.simulate_runs(theta, tpl, p0[keep], payload[keep])
             idx = np.full(keep.size, -1)
             idx[keep] = idx_k
         else:
-            res, idx, x0 = self.simulate_runs(theta, runs.inputs_template, p0, payload)
+            res, idx, _ = self.simulate_runs(theta, runs.inputs_template, p0, payload)
         curves = []
         for i, trial in enumerate(self.rigging.dataset.contraction.trials):
             if idx[i] < 0:
@@ -433,7 +400,7 @@ class DynamicModel:
         ratio = self.rigging.dataset.rig.plate_travel_per_stroke
         h_all = np.append(res.height_m(ratio), np.nan)
         heights = h_all[idx[nc:]] if runs.n_launch else np.zeros(0)
-        return Prediction(curves, heights, res.ok, res, idx, np.asarray(x0, float)[nc:])
+        return Prediction(curves, heights, res.ok, res, idx)
 
     # --- predictions at arbitrary settings (the ModelFit callables) ----------------
     def _template(self, valve: str, settings: np.ndarray, launch: bool) -> dict[str, np.ndarray]:

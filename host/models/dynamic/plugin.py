@@ -27,7 +27,6 @@ def _json_float(v: float | None) -> float | None:
 def parameters_json(result: FitResult) -> dict[str, Any]:
     """Every parameter in its reported unit, with sd and 95 % interval (JSON-ready)."""
     out: dict[str, Any] = {}
-    held = result.model.held()
     for p in result.model.params:
         v = result.value(p.name)
         sd = result.sd(p.name)
@@ -41,7 +40,6 @@ def parameters_json(result: FitResult) -> dict[str, Any]:
             "ci95": [_json_float(ci[0] * p.scale), _json_float(ci[1] * p.scale)] if ci else None,
             "bounds": [p.lower * p.scale, p.upper * p.scale],
             "at_bound": at_bound,
-            "held": p.name in held,  # measured on the rig (rig.toml), not fitted
         }
     return out
 
@@ -79,9 +77,6 @@ def statistics_json(result: FitResult, wall_s: float) -> dict[str, Any]:
                 "error_percent": 100.0 * (model - meas) / meas if meas > 0 else None,
             }
         stats["launch_by_angle"] = per
-        rq = pred.launch_x0_m - ds.launch.primed_m if pred.launch_x0_m is not None else None
-        if rq is not None and np.isfinite(rq).any():
-            stats["launch_primed_rmse_mm"] = float(np.sqrt(np.nanmean(rq**2)) * 1e3)
     return stats
 
 

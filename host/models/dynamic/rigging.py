@@ -28,6 +28,7 @@ import numpy as np
 
 from host.constants import CRITICAL_PRESSURE_RATIO, GAMMA_AIR, P_ATM_PA
 from host.dataset import Dataset, DropData
+from host.models.polyfit import PolyFit
 from host.models.static_fit import fit_static
 
 MIN_DROP_SUPPLY_PA = 50e3
@@ -168,17 +169,12 @@ def resolved_meters(meters: AreaRatios) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True)
 class ElasticLaw:
-    """F_el(x) = A_bore p_static(x) on a uniform grid, from x(p = 0) upward.
-
-    ``pressure_pa``/``extension_m``: the static curve it was built from (the
-    per-pressure means, made monotone), for plots and reports.
-    """
+    """F_el(x) = A_bore p_static(x) on a uniform grid, from x(p = 0) upward."""
 
     x_min_m: float
     dx_m: float
     force_n: np.ndarray
-    pressure_pa: np.ndarray
-    extension_m: np.ndarray
+    static: PolyFit
 
     def force(self, x_m: np.ndarray | float, buckle_n_per_m: float = 0.0) -> np.ndarray:
         x = np.asarray(x_m, float)
@@ -189,7 +185,7 @@ class ElasticLaw:
         below = buckle_n_per_m * (x - self.x_min_m)
         return np.where(x < self.x_min_m, below, np.where(x > grid[-1], above, inside))
 
-    def extension_at(self, force_n: np.ndarray | float) -> np.ndarray:
+    def extension_m(self, force_n: np.ndarray | float) -> np.ndarray:
         """Inverse: the extension where the elastic force equals ``force_n`` (>= 0)."""
         f = np.asarray(force_n, float)
         grid = self.x_min_m + self.dx_m * np.arange(self.force_n.size)
@@ -199,64 +195,27 @@ class ElasticLaw:
         return np.where(f > self.force_n[-1], above, inside)
 
 
-def _monotone_means(pressure_pa: np.ndarray, x_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Mean extension per held pressure, made non-decreasing by pooling neighbours.
-
-    A tube extends further under more pressure; a mean that goes backwards (sensor
-    noise, hysteresis between a rising and a falling sweep) is pooled with its
-    neighbour, weighted by trial counts (pool-adjacent-violators), so the curve
-    can be inverted.
-    """
-    levels = np.unique(pressure_pa)
-    means = [float(np.mean(x_m[pressure_pa == p])) for p in levels]
-    counts = [int(np.count_nonzero(pressure_pa == p)) for p in levels]
-    blocks: list[list[float]] = []  # [mean, weight, n_levels]
-    for m, w in zip(means, counts, strict=True):
-        blocks.append([m, float(w), 1.0])
-        while len(blocks) > 1 and blocks[-2][0] > blocks[-1][0]:
-            m2, w2, n2 = blocks.pop()
-            m1, w1, n1 = blocks.pop()
-            blocks.append([(m1 * w1 + m2 * w2) / (w1 + w2), w1 + w2, n1 + n2])
-    x = np.concatenate([np.full(int(n), m) for m, _, n in blocks])
-    return levels.astype(float), x
-
-
 def elastic_law(dataset: Dataset) -> ElasticLaw:
-    """Tabulate the static curve inverted, from 0 to 1.6x the highest static pressure.
+    """Tabulate the inverted static curve from 0 to 1.6x the highest static pressure.
 
-    The curve is the static test itself: the mean extension at each held pressure,
-    joined by a monotone cubic (PCHIP), not the paper pipeline's quadratic. The
-    quadratic misses a strain-stiffening tube by up to 0.9 mm (data/reference: +0.54
-    mm at the 250 kPa priming pressure, 0.00 at the 275 kPa-equivalent load of a
-    launch, -0.94 at 300 kPa), and a force law that wrong at the primed state
-    forced a constant primed offset that fitted the contractions but was wrong for
-    the loaded launches (their heights at 0-20 % open came out 6-9 % high held
-    out). Equal means at two pressures (a flat stretch) are separated by a tiny
-    slope so the curve stays invertible. Beyond the highest pressure the last
-    segment's slope continues.
+    Beyond the characterised range the quadratic is continued only while it
+    keeps rising; a turning point would mean a negative stiffness, which is an
+    artefact of the fit, so the table stops there (the kernel extrapolates its
+    last slope).
     """
-    static = dataset.static
-    fit_static(static)  # the contract's checks (enough distinct pressures)
+    static = fit_static(dataset.static)
     a_bore = dataset.rig.bore_area_m2
-    p_knots, x_knots = _monotone_means(static.pressure_pa, static.displacement_m)
-    x_knots = x_knots + 1e-9 * np.arange(x_knots.size)  # strictly increasing
-    from scipy.interpolate import PchipInterpolator
-
-    curve = PchipInterpolator(p_knots, x_knots, extrapolate=False)
-    p_top = 1.6 * float(p_knots[-1])
-    p = np.linspace(float(p_knots[0]), p_top, 4000)
-    x = curve(p)
-    beyond = p > p_knots[-1]
-    slope = (x_knots[-1] - x_knots[-2]) / (p_knots[-1] - p_knots[-2])
-    x[beyond] = x_knots[-1] + slope * (p[beyond] - p_knots[-1])
+    p_top = 1.6 * float(np.max(dataset.static.pressure_pa))
+    p = np.linspace(0.0, p_top, 4000)
+    x = static(p)
+    rising = np.diff(x) > 0
+    if not rising.all():
+        stop = int(np.argmin(rising)) + 1
+        p, x = p[:stop], x[:stop]
     grid = np.linspace(x[0], x[-1], ELASTIC_POINTS)
     force = a_bore * np.interp(grid, x, p)
     return ElasticLaw(
-        x_min_m=float(grid[0]),
-        dx_m=float(grid[1] - grid[0]),
-        force_n=force,
-        pressure_pa=p_knots,
-        extension_m=x_knots,
+        x_min_m=float(grid[0]), dx_m=float(grid[1] - grid[0]), force_n=force, static=static
     )
 
 
