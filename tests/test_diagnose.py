@@ -212,9 +212,17 @@ def test_reference_attributes_the_error_to_inherent_dynamics() -> None:
     assert dyn["mean_abs_percent"] <= 3.0
     assert [c for c in doc["accepted"] if c in BENCH_EFFECTS] == []
     att = doc["attribution"]
-    if att.get("paper_over_predicts_low_openings") and att.get(
-        "paper_under_predicts_high_openings"
-    ):
+    # the half of the paper's pattern the bench reproduces: under-prediction at high
+    # openings, which the dynamic model's overshoot past rest length removes
+    assert att["paper_under_predicts_high_openings"]
+    assert "overshoot" in att["attributed_to"]
+    assert abs(att["dynamic_high_mean_error_percent"]) < 0.25 * abs(
+        att["paper_high_mean_error_percent"]
+    )
+    if att["paper_over_predicts_low_openings"]:
         assert set(att["attributed_to"]) == {"air_spring", "overshoot"}
     else:
-        pytest.xfail(f"the paper model does not show the paper's pattern here: {att}")
+        pytest.xfail(
+            "the paper model under-predicts the bench's low openings instead of "
+            f"over-predicting them (docs/DIAGNOSE.md, Known limits): {att}"
+        )
