@@ -54,6 +54,21 @@ def test_rows_follow_the_files_own_columns(board: Board, tmp_path: Path) -> None
     assert launch.has_primed
 
 
+def test_bom_and_padded_header_are_read_like_the_loader_reads_them(
+    board: Board, tmp_path: Path
+) -> None:
+    (tmp_path / "launch.csv").write_text("\ufeffangle_deg, trial ,height_mm\n10.0,1,50.0\n")
+    assert record_launches(board, tmp_path, [800], 1, lambda _: "81.5") == 1
+    last = (tmp_path / "launch.csv").read_text().splitlines()[-1].split(",")
+    assert last[1:] == ["1", "81.5"]
+
+
+def test_header_without_required_columns_is_refused(board: Board, tmp_path: Path) -> None:
+    (tmp_path / "launch.csv").write_text("angle_deg,height_mm\n")
+    with pytest.raises(InputError, match="lacks the columns"):
+        record_launches(board, tmp_path, [800], 1, lambda _: "81.5")
+
+
 def test_new_file_gets_header(board: Board, tmp_path: Path) -> None:
     assert record_launches(board, tmp_path, [800], 1, lambda _: "70.2") == 1
     text = (tmp_path / "launch.csv").read_text()

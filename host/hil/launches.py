@@ -24,17 +24,17 @@ HEADER = ("angle_deg", "trial", "height_mm", "sequence", "supply_kpa", "payload_
 Ask = Callable[[str], str]
 
 
-def _existing(path: Path) -> tuple[str, list[dict[str, str]]]:
+def _existing(path: Path) -> tuple[str, list[str], list[dict[str, str]]]:
+    """(text, column names, rows) of the current launch.csv; empty for a new file.
+
+    Parsed once, BOM dropped and names stripped, as the dataset loader reads them."""
     if not path.is_file():
-        return "", []
+        return "", [], []
     text = path.read_text()
-    return text, list(csv.DictReader(io.StringIO(text)))
-
-
-def _header(text: str) -> list[str]:
-    """The existing file's column names (stripped, BOM dropped), or [] for a new file."""
-    first = next(csv.reader(io.StringIO(text.lstrip("\ufeff"))), [])
-    return [name.strip() for name in first]
+    reader = csv.DictReader(io.StringIO(text.lstrip("\ufeff")))
+    names = [name.strip() for name in reader.fieldnames or []]
+    reader.fieldnames = names
+    return text, names, list(reader)
 
 
 def record_launches(
@@ -44,10 +44,10 @@ def record_launches(
     if not dataset.is_dir():
         raise InputError("not a dataset directory", file=dataset)
     path = dataset / "launch.csv"
-    text, rows = _existing(path)
-    if rows and not set(HEADER[:3]) <= set(rows[0]):
+    text, header, rows = _existing(path)
+    if header and not set(HEADER[:3]) <= set(header):
         raise InputError(f"launch.csv lacks the columns {HEADER[:3]}", file=path)
-    header = _header(text) or list(HEADER)
+    header = header or list(HEADER)
     info = parse_info(board.require("INFO?"))
     sequence = max((int(r.get("sequence") or 0) for r in rows), default=0)
     trial_of: dict[str, int] = {}
