@@ -122,13 +122,13 @@ def _confounded(result: FitResult) -> list[dict[str, Any]]:
 
 def _param_entry(result: FitResult, name: str) -> dict[str, Any]:
     p = next(q for q in result.model.params if q.name == name)
-    v = result.value(name) * p.scale
+    v = p.reported(result.value(name))
     ci = result.ci95(name)
     return {
         "name": name,
         "value": v,
         "unit": p.unit,
-        "ci95": [ci[0] * p.scale, ci[1] * p.scale] if ci else None,
+        "ci95": [p.reported(ci[0]), p.reported(ci[1])] if ci else None,
     }
 
 

@@ -280,8 +280,8 @@ def ranking(sel: SelectionResult) -> list[Trial]:
 def magnitude(result: FitResult, name: str) -> tuple[float, float | None, float | None]:
     """(value, ci_lo, ci_hi) of a cause's magnitude parameter in its reported unit."""
     p = CATALOGUE[name].magnitude_param
-    v = result.value(p.name) * p.scale
+    v = p.reported(result.value(p.name))
     ci = result.ci95(p.name)
     if ci is None:
         return v, None, None
-    return v, ci[0] * p.scale, ci[1] * p.scale
+    return v, p.reported(ci[0]), p.reported(ci[1])

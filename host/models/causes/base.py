@@ -18,7 +18,13 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Param:
-    """One fitted parameter. ``scale`` converts the SI value to the reported unit."""
+    """One fitted parameter. ``scale`` converts the SI value to the reported unit.
+
+    ``report``, when given, replaces the scale: a monotone increasing map from the
+    fitted value to the reported one, for a parameter fitted in coordinates where
+    its effect is close to linear but reported in the unit people measure it in
+    (``exhaust_restriction``).
+    """
 
     name: str
     unit: str
@@ -28,6 +34,20 @@ class Param:
     start: float
     scale: float = 1.0  # reported value = SI value x scale
     unit_si: str = ""
+    report: Callable[[float], float] | None = None
+
+    def reported(self, value: float) -> float:
+        """The fitted value in the reported unit."""
+        return float(self.report(value)) if self.report else value * self.scale
+
+    def reported_sd(self, value: float, sd: float) -> float:
+        """An sd in the reported unit (through the local slope when ``report`` is set)."""
+        if not self.report:
+            return sd * self.scale
+        lo, hi = max(self.lower, value - sd), min(self.upper, value + sd)
+        if hi <= lo:
+            return 0.0
+        return sd * (self.reported(hi) - self.reported(lo)) / (hi - lo)
 
 
 @dataclass

@@ -1,18 +1,54 @@
-"""exhaust_restriction: an uncharacterised restriction in series in the exhaust path."""
+"""exhaust_restriction: an uncharacterised restriction in series in the exhaust path.
+
+Series restrictions add as ``1 / A^2``, so the cause is fitted as the restriction's
+``(A_bore / A_open)^2 - 1``: the flow responds almost linearly to it. It is reported
+as the fraction of the bore area blocked, ``1 - A_open / A_bore`` (the bench's unit).
+Fitted as the fraction itself, the effect is flat up to ~0.5 and steep near 1
+(``d/df (1 - f)^-2`` grows 40x from 0.3 to 0.87): on a 0.74 restriction (bench seed
+9915) the optimiser stayed at its 0.3 start from one start and reached 0.84-0.87 only
+from starts above 0.74.
+"""
+
+import math
 
 import numpy as np
 
 from host.models.causes.base import Cause, Param, RunInputs
 
+MAX_FRACTION = 0.95
+"""The most the fit allows to be blocked (the bench's hard limit is 0.97, its realistic
+range ends at 0.9)."""
+
+
+def fraction_blocked(inv2_excess: float) -> float:
+    """``1 - A_open / A_bore`` from the fitted ``(A_bore / A_open)^2 - 1``."""
+    return 1.0 - 1.0 / math.sqrt(1.0 + max(float(inv2_excess), 0.0))
+
+
+def inv2_excess(fraction: float) -> float:
+    """Inverse of :func:`fraction_blocked`."""
+    return 1.0 / (1.0 - fraction) ** 2 - 1.0
+
 
 def _apply(runs: RunInputs, v: dict[str, float]) -> None:
-    open_area = max(1.0 - v["restriction_frac"], 1e-3) * runs.bore_area_m2
-    runs.inv_series_area2 += np.full(runs.inv_series_area2.shape, 1.0 / open_area**2)
+    k = 1.0 + max(v["restriction_inv2_excess"], 0.0)
+    runs.inv_series_area2 += np.full(runs.inv_series_area2.shape, k / runs.bore_area_m2**2)
 
 
 CAUSE = Cause(
     name="exhaust_restriction",
-    params=(Param("restriction_frac", "fraction of the bore area", 0.0, 0.97, 0.0, 0.3, 1.0, "-"),),
+    params=(
+        Param(
+            "restriction_inv2_excess",
+            "fraction of the bore area",
+            0.0,
+            inv2_excess(MAX_FRACTION),
+            0.0,
+            inv2_excess(0.3),
+            unit_si="(A_bore / A_open)^2 - 1",
+            report=fraction_blocked,
+        ),
+    ),
     acts_on="both",
     explanation="A muffler or fitting in the exhaust path, absent when the restrictions were "
     "characterised, throttles the stroke in series with the valve and the SOFD.",

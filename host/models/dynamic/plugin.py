@@ -34,11 +34,11 @@ def parameters_json(result: FitResult) -> dict[str, Any]:
         tol = 1e-6 * (p.upper - p.lower)
         at_bound = bool(v - p.lower < tol or p.upper - v < tol)
         out[p.name] = {
-            "value": _json_float(v * p.scale),
+            "value": _json_float(p.reported(v)),
             "unit": p.unit,
-            "sd": _json_float(sd * p.scale) if sd is not None else None,
-            "ci95": [_json_float(ci[0] * p.scale), _json_float(ci[1] * p.scale)] if ci else None,
-            "bounds": [p.lower * p.scale, p.upper * p.scale],
+            "sd": _json_float(p.reported_sd(v, sd)) if sd is not None else None,
+            "ci95": [_json_float(p.reported(c)) for c in ci] if ci else None,
+            "bounds": [p.reported(p.lower), p.reported(p.upper)],
             "at_bound": at_bound,
         }
     return out
