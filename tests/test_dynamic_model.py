@@ -30,6 +30,13 @@ TRUE = {
 }
 
 
+def _theta(model: DynamicModel, **override: float) -> np.ndarray:
+    """TRUE for the base parameters, 0 (the drop test taken as exact) for the gate areas."""
+    values = {**TRUE, **override}
+    return np.array([values.get(n, 0.0) if n.startswith("gate_area_") else values[n]
+                     for n in model.names])  # fmt: skip
+
+
 @pytest.fixture(scope="session")
 def skeleton(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A small bench dataset: only its structure (settings, frames, rig) is used."""
@@ -40,13 +47,15 @@ def skeleton(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
-def _self_simulated(skeleton: Path, dest: Path, noise_m: float = 0.0, seed: int = 0) -> Path:
+def _self_simulated(
+    skeleton: Path, dest: Path, noise_m: float = 0.0, seed: int = 0, **override: float
+) -> Path:
     """Replace the tracked displacements and launch heights by the model's own output."""
     shutil.copytree(skeleton, dest)
     (dest / "truth.json").unlink(missing_ok=True)
     ds = load_dataset(dest)
     model = DynamicModel(rigging(ds))
-    theta = np.array([TRUE[n] for n in model.names])
+    theta = _theta(model, **override)
     pred = model.predict(theta)
     rng = np.random.default_rng(seed)
     lines = ["valve,setting,trial,time_s,displacement_mm,sequence"]
@@ -117,7 +126,7 @@ def test_step_halving_changes_little(skeleton: Path) -> None:
 
     ds = load_dataset(skeleton)
     model = DynamicModel(rigging(ds))
-    theta = np.array([TRUE[n] for n in model.names])
+    theta = _theta(model)
     coarse = model.predict(theta)
     dt, stride = m.DT_S, m.STRIDE
     try:
@@ -135,7 +144,7 @@ def test_step_halving_changes_little(skeleton: Path) -> None:
 def test_closed_exhaust_holds_the_primed_state(skeleton: Path) -> None:
     ds = load_dataset(skeleton)
     model = DynamicModel(rigging(ds))
-    theta = np.array([TRUE[n] for n in model.names])
+    theta = _theta(model)
     theta[model.names.index("cd_small")] = 0.3
     t = np.linspace(0, 0.01, 20)
     x = model.contraction_at(theta, "orifice", 0.425e-3, t)
@@ -161,3 +170,69 @@ def test_plugin_returns_json_ready_modelfit(self_data: Path) -> None:
     assert x.shape == (50,)
     for p in mf.parameters.values():
         assert {"value", "unit", "sd", "ci95"} <= set(p)
+
+
+def test_gate_area_corrections_are_read_from_the_runs_at_their_angle(
+    skeleton: Path, tmp_path: Path
+) -> None:
+    """The model's own output with the closed gate's area 8 % above its drop-test
+    value (4 prior sd on this drop test): the fit puts the correction on that angle
+    (the contraction runs there see it) and leaves the other angles near 0.
+
+    The prior is weighed against the data at the fit's fixed scales, which are
+    bench-like (1 mm, 2 % effective frames); this dataset is white 0.2 mm noise,
+    so the fit is given its scales (with the defaults it reads 0.018: the data
+    count 1250x less than they should against the prior)."""
+    from host.models.dynamic.fitting import Weights
+
+    dest = _self_simulated(skeleton, tmp_path / "gate", noise_m=0.2e-3, gate_area_0deg=0.08)
+    res = fit(DynamicModel(rigging(load_dataset(dest))), weights=Weights(0.2e-3, 1e-3, 1.0))
+    assert res.value("gate_area_0deg") == pytest.approx(0.08, abs=0.025)
+    others = [res.value(n) for n in res.names if n.startswith("gate_area_") and "_0deg" not in n]
+    assert max(abs(v) for v in others) < 0.03
+    lo, hi = res.ci95("gate_area_0deg")
+    assert lo < 0.08 < hi
+
+
+def test_gate_area_columns_re_simulate_only_their_runs_bit_for_bit(skeleton: Path) -> None:
+    """A Jacobian column of a gate-area correction simulates the runs at its angle only
+    and takes the rest from the base prediction; the result must equal a full run."""
+    from host.models.dynamic.fitting import Selection, Weights, residual_vector
+
+    model = DynamicModel(rigging(load_dataset(skeleton)))
+    theta = _theta(model)
+    base = model.predict(theta)
+    w = Weights(1e-3, 5e-3, 0.02)
+    sel = Selection.all(model)
+    gates = [n for n in model.names if n.startswith("gate_area_")]
+    assert len(gates) == 6
+    for name in gates:
+        th = theta.copy()
+        th[model.names.index(name)] += 0.01
+        seen = model.runs_seen_by(name)
+        assert seen is not None and 0 < np.count_nonzero(seen) < seen.size
+        full = residual_vector(model, model.predict(th), w, sel)
+        local = residual_vector(model, model.predict(th, only=seen, base=base), w, sel)
+        assert np.array_equal(full, local), name
+        assert not np.array_equal(full, residual_vector(model, base, w, sel))
+    assert model.runs_seen_by("cd_small") is None
+
+
+def test_forward_steps_follow_scipys_rules() -> None:
+    """Our Jacobian takes SciPy's 2-point steps for a relative ``diff_step`` (so the
+    optimiser's path is the one least_squares would take), bounds included."""
+    from scipy.optimize._numdiff import _adjust_scheme_to_bounds, _compute_absolute_step
+
+    from host.models.dynamic.fitting import DIFF_STEP, forward_steps
+
+    rng = np.random.default_rng(5)
+    lo = np.array([-1.0, 0.0, 0.0, -2.0, 0.0, -1.0])
+    hi = np.array([1.0, 1.0, 3.0, 2.0, 1e-3, 1.0])
+    for _ in range(200):
+        z = rng.uniform(lo, hi)
+        z[rng.uniform(size=z.size) < 0.2] = 0.0
+        z[rng.uniform(size=z.size) < 0.1] = hi[0] - 1e-9  # near the upper bound
+        z = np.clip(z, lo, hi)
+        h = _compute_absolute_step(DIFF_STEP, z, np.zeros(3), "2-point")
+        h, _ = _adjust_scheme_to_bounds(z, h, 1, "1-sided", lo, hi)
+        np.testing.assert_array_equal(forward_steps(z, lo, hi), h)

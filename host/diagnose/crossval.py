@@ -18,6 +18,8 @@ import numpy as np
 from host.models.dynamic.fitting import FRAME_STEP, FitResult
 
 RIDGE = 1e-9
+PRIOR_GROUP = -999
+"""Fold label of the prior pseudo-residuals: they are not data, never held out or scored."""
 
 
 def residual_groups(result: FitResult, scheme: str, run_span: int = 2) -> np.ndarray:
@@ -45,6 +47,7 @@ def residual_groups(result: FitResult, scheme: str, run_span: int = 2) -> np.nda
     labels = [np.full(t.displacement_m[::FRAME_STEP].size, blk[i]) for i, t in enumerate(trials)]
     labels.append(blk[len(trials) :])
     labels.append(blk[: len(trials)])  # primed extensions, one per contraction trial
+    labels.append(np.full(model.gates.angles_deg.size, PRIOR_GROUP))  # priors: never held out
     return np.concatenate(labels)
 
 
@@ -71,7 +74,7 @@ def held_out_residuals(
     out = r.copy()
     grad = j.T @ r
     for g in np.unique(groups):
-        if g in skip:
+        if g in skip or g == PRIOR_GROUP:
             continue
         m = groups == g
         jf = j[m]
@@ -91,4 +94,5 @@ def held_out_residuals(
 def cv_score(result: FitResult, scheme: str) -> float:
     """Sum of squared held-out (weighted) residuals, the fit's own weights."""
     groups = residual_groups(result, scheme)
-    return float(np.sum(held_out_residuals(result, groups) ** 2))
+    ho = held_out_residuals(result, groups)
+    return float(np.sum(ho[groups != PRIOR_GROUP] ** 2))

@@ -25,6 +25,7 @@ def _launch_groups(result: FitResult) -> np.ndarray:
     ds = result.model.rigging.dataset
     n_c = sum(t.displacement_m[::FRAME_STEP].size for t in ds.contraction.trials)
     n_p = len(ds.contraction.trials)  # the primed-extension block is never held out here
+    n_p += result.model.gates.angles_deg.size  # and neither are the priors
     if ds.launch is None:
         return np.full(n_c + n_p, -1)
     angles = np.array(ds.launch.angles())

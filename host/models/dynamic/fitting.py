@@ -178,13 +178,23 @@ def primed_residuals(model: DynamicModel, pred: Prediction) -> np.ndarray:
 def residual_vector(
     model: DynamicModel, pred: Prediction, weights: Weights, sel: Selection
 ) -> np.ndarray:
-    """[contraction frames (every FRAME_STEP-th), launches, primed extensions], weighted."""
+    """[contraction frames (every FRAME_STEP-th), launches, primed extensions, priors], weighted.
+
+    The priors (:meth:`DynamicModel.prior_residuals`) are already in units of
+    their sd and are not data: cross-validation never holds them out.
+    """
     rc = contraction_residuals(model, pred)
     wc = np.sqrt(weights.ess_fraction) / weights.sigma_contraction_m
     parts = [r[::FRAME_STEP] * wc for r, keep in zip(rc, sel.trials, strict=True) if keep]
     rl = launch_residuals(model, pred)[sel.launches] / weights.sigma_launch_m
     rp = primed_residuals(model, pred)[sel.trials] / SIGMA_PRIMED_M
-    return np.concatenate([*parts, rl, rp])
+    return np.concatenate([*parts, rl, rp, prior_residuals(model, pred)])
+
+
+def prior_residuals(model: DynamicModel, pred: Prediction) -> np.ndarray:
+    if pred.theta is None:
+        raise ValueError("a prediction without its parameters has no prior residuals")
+    return model.prior_residuals(pred.theta)
 
 
 def lag1(residuals: list[np.ndarray]) -> float:
@@ -222,6 +232,8 @@ def bic_of(pred: Prediction, model: DynamicModel, weights: Weights, k: int) -> f
     if rp.size:
         total += rp.size * np.log(max(float(rp @ rp) / rp.size, 1e-30))
         n_eff += rp.size
+    # the priors' -2 log density (their sd is known, so no log-sse term)
+    total += float(np.sum(prior_residuals(model, pred) ** 2))
     return float(total + k * np.log(n_eff))
 
 
@@ -234,6 +246,12 @@ def launch_only(model: DynamicModel) -> np.ndarray:
         if CATALOGUE[cause].acts_on == "launch":
             names.update(p.name for p in CATALOGUE[cause].params)
     names.add("plate_mass_kg")
+    return np.array([n in names for n in model.names])
+
+
+def gate_params(model: DynamicModel) -> np.ndarray:
+    """Mask of the gate-area corrections (:mod:`host.models.dynamic.gate_areas`)."""
+    names = {p.name for p in model.gates.params}
     return np.array([n in names for n in model.names])
 
 
@@ -258,26 +276,70 @@ def _solve(
         th[free] = z * scale[free]
         return th
 
-    def fun(z: np.ndarray) -> np.ndarray:
-        pred = model.predict(full(z), contractions=use_c, launches=use_l)
+    last: dict[str, object] = {}
+
+    def evaluate(z: np.ndarray, only=None, base=None) -> tuple[np.ndarray, Prediction]:
+        pred = model.predict(full(z), contractions=use_c, launches=use_l, only=only, base=base)
         r = residual_vector(model, pred, w, sel)
         if not pred.ok or not np.all(np.isfinite(r)):
-            return np.full(r.size, 1e3)
+            return np.full(r.size, 1e3), pred
+        return r, pred
+
+    def fun(z: np.ndarray) -> np.ndarray:
+        r, pred = evaluate(z)
+        last.update(z=z.copy(), r=r, pred=pred)
         return r
 
-    z0 = np.clip(theta[free] / scale[free], lo[free] / scale[free], hi[free] / scale[free])
+    zlo, zhi = lo[free] / scale[free], hi[free] / scale[free]
+    seen = [model.runs_seen_by(n) for n in np.array(model.names)[free]]
+
+    def jac(z: np.ndarray) -> np.ndarray:
+        """Forward differences as least_squares takes them (same steps, bounds flip),
+        but a parameter that only some runs see re-simulates only those runs."""
+        if "z" not in last or not np.array_equal(last["z"], z):
+            fun(z)
+        r0, pred0 = last["r"], last["pred"]
+        h = forward_steps(z, zlo, zhi)
+        out = np.empty((r0.size, z.size))
+        for j in range(z.size):
+            zj = z.copy()
+            zj[j] += h[j]
+            if seen[j] is None:
+                rj, _ = evaluate(zj)
+            else:
+                rj, _ = evaluate(zj, only=seen[j], base=pred0)
+            out[:, j] = (rj - r0) / (zj[j] - z[j])
+        return out
+
+    z0 = np.clip(theta[free] / scale[free], zlo, zhi)
     res = least_squares(
         fun,
         z0,
-        bounds=(lo[free] / scale[free], hi[free] / scale[free]),
+        jac=jac,
+        bounds=(zlo, zhi),
         method="trf",
         x_scale="jac",
-        diff_step=DIFF_STEP,
         max_nfev=max_nfev,
         xtol=tol,
         ftol=tol,
     )
     return full(res.x), res
+
+
+def forward_steps(z: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Forward-difference steps: ``DIFF_STEP`` relative to |z| (sqrt(eps) x max(1, |z|)
+    where z is 0), flipped backwards where the forward step would leave the bounds.
+    These are SciPy's own rules for ``diff_step`` with the 2-point scheme, so the
+    optimiser's path does not depend on who computes the Jacobian."""
+    sign = np.where(z >= 0, 1.0, -1.0)
+    h = DIFF_STEP * sign * np.abs(z)
+    dx = (z + h) - z
+    h = np.where(dx == 0, np.sqrt(np.finfo(float).eps) * sign * np.maximum(1.0, np.abs(z)), h)
+    out = (z + h < lo) | (z + h > hi)
+    fits = np.abs(h) <= np.maximum(z - lo, hi - z)
+    h = np.where(out & fits, -h, h)
+    up = (hi - z >= z - lo) & ~fits
+    return np.where(up, hi - z, np.where(~fits, -(z - lo), h))
 
 
 def fit(
@@ -305,20 +367,27 @@ def fit(
     theta = model.start() if theta0 is None else np.clip(np.asarray(theta0, float), lo, hi)
     w = weights or Weights(START_SIGMA_CONTRACTION_M, START_SIGMA_LAUNCH_M, START_ESS_FRACTION)
     lmask = launch_only(model)
+    # staged fits hold the gate-area corrections at their start (the prior's mean,
+    # the drop test taken as exact) until the last stage: the nuisance parameters
+    # then refine the structural optimum instead of steering the structural fit
+    # into a basin they imitate
+    hold = gate_params(model) if staged else np.zeros(theta.size, bool)
     nfev = 0
     no_l = Selection(sel.trials, np.zeros_like(sel.launches))
     no_c = Selection(np.zeros_like(sel.trials), sel.launches)
-    if staged and sel.trials.any() and (~lmask).any():
-        theta, res = _solve(model, theta, ~lmask, no_l, w, STAGE_A_NFEV, STAGE_A_TOL)
+    if staged and sel.trials.any() and (~lmask & ~hold).any():
+        theta, res = _solve(model, theta, ~lmask & ~hold, no_l, w, STAGE_A_NFEV, STAGE_A_TOL)
         nfev += res.nfev
     if staged and sel.launches.any() and lmask.any():
         theta, res = _solve(model, theta, lmask, no_c, w, max_nfev, 1e-6)
         nfev += res.nfev
     everything = np.ones(theta.size, bool)
-    theta, res = _solve(
-        model, theta, everything, sel, w, max_nfev if not staged else POLISH_NFEV, POLISH_TOL
-    )
+    budget = max_nfev if not staged else POLISH_NFEV
+    theta, res = _solve(model, theta, everything & ~hold, sel, w, budget, POLISH_TOL)
     nfev += res.nfev
+    if hold.any():
+        theta, res = _solve(model, theta, everything, sel, w, budget, POLISH_TOL)
+        nfev += res.nfev
     scale = _scales(model)
     pred = model.predict(theta)
     w_est = estimate_weights(model, pred, sel)

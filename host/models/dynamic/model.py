@@ -18,6 +18,7 @@ from host.constants import G_M_PER_S2, P_ATM_PA, R_AIR_J_PER_KG_K, T_AMBIENT_K
 from host.dataset import Dataset
 from host.models.causes import CATALOGUE, INHERENT, Param, RunInputs
 from host.models.dynamic import integrate
+from host.models.dynamic.gate_areas import GateAreas
 from host.models.dynamic.rigging import Rigging
 
 DT_S = 5e-4
@@ -146,6 +147,7 @@ class Prediction:
     ok: bool
     sim: integrate.SimResult | None = None
     run_index: np.ndarray | None = None
+    theta: np.ndarray | None = None  # the parameters it was simulated with
 
 
 @dataclass
@@ -156,9 +158,15 @@ class DynamicModel:
     causes: tuple[str, ...] = INHERENT
     t_end_s: float = 0.0
     runs: Runs = field(init=False)
+    gates: GateAreas = field(init=False)
 
     def __post_init__(self) -> None:
         self.runs = build_runs(self.rigging.dataset)
+        tpl = self.runs.inputs_template
+        sofd = self.rigging.sofd
+        self.gates = GateAreas.of(
+            tpl["setting"][tpl["valve"] == "sofd"], sofd.setting, sofd.command_sd, sofd.n_trials
+        )
         if self.t_end_s <= 0:
             tmax = max(float(t.time_s.max()) for t in self.rigging.dataset.contraction.trials)
             self.t_end_s = max(tmax + 0.005, 0.3)
@@ -166,7 +174,7 @@ class DynamicModel:
     # --- parameters ----------------------------------------------------------------
     @property
     def params(self) -> tuple[Param, ...]:
-        out = list(BASE_PARAMS)
+        out = [*BASE_PARAMS, *self.gates.params]
         for name in self.causes:
             out.extend(CATALOGUE[name].params)
         return tuple(out)
@@ -226,6 +234,15 @@ class DynamicModel:
                 lo[i], hi[i] = fold[1], fold[2]
         return lo, hi
 
+    def gate_deltas(self, theta: np.ndarray) -> np.ndarray:
+        """The per-angle area corrections (log) of ``theta``, in ``gates.angles_deg`` order."""
+        n = len(BASE_PARAMS)
+        return np.asarray(theta[n : n + self.gates.angles_deg.size], float)
+
+    def prior_residuals(self, theta: np.ndarray) -> np.ndarray:
+        """Pseudo-residuals of the parameters' priors (the gate-area corrections)."""
+        return self.gates.prior_residuals(self.gate_deltas(theta))
+
     def with_causes(self, causes: tuple[str, ...]) -> DynamicModel:
         return DynamicModel(self.rigging, causes, self.t_end_s)
 
@@ -270,9 +287,12 @@ class DynamicModel:
         def meter_area(radius_m: np.ndarray) -> np.ndarray:
             return self.discharge(values, radius_m) * np.pi * np.asarray(radius_m) ** 2
 
+        # the gate's correction goes with the commanded angle (a drifted run keeps
+        # its block's), interpolated between corrected angles for the jump table
+        gate = self.gates.scale(self.gate_deltas(theta), inp.setting)
         area = np.where(
             sofd,
-            self.rigging.equivalent_area_m2(self.rigging.sofd.at(angle), meter_area),
+            self.rigging.equivalent_area_m2(self.rigging.sofd.at(angle), meter_area) * gate,
             meter_area(inp.setting),
         )
         inv2 = inp.inv_series_area2
@@ -370,12 +390,23 @@ class DynamicModel:
         return integrate.SimResult(t, x[: t.size], sep, xs, vs, xf, ok)
 
     def predict(
-        self, theta: np.ndarray, *, contractions: bool = True, launches: bool = True
+        self,
+        theta: np.ndarray,
+        *,
+        contractions: bool = True,
+        launches: bool = True,
+        only: np.ndarray | None = None,
+        base: Prediction | None = None,
     ) -> Prediction:
         """Simulate the dataset's runs (contraction trials, then launches).
 
         Skipped kinds come back as NaN, so a fit that uses only one kind does not
-        pay for simulating the other.
+        pay for simulating the other. ``only`` (bool per run) restricts the
+        simulation further; runs outside it are then taken from ``base`` (a
+        prediction at parameters that differ only in what those runs do not
+        see), which is how a Jacobian column of a gate-area correction costs the
+        runs at that angle instead of all runs. Runs are integrated independently
+        (fixed step), so the result equals a full prediction bit for bit.
         """
         runs = self.runs
         nc = runs.n_contraction
@@ -384,7 +415,12 @@ class DynamicModel:
         )
         payload = np.concatenate([np.zeros(nc), runs.launch_payload_kg])
         keep = np.concatenate([np.full(nc, contractions), np.full(runs.n_launch, launches)])
-        if not keep.all():
+        if only is not None:
+            keep = keep & np.asarray(only, bool)
+        if not keep.any():
+            idx = np.full(keep.size, -1)
+            res = None
+        elif not keep.all():
             tpl = {k: v[keep] for k, v in runs.inputs_template.items()}
             res, idx_k, _ = self.simulate_runs(theta, tpl, p0[keep], payload[keep])
             idx = np.full(keep.size, -1)
@@ -393,14 +429,35 @@ class DynamicModel:
             res, idx, _ = self.simulate_runs(theta, runs.inputs_template, p0, payload)
         curves = []
         for i, trial in enumerate(self.rigging.dataset.contraction.trials):
-            if idx[i] < 0:
-                curves.append(np.full(trial.time_s.size, np.nan))
-            else:
+            if idx[i] >= 0 and res is not None:
                 curves.append(np.interp(trial.time_s, res.t_s, res.x_m[:, idx[i]]))
+            elif base is not None:
+                curves.append(base.contraction_m[i])
+            else:
+                curves.append(np.full(trial.time_s.size, np.nan))
         ratio = self.rigging.dataset.rig.plate_travel_per_stroke
-        h_all = np.append(res.height_m(ratio), np.nan)
+        h_sim = res.height_m(ratio) if res is not None else np.zeros(0)
+        h_all = np.append(h_sim, np.nan)
         heights = h_all[idx[nc:]] if runs.n_launch else np.zeros(0)
-        return Prediction(curves, heights, res.ok, res, idx)
+        ok = res.ok if res is not None else True
+        if base is not None:
+            heights = np.where(idx[nc:] >= 0, heights, base.height_m)
+            ok = ok and base.ok
+            return Prediction(curves, heights, ok, None, None, np.asarray(theta, float).copy())
+        return Prediction(curves, heights, ok, res, idx, np.asarray(theta, float).copy())
+
+    def runs_seen_by(self, name: str) -> np.ndarray | None:
+        """Runs whose simulation depends on parameter ``name`` (None: all of them).
+
+        Only the gate-area corrections are local: each is seen by the SOFD runs
+        commanded to its angle (contraction trials and launches alike).
+        """
+        gates = self.gates
+        for a, p in zip(gates.angles_deg, gates.params, strict=True):
+            if p.name == name:
+                tpl = self.runs.inputs_template
+                return (tpl["valve"] == "sofd") & (tpl["setting"] == a)
+        return None
 
     # --- predictions at arbitrary settings (the ModelFit callables) ----------------
     def _template(self, valve: str, settings: np.ndarray, launch: bool) -> dict[str, np.ndarray]:

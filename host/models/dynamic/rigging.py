@@ -28,6 +28,7 @@ import numpy as np
 
 from host.constants import CRITICAL_PRESSURE_RATIO, GAMMA_AIR, P_ATM_PA
 from host.dataset import Dataset, DropData
+from host.models.dynamic.gate_areas import command_scatter
 from host.models.polyfit import PolyFit
 from host.models.static_fit import fit_static
 
@@ -103,7 +104,9 @@ class AreaRatios:
 
     setting: np.ndarray
     ratio: np.ndarray
-    rel_sd: np.ndarray
+    rel_sd: np.ndarray  # sd of the log of the pooled ratio (its points' scatter)
+    command_sd: np.ndarray  # sd of log(area) of one commanded setting (gate_areas)
+    n_trials: np.ndarray  # drop trials per setting
 
     def at(self, setting: np.ndarray | float) -> np.ndarray:
         """Ratio at any setting: monotone cubic (PCHIP) between measured settings, held outside.
@@ -136,6 +139,8 @@ def area_ratios(drop: DropData) -> AreaRatios:
         setting=np.array(settings, float),
         ratio=np.array([o[0] for o in out]),
         rel_sd=np.array([o[1] for o in out]),
+        command_sd=command_scatter(drop, fit_area_ratio),
+        n_trials=np.array([np.unique(drop.select(s).trial).size for s in settings], float),
     )
 
 
