@@ -45,6 +45,22 @@ def test_catalogue_covers_inherent_dynamics_every_bench_effect_and_none() -> Non
             assert p.lower <= p.default <= p.upper and p.unit, (name, p.name)
 
 
+def test_reported_units_go_through_the_report_map() -> None:
+    """The restriction is fitted as (A_bore / A_open)^2 - 1 and reported as the fraction
+    blocked; the map and its inverse agree and the sd goes through the local slope."""
+    from host.models.causes.exhaust_restriction import CAUSE, fraction_blocked, inv2_excess
+
+    p = CAUSE.magnitude_param
+    assert p.reported(p.default) == 0.0
+    for f in (0.1, 0.5, 0.737, 0.9):
+        k = inv2_excess(f)
+        assert p.reported(k) == pytest.approx(f)
+        assert fraction_blocked(k) == pytest.approx(f)
+        slope = (fraction_blocked(k * 1.0001) - fraction_blocked(k * 0.9999)) / (2e-4 * k)
+        assert p.reported_sd(k, 1e-3 * k) == pytest.approx(1e-3 * k * slope, rel=1e-3)
+    assert p.reported(p.upper) == pytest.approx(0.95)
+
+
 def test_phases_follow_the_measured_stroke() -> None:
     from host.dataset import Trial
 
@@ -76,6 +92,31 @@ def test_one_step_held_out_is_exact_for_a_linear_model() -> None:
         np.testing.assert_allclose(ho[~keep], a[~keep] @ b - y[~keep], atol=1e-6)
 
 
+def test_screen_projection_is_the_cost_after_a_linear_refit() -> None:
+    """The screen scores a residual by what the current parameters cannot absorb: the
+    projector must equal the residual cost of an exact linear least-squares re-fit,
+    hold parameters at a bound fixed, and survive a rank-deficient Jacobian."""
+    from types import SimpleNamespace
+
+    from host.diagnose.selection import _refit_projector
+
+    rng = np.random.default_rng(1)
+    a = rng.normal(size=(80, 4))
+    a[:, 2] = 2.0 * a[:, 1]  # a perfectly confounded pair
+    theta = np.array([0.5, 0.5, 0.5, 0.0])  # the last one sits on its lower bound
+    model = SimpleNamespace(bounds=lambda: (np.zeros(4), np.ones(4)))
+    project = _refit_projector(SimpleNamespace(jac_fit=a, theta=theta, model=model))
+    for _ in range(5):
+        r = rng.normal(size=80)
+        d = np.linalg.lstsq(a[:, :3], r, rcond=None)[0]
+        rest = r - a[:, :3] @ d
+        assert project(r) == pytest.approx(float(rest @ rest), rel=1e-9)
+    # a residual the parameters can fully absorb costs nothing after the re-fit
+    assert project(a[:, :3] @ np.array([1.0, -1.0, 3.0])) == pytest.approx(0.0, abs=1e-18)
+    # the column at its bound is not re-fitted: its direction stays in the cost
+    assert project(a[:, 3]) > 0.5 * float(a[:, 3] @ a[:, 3])
+
+
 def test_error_pattern_signs() -> None:
     rows = [
         {"angle_deg": 16.0 * p / 10, "percent_open": p, "error_percent": e}
@@ -91,14 +132,6 @@ PRESTRETCH_LIMIT = (
     "launch's primed extension; on the 4.6 mm bench pre-stretch (seed 3414) the "
     "pre-stretch correlates r = 0.987 with the fitted plate mass, the fit returns "
     "0.59 mm [0, 4.0] from starts at 0, 4.6 and 9.2 mm, dBIC +5.5, screen score 0"
-)
-
-RACK_DRIFT_LIMIT = (
-    "drop-test uncertainty (docs/DIAGNOSE.md, Known limits): the model takes each "
-    "SOFD drop-test ratio as exact; on the 1.38 deg/launch drift (seed 1242) the "
-    "0-deg ratio reads 7.5 % below the 16-deg one, which looks like blast_leak; "
-    "measured: blast_leak first (dBIC -17.8), rack_drift second or third (dBIC -8.9, "
-    "1.66 [0.78, 2.55] deg/launch, which alone would pass)"
 )
 
 
@@ -167,9 +200,6 @@ def test_hidden_effect_is_named_first(effect: str, hidden_effect_cases: dict) ->
     first = doc["causes"][0]
     if effect == "payload_prestretch" and not (first["name"] == effect and first["accepted"]):
         pytest.xfail(PRESTRETCH_LIMIT)
-    if effect == "rack_drift" and first["name"] == "blast_leak":
-        ranked = [c["name"] for c in doc["causes"]]
-        pytest.xfail(f"{RACK_DRIFT_LIMIT}; ranked here: {ranked[:3]}")
     assert first["name"] == effect and first["accepted"], (effect, mag, seed, doc["accepted"])
     true = truth["effects"][effect]
     lo, hi = first["ci95"] or (first["magnitude"], first["magnitude"])

@@ -127,15 +127,26 @@ def _candidate_fit(current: FitResult, name: str) -> FitResult:
 
 
 def score(current: FitResult, name: str) -> float:
-    """Cost reduction of the best magnitude on a coarse grid, everything else held.
+    """Cost reduction of the best magnitude on a coarse grid, the others re-fitted linearly.
 
     A cheap screen (four simulations per cause): the cause's magnitude is set
     to 0.5, 2, 8 and 30 % of its range with every other parameter at the
-    current optimum, and the largest drop of the weighted cost is the score.
-    A local (linearised) score test was tried first and mis-ranked causes whose
-    true magnitude is far from zero (a 15 ms valve delay), because the current
-    parameters absorb the first-order part of such a cause. The score only
-    orders the candidates; acceptance is always decided on the full fit.
+    current optimum, and each residual vector is projected off the span of
+    the current fit's Jacobian (:func:`_refit_projector`): that is the cost
+    after a Gauss-Newton re-fit of the other parameters, so a cause is scored
+    by what the current parameters cannot absorb. The largest drop of that
+    cost is the score.
+
+    Two simpler screens failed on bench data. A local (linearised) score test
+    mis-ranked causes whose true magnitude is far from zero (a 15 ms valve
+    delay), because the current parameters absorb the first-order part of such
+    a cause. Holding the other parameters fixed mis-ranked a cause that the
+    current fit had partly imitated: with per-angle gate areas the base fit of
+    a 0.74 exhaust restriction (seed 9915) had lowered the large openings'
+    areas and Cd, so any restriction on top raised the cost, every candidate
+    scored 0 and the restriction (dBIC -13 when fitted) was not among the
+    three refitted. The score only orders the candidates; acceptance is
+    always decided on the full fit.
     """
     from host.models.dynamic.fitting import Selection, residual_vector
 
@@ -144,17 +155,47 @@ def score(current: FitResult, name: str) -> float:
     i = model.names.index(p.name)
     w = _fit_weights(current)
     sel = Selection.all(model)
+    project = _refit_projector(current)
     th = theta0.copy()
     th[i] = p.default
     r0 = residual_vector(model, model.predict(th), w, sel)
-    c0 = float(r0 @ r0)
+    c0, c0_refit = float(r0 @ r0), project(r0)
     best = 0.0
     for frac in SCREEN_FRACTIONS:
         th[i] = p.default + frac * (p.upper - p.lower)
         r = residual_vector(model, model.predict(th), w, sel)
         if r.size == r0.size and np.all(np.isfinite(r)):
-            best = max(best, c0 - float(r @ r))
+            best = max(best, c0 - float(r @ r), c0_refit - project(r))
     return best
+
+
+def _refit_projector(current: FitResult) -> Callable[[np.ndarray], float]:
+    """``r -> |r - J d|^2`` minimised over ``d``: the cost after a linear re-fit.
+
+    ``J`` is the current fit's Jacobian (fixed fitting weights, the same rows
+    as :func:`residual_vector`) over its parameters not at a bound, as in the
+    held-out errors. Its left singular vectors above a relative 1e-10 span the
+    directions the current parameters can absorb (confounded pairs make ``J``
+    nearly rank deficient, hence the SVD rather than QR). Without a Jacobian
+    the plain cost is used.
+    """
+    jac = current.jac_fit
+    if jac is None:
+        return lambda r: float(r @ r)
+    lo, hi = current.model.bounds()
+    tol = 1e-6 * (hi - lo)
+    free = ~((current.theta - lo < tol) | (hi - current.theta < tol))
+    j = jac[:, free]
+    norm = np.sqrt(np.sum(j**2, axis=0))
+    j = j[:, norm > 0] / norm[norm > 0]
+    u, s, _ = np.linalg.svd(j, full_matrices=False)
+    basis = u[:, s > 1e-10 * s.max()] if s.size else u[:, :0]
+
+    def cost(r: np.ndarray) -> float:
+        rest = r - basis @ (basis.T @ r)
+        return float(rest @ rest)
+
+    return cost
 
 
 def _fit_weights(result: FitResult) -> Weights:
