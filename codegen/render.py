@@ -46,6 +46,35 @@ def _tenths(value: float) -> int:
     return math.floor(value * 10 + 0.5)
 
 
+def clearance_top_deg(
+    cal: Calibration, margin: str, grid_deg: np.ndarray, grid_mm: np.ndarray
+) -> float:
+    """The angle the table ends at: where the highest clearable obstacle peaks.
+
+    The clearable range's top is the table's top apex less the margin. With a
+    given margin that is highest at the curve's peak. With the ``auto`` margin
+    the margin depends on the angles the table commands (the launch scatter
+    grows with the opening), so on a flat top the last few tenths of a mm of
+    apex can cost more margin than they add: on the reference calibration the
+    curve rises 0.2 mm from 126 to 140 deg while the interpolated launch sd
+    rises from 8.0 to 9.6 mm, and ending at 140 deg took 2.9 mm off the highest
+    clearable obstacle (119.5 instead of 122.4 mm). Every angle where the curve reaches a new maximum is a
+    candidate end; the one with the highest ``apex - margin`` wins (the smallest
+    such angle on a tie).
+    """
+    if margin != "auto" or grid_deg.size < 2:
+        return float(grid_deg[-1]) if grid_deg.size else 0.0
+    running = np.maximum.accumulate(grid_mm)
+    new_max = np.r_[True, running[1:] > running[:-1]]
+    best_deg, best_tenths = float(grid_deg[-1]), None
+    for i in np.flatnonzero(new_max)[1:]:  # a table needs at least two grid points
+        margin_t, _ = margin_choose(cal, "auto", float(grid_deg[i]))
+        clearable = math.floor(float(running[i]) * 10 + 1e-6) - margin_t
+        if best_tenths is None or clearable > best_tenths:
+            best_deg, best_tenths = float(grid_deg[i]), clearable
+    return best_deg
+
+
 def render_tables(
     cal: Calibration, margin: str, points: int | None, host_version: str
 ) -> Generated:
@@ -58,7 +87,10 @@ def render_tables(
     servo_min, servo_max = servo_range_deg(cal)
     angles = np.asarray(cal.curve_angle_deg)
     inside = servo_range_mask(cal)
-    built = table_build(angles[inside], np.asarray(cal.curve_height_mm)[inside], points)
+    grid_deg, grid_mm = angles[inside], np.asarray(cal.curve_height_mm)[inside]
+    top = clearance_top_deg(cal, margin, grid_deg, grid_mm)
+    keep = grid_deg <= top + 1e-9
+    built = table_build(grid_deg[keep], grid_mm[keep], points)
     table = built.table
     margin_t, source = margin_choose(cal, margin, table.angle[-1] / 10)
     lo = max(0, table.apex[0] - margin_t)

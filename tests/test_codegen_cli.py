@@ -8,6 +8,7 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from codegen.lookup import table_crc32, table_make
@@ -139,13 +140,57 @@ def test_auto_margin_interpolates_scatter_in_angle(tmp_path):
         row["measured_sd_mm"] = 2.0
     at_96 = next(r for r in doc["launch_table"] if r["angle_deg"] == 96.0)
     at_128 = next(r for r in doc["launch_table"] if r["angle_deg"] == 128.0)
-    at_96["measured_sd_mm"], at_128["measured_sd_mm"] = 2.0, 10.0
+    # gentle enough that the table still ends between 96 and 128 deg (a steeper rise
+    # moves its end below 96 deg: test_auto_margin_table_ends_where_the_clearable_...)
+    at_96["measured_sd_mm"], at_128["measured_sd_mm"] = 2.0, 4.0
     assert main(["codegen", str(write(tmp_path, doc)), "-o", str(tmp_path / "fw")]) == 0
     header, source = generated(tmp_path / "fw")
     top_angle = max(arrays(source)["jump_table_angle"]) / 10
-    expected_sd = 2.0 + 8.0 * (top_angle - 96.0) / 32.0
+    assert 100.0 < top_angle < 128.0
+    expected_sd = 2.0 + 2.0 * (top_angle - 96.0) / 32.0
     margin = int(define(header, "JUMP_TABLE_MARGIN_TENTHS").rstrip("u"))
     assert margin == math.ceil(2 * expected_sd * 10 - 1e-9)
+
+
+def test_auto_margin_table_ends_where_the_clearable_obstacle_peaks(tmp_path):
+    """On a flat top, the last tenths of a mm of apex can cost more margin than they add.
+
+    The curve rises only 1 mm over the last 30 deg before its peak while the
+    measured sd there doubles: the table must stop where ``apex - margin`` is
+    highest (checked against every candidate end), not at the curve's peak. A
+    given margin does not depend on the angles, so there the table keeps the peak.
+    """
+    doc = calibration()
+    curve = doc["height_curve"]
+    angles = curve["angle_deg"]
+    h96 = curve["height_mm"][angles.index(96.0)]
+    heights = [h if a <= 96 else h96 + min(a - 96.0, 30.0) / 30.0 - max(a - 126.0, 0.0) / 10.0
+               for a, h in zip(angles, curve["height_mm"], strict=True)]  # fmt: skip
+    curve["height_mm"] = heights
+    for row in doc["launch_table"]:
+        row["measured_sd_mm"] = {96.0: 4.0, 128.0: 8.0}.get(row["angle_deg"], 3.0)
+    path = write(tmp_path, doc)
+    assert main(["codegen", str(path), "-o", str(tmp_path / "auto")]) == 0
+    header, source = generated(tmp_path / "auto")
+    top = max(arrays(source)["jump_table_angle"]) / 10
+    peak = angles[max(range(len(heights)), key=lambda i: (heights[i], -i))]
+    assert top < peak - 10
+    got = int(define(header, "JUMP_TABLE_MAX_OBSTACLE_TENTHS").rstrip("u"))
+
+    def clearable(end_deg: float) -> int:
+        up_to = [h for a, h in zip(angles, heights, strict=True) if a <= end_deg]
+        sd = max(float(np.interp(a, [32, 96, 128], [3.0, 4.0, 8.0]))
+                 for a in [*[a for a in angles if 32 <= a <= end_deg], end_deg])  # fmt: skip
+        sd = max(sd, 3.0)
+        return math.floor(max(up_to) * 10 + 1e-6) - math.ceil(2 * sd * 10 - 1e-9)
+
+    candidates = [a for a in angles if 1 <= a <= peak]
+    assert got == max(clearable(a) for a in candidates)
+    assert got > clearable(peak)
+    assert main(["codegen", str(path), "-o", str(tmp_path / "given"), "--margin-mm", "16"]) == 0
+    _, given = generated(tmp_path / "given")
+    # (the top tenth of a mm is reached up to 3 deg before the peak on a 1/30 mm/deg slope)
+    assert max(arrays(given)["jump_table_angle"]) / 10 > peak - 3.5
 
 
 def test_given_margin_and_points(tmp_path):
