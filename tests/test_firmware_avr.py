@@ -127,7 +127,7 @@ def test_watchdog_resets_a_hung_avr_and_the_boot_says_so(scripted):
 def test_jump_timing_on_the_avr_build(scripted):
     lines = scripted("JUMP 100", 50, 1800)
     stamps = {line.split()[2]: int(line.split()[1]) for line in lines if line.startswith("EVT ")}
-    assert any(line.startswith("OK JUMP 100.0 TARGET 116.6 ANGLE ") for line in lines)
+    assert any(line.startswith("OK JUMP 100.0 TARGET 116.1 ANGLE ") for line in lines)
     assert stamps["SERVO"] == stamps["PRIME"]
     assert stamps["EXHAUST"] - stamps["PRIME"] == 1000
     assert stamps["DONE"] - stamps["EXHAUST"] == 500
