@@ -162,8 +162,8 @@ def leave_one_out(
         "assumed": [
             "static curve, orifice and SOFD drop tests, and the contraction-fitted "
             "parameters (moving mass, damping, Coulomb friction, valve opening time, "
-            "dead volume, polytropic index, buckled stiffness, fold limit) from the "
-            "stand-in dataset's dynamic calibration"
+            "dead volume, polytropic index, buckled stiffness, fold limit, primed offset, "
+            "SOFD gate-area corrections) from the stand-in dataset's dynamic calibration"
         ],
     }
 
