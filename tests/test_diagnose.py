@@ -128,10 +128,10 @@ def test_error_pattern_signs() -> None:
 
 # --- slow: datasets from the virtual bench ---------------------------------------------
 PRESTRETCH_LIMIT = (
-    "identifiability (docs/DIAGNOSE.md, Known limits): no protocol step observes a "
-    "launch's primed extension; on the 4.6 mm bench pre-stretch (seed 3414) the "
-    "pre-stretch correlates r = 0.987 with the fitted plate mass, the fit returns "
-    "0.59 mm [0, 4.0] from starts at 0, 4.6 and 9.2 mm, dBIC +5.5, screen score 0"
+    "identifiability (docs/DIAGNOSE.md, Known limits): no protocol step of the fit "
+    "observes a launch's primed extension; on the 4.6 mm bench pre-stretch (seed 3414) "
+    "the pre-stretch correlates r = 0.987 with the fitted plate mass; diagnosed: "
+    "2.5 mm [0, 6.8], dBIC +0.9, held-out error +0.6 %, nothing accepted"
 )
 
 
