@@ -58,9 +58,9 @@ def clearance_top_deg(
     apex can cost more margin than they add: on the reference calibration the
     curve rises 0.2 mm from 126 to 140 deg while the interpolated launch sd
     rises from 8.0 to 9.6 mm, and ending at 140 deg took 2.9 mm off the highest
-    clearable obstacle (119.5 instead of 122.4 mm). Every angle where the curve reaches a new maximum is a
-    candidate end; the one with the highest ``apex - margin`` wins (the smallest
-    such angle on a tie).
+    clearable obstacle (119.5 instead of 122.4 mm). Every angle where the curve
+    reaches a new maximum is a candidate end; the one with the highest
+    ``apex - margin`` wins (the smallest such angle on a tie).
     """
     if margin != "auto" or grid_deg.size < 2:
         return float(grid_deg[-1]) if grid_deg.size else 0.0

@@ -357,7 +357,11 @@ def fit(
     contraction runs see, on the contraction trajectories alone; (B) the
     launch-only parameters (plate mass, launch-only causes) on the launch
     heights; (C) a joint polish of all parameters on all data, whose Jacobian
-    also gives the covariance. Weights are fixed scales (``Weights``) so the
+    also gives the covariance. The gate-area corrections are held at their start
+    through (A)-(C) and released in (D), a last joint polish (docs/DYNAMIC_MODEL.md:
+    released from the start they steered the structural fit into other basins).
+    ``staged=False`` is one joint polish from ``theta0``, corrections included.
+    Weights are fixed scales (``Weights``) so the
     objective does not move under the optimiser; the residual scales and the
     effective sample size are re-estimated afterwards for the covariance and
     the BIC.
