@@ -177,20 +177,36 @@ def _hidden_effect_case(effect: str, bench_dir: Path) -> tuple[float, int, dict,
     return mag, seed, truth, _diagnose(out)
 
 
+REFERENCE_CASE = "reference"
+"""Key of data/reference's diagnosis among the pooled cases."""
+
+
 @pytest.fixture(scope="session")
 def hidden_effect_cases(request: pytest.FixtureRequest, bench_dir: Path) -> dict[str, tuple]:
-    """The selected hidden-effect cases, diagnosed two at a time (the CI machine has two
-    cores; each case is independent). Only the cases this session will run are made."""
+    """The selected hidden-effect cases and the reference diagnosis, two at a time (the
+    CI machine has two cores; each case is independent). Only the cases this session
+    will run are made; the reference goes first, so the pool's cores finish together."""
+    names = {getattr(item, "originalname", item.name) for item in request.session.items}
     effects = [
         item.callspec.params["effect"]
         for item in request.session.items
         if getattr(item, "originalname", "") == "test_hidden_effect_is_named_first"
     ]
+    with_reference = "test_reference_attributes_the_error_to_inherent_dynamics" in names
     if os.environ.get("DIAG_RANDOM"):  # str hashes differ between processes
-        return {e: _hidden_effect_case(e, bench_dir) for e in effects}
+        cases = {e: _hidden_effect_case(e, bench_dir) for e in effects}
+        if with_reference and REFERENCE.is_dir():
+            cases[REFERENCE_CASE] = (0.0, 0, {}, _diagnose(REFERENCE))
+        return cases
     with ProcessPoolExecutor(max_workers=2) as pool:
-        cases = pool.map(_hidden_effect_case, effects, [bench_dir] * len(effects))
-        return dict(zip(effects, cases, strict=True))
+        reference = (
+            pool.submit(_diagnose, REFERENCE) if with_reference and REFERENCE.is_dir() else None
+        )
+        made = pool.map(_hidden_effect_case, effects, [bench_dir] * len(effects))
+        cases = dict(zip(effects, made, strict=True))
+        if reference is not None:
+            cases[REFERENCE_CASE] = (0.0, 0, {}, reference.result())
+        return cases
 
 
 @pytest.mark.slow
@@ -224,20 +240,21 @@ def _null_accepted(seed: int, bench_dir: Path) -> list[str]:
     from host.bench import generate
     from host.dataset import load_dataset
     from host.diagnose.selection import forward_select
-    from host.models.dynamic.fitting import fit
+    from host.models.dynamic.fitting import fit_multistart
     from host.models.dynamic.model import DynamicModel
     from host.models.dynamic.rigging import rigging
 
     out = bench_dir / f"null{seed}"
     generate(out, preset="paper", effects={}, seed=seed, trials=4)
-    base = fit(DynamicModel(rigging(load_dataset(out))))
+    # forward_select would refit a single-start base from the same starts anyway
+    base = fit_multistart(DynamicModel(rigging(load_dataset(out))))
     return forward_select(base, max_causes=1).accepted
 
 
 @pytest.mark.slow
 @pytest.mark.skipif(not REFERENCE.is_dir(), reason="data/reference not present")
-def test_reference_attributes_the_error_to_inherent_dynamics() -> None:
-    doc = _diagnose(REFERENCE)
+def test_reference_attributes_the_error_to_inherent_dynamics(hidden_effect_cases: dict) -> None:
+    doc = hidden_effect_cases[REFERENCE_CASE][3]
     dyn = doc["gain"]["dynamic"]["launch"]
     assert dyn["mean_abs_percent"] <= 3.0
     assert [c for c in doc["accepted"] if c in BENCH_EFFECTS] == []
