@@ -1,6 +1,6 @@
 """Confusion matrix of hidden effect vs named cause, over seeds and two noise levels.
 
-Usage: python benchmarks/diagnose_confusion.py [--seeds N] [--trials T] [--effects a,b]
+Usage: python benchmarks/diagnose_confusion.py [--seeds N] [--trials T] [--effects a,b] [--jobs J]
 
 For each noise level ("nominal": the paper preset; "double": tracking jitter,
 gauge noise and the physical trial-to-trial scatter doubled), each effect
@@ -19,6 +19,7 @@ import dataclasses
 import sys
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -58,6 +59,25 @@ def noisy(level: str):
     return dataclasses.replace(preset, noise=noise, scatter=scatter)
 
 
+def _named(task: tuple[str, str, int, float, int | None]) -> str:
+    """Diagnose one dataset: the first accepted cause, or "none"."""
+    level, effect, seed, mag, trials = task
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "data"
+        generate(
+            out,
+            preset=noisy(level),
+            effects={} if effect == "none" else {effect: mag},
+            seed=seed,
+            trials=trials,
+        )
+        base = fit(DynamicModel(rigging(load_dataset(out))))
+        sel = forward_select(base, max_causes=1)
+    named = sel.accepted[0] if sel.accepted else "none"
+    print(f"{level} {effect} {mag:.3g} seed {seed}: {named}", file=sys.stderr, flush=True)
+    return named
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -66,39 +86,40 @@ def main() -> int:
     ap.add_argument("--trials", type=int, default=None)
     ap.add_argument("--effects", default=",".join(["none", *EFFECTS]))
     ap.add_argument("--levels", default="nominal,double")
+    ap.add_argument(
+        "--jobs", type=int, default=1, help="datasets diagnosed in parallel (same seeds)"
+    )
     args = ap.parse_args()
     effects = args.effects.split(",")
     names = ["none", *EFFECTS]
+    # every seed and magnitude is drawn up front, in the serial order, so --jobs
+    # changes the wall time and nothing else
     rng = np.random.default_rng(2026)
+    tasks = []
     for level in args.levels.split(","):
-        preset = noisy(level)
+        for e in effects:
+            for _ in range(args.seeds):
+                seed = int(rng.integers(1, 100_000))
+                mag = 0.0
+                if e != "none":
+                    lo, hi = EFFECTS[e].realistic
+                    mag = float(rng.uniform(lo + 0.5 * (hi - lo), hi))
+                tasks.append((level, e, seed, mag, args.trials))
+    t0 = time.perf_counter()
+    if args.jobs > 1:
+        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+            named = list(pool.map(_named, tasks))
+    else:
+        named = [_named(t) for t in tasks]
+    wall = time.perf_counter() - t0
+    for level in args.levels.split(","):
         matrix = {e: dict.fromkeys(names, 0) for e in effects}
-        t0 = time.perf_counter()
-        with tempfile.TemporaryDirectory() as tmp:
-            for e in effects:
-                for s in range(args.seeds):
-                    seed = int(rng.integers(1, 100_000))
-                    mag = 0.0
-                    if e != "none":
-                        lo, hi = EFFECTS[e].realistic
-                        mag = float(rng.uniform(lo + 0.5 * (hi - lo), hi))
-                    out = Path(tmp) / f"{e}_{s}"
-                    generate(
-                        out,
-                        preset=preset,
-                        effects={} if e == "none" else {e: mag},
-                        seed=seed,
-                        trials=args.trials,
-                    )
-                    base = fit(DynamicModel(rigging(load_dataset(out))))
-                    sel = forward_select(base, max_causes=1)
-                    named = sel.accepted[0] if sel.accepted else "none"
-                    matrix[e][named] += 1
-                    print(
-                        f"{level} {e} {mag:.3g} seed {seed}: {named}", file=sys.stderr, flush=True
-                    )
+        for task, n in zip(tasks, named, strict=True):
+            if task[0] == level:
+                matrix[task[1]][n] += 1
         print(
-            f"\nnoise level: {level} ({args.seeds} seeds per row, {time.perf_counter() - t0:.0f} s)"
+            f"\nnoise level: {level} ({args.seeds} seeds per row; all levels {wall:.0f} s wall, "
+            f"{args.jobs} job(s))"
         )
         short = [n[:8] for n in names]
         print("hidden \\ named".ljust(22) + " ".join(f"{s:>8}" for s in short))
