@@ -257,6 +257,18 @@ def test_reference_attributes_the_error_to_inherent_dynamics(hidden_effect_cases
     doc = hidden_effect_cases[REFERENCE_CASE][3]
     dyn = doc["gain"]["dynamic"]["launch"]
     assert dyn["mean_abs_percent"] <= 3.0
+    # no hidden effect: every SOFD angle's area in use agrees with its drop test
+    # within the drop test's own scatter, and the report shows the comparison
+    gates = doc["gate_areas"]
+    assert [g["angle_deg"] for g in gates] == [0.0, 32.0, 64.0, 96.0, 128.0, 160.0]
+    assert all(abs(g["z"]) < 3.0 for g in gates), gates
+    from types import SimpleNamespace
+
+    from host.diagnose.report import markdown
+
+    page = markdown(SimpleNamespace(doc=doc), [])  # type: ignore[arg-type]
+    assert "## SOFD areas in use against the drop test" in page
+    assert f"| 32 | {gates[1]['area_change_percent']:+.1f} |" in page
     assert [c for c in doc["accepted"] if c in BENCH_EFFECTS] == []
     att = doc["attribution"]
     # the half of the paper's pattern the bench reproduces: under-prediction at high

@@ -207,6 +207,25 @@ def markdown(diag: Diagnosis, figures: list[str]) -> str:
             f"{p['name']} = {_fmt(p['value'], '.3g')} {p['unit']}" for p in c["parameters"]
         )
         lines.append(f"- `{c['name']}`: {ps}. {c['explanation']}")
+    if d.get("gate_areas"):
+        lines += [
+            "",
+            "## SOFD areas in use against the drop test",
+            "",
+            "Each commanded angle's area as the runs saw it, relative to its drop-test "
+            "area, with the prior the drop test's own scatter allows (docs/DYNAMIC_MODEL.md). "
+            "|z| > 3 means the runs disagree with the drop test more than its scatter explains.",
+            "",
+            "| angle (deg) | area change % | 95 % interval | prior sd % | z |",
+            "|---|---|---|---|---|",
+        ]
+        for g in d["gate_areas"]:
+            ci = g["ci95_percent"]
+            span = f"{ci[0]:+.1f} .. {ci[1]:+.1f}" if ci else "-"
+            lines.append(
+                f"| {g['angle_deg']:g} | {g['area_change_percent']:+.1f} | {span} | "
+                f"{g['prior_sd_percent']:.1f} | {g['z']:+.2f} |"
+            )
     lines += [
         "",
         "## Gain",

@@ -251,6 +251,28 @@ def diagnose(
             }
         )
 
+    # the drop test against use: how far each SOFD angle's area moved within its prior
+    gates = final.model.gates
+    gate_rows = []
+    for a, delta, sd, par in zip(
+        gates.angles_deg,
+        final.model.gate_deltas(final.theta),
+        gates.prior_sd,
+        gates.params,
+        strict=True,
+    ):
+        ci = final.ci95(par.name)
+        gate_rows.append(
+            {
+                "angle_deg": float(a),
+                "name": par.name,
+                "area_change_percent": 100.0 * (np.exp(delta) - 1.0),
+                "ci95_percent": [100.0 * (np.exp(c) - 1.0) for c in ci] if ci else None,
+                "prior_sd_percent": 100.0 * float(sd),
+                "z": float(delta / sd),
+            }
+        )
+
     # 5. gain
     gain: dict[str, Any] = {}
     if paper is not None:
@@ -308,6 +330,7 @@ def diagnose(
         "accepted": list(sel.accepted),
         "causes": causes,
         "inherent": inherent,
+        "gate_areas": gate_rows,
         "gain": gain,
         "attribution": attribution,
         "where_wrong": wrong,
