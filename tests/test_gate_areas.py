@@ -30,11 +30,18 @@ def _drop(per_trial: dict[float, list[float]]) -> DropData:
     return DropData(np.array(setting), "deg", np.array(trial), np.array(supply), np.array(drop))
 
 
+def _scatter(drop: DropData) -> np.ndarray:
+    """command_scatter as rigging.area_ratios calls it: rows and pooled sd per setting."""
+    rows = [drop.select(s) for s in drop.settings()]
+    pooled = np.array([_ratio(r.supply_pa, r.drop_pa)[1] for r in rows])
+    return command_scatter(rows, pooled, _ratio)
+
+
 def test_each_setting_gets_its_own_scatter_or_the_pooled_one_whichever_is_larger() -> None:
     wide = [0.9, 1.0, 1.1]  # the end stop: its own scatter is large
     tight = [1.0, 1.001, 0.999]
     drop = _drop({0.0: wide, 64.0: tight, 128.0: tight})
-    sd = command_scatter(drop, _ratio)
+    sd = _scatter(drop)
     own = [np.std(np.log(wide), ddof=1), np.std(np.log(tight), ddof=1)]
     pooled = np.sqrt((own[0] ** 2 + 2 * own[1] ** 2) / 3)
     assert sd[0] == pytest.approx(own[0])
@@ -42,9 +49,9 @@ def test_each_setting_gets_its_own_scatter_or_the_pooled_one_whichever_is_larger
 
 
 def test_single_trials_fall_back_to_the_points_and_the_floor_holds() -> None:
-    sd = command_scatter(_drop({0.0: [1.0], 64.0: [1.0]}), _ratio)
+    sd = _scatter(_drop({0.0: [1.0], 64.0: [1.0]}))
     np.testing.assert_allclose(sd, [0.02, 0.02])
-    same = command_scatter(_drop({0.0: [1.0, 1.0], 64.0: [1.0, 1.0]}), _ratio)
+    same = _scatter(_drop({0.0: [1.0, 1.0], 64.0: [1.0, 1.0]}))
     np.testing.assert_allclose(same, [MIN_PRIOR_SD, MIN_PRIOR_SD])
 
 

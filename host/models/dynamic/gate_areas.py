@@ -38,24 +38,24 @@ MIN_PRIOR_SD = 0.01
 0.1 % does not make the gate reproducible to 0.1 %."""
 
 
-def command_scatter(drop: DropData, fit_ratio) -> np.ndarray:
-    """Per drop setting (ascending): sd of log(area) of one commanded setting.
+def command_scatter(per_setting: list[DropData], pooled_sd: np.ndarray, fit_ratio) -> np.ndarray:
+    """Per drop setting: sd of log(area) of one commanded setting.
 
     Each trial re-commands the setting, so the spread of the per-trial ratios is
     the setting's own reproducibility (deadband, seat) plus the drop reading's
     noise. Three trials give a poor sd, so each setting's is raised to the
     pooled one (root mean square over settings) when it is smaller: the pooled
     value is the typical reproducibility, a setting's larger own value is kept
-    (the end stop really is worse). With fewer than two usable trials anywhere
-    the sd of the pooled ratio's log from its points is used.
+    (the end stop really is worse). With fewer than two usable trials anywhere,
+    ``pooled_sd`` (each setting's pooled ratio's sd of log, from its points) is
+    used.
 
+    ``per_setting`` holds the drop rows of each setting;
     ``fit_ratio(supply_pa, drop_pa) -> (ratio, sd_log)`` is the drop test's
     ratio estimator (:func:`host.models.dynamic.rigging.fit_area_ratio`).
     """
     own = []
-    point_sd = []
-    for s in drop.settings():
-        sel = drop.select(s)
+    for sel in per_setting:
         logs = []
         for t in np.unique(sel.trial):
             m = sel.trial == t
@@ -63,14 +63,12 @@ def command_scatter(drop: DropData, fit_ratio) -> np.ndarray:
             if np.isfinite(r) and r > 0:
                 logs.append(np.log(r))
         own.append(float(np.std(logs, ddof=1)) if len(logs) >= 2 else np.nan)
-        _, sd = fit_ratio(sel.supply_pa, sel.drop_pa)
-        point_sd.append(sd)
     own_a = np.array(own)
     if np.any(np.isfinite(own_a)):
         pooled = float(np.sqrt(np.nanmean(own_a**2)))
         out = np.where(np.isfinite(own_a), np.maximum(own_a, pooled), pooled)
     else:
-        out = np.array(point_sd, float)
+        out = np.asarray(pooled_sd, float)
     return np.maximum(np.nan_to_num(out, nan=MIN_PRIOR_SD), MIN_PRIOR_SD)
 
 

@@ -134,13 +134,15 @@ class AreaRatios:
 
 def area_ratios(drop: DropData) -> AreaRatios:
     settings = drop.settings()
-    out = [fit_area_ratio(drop.select(s).supply_pa, drop.select(s).drop_pa) for s in settings]
+    rows = [drop.select(s) for s in settings]
+    out = [fit_area_ratio(r.supply_pa, r.drop_pa) for r in rows]
+    rel_sd = np.array([o[1] for o in out])
     return AreaRatios(
         setting=np.array(settings, float),
         ratio=np.array([o[0] for o in out]),
-        rel_sd=np.array([o[1] for o in out]),
-        command_sd=command_scatter(drop, fit_area_ratio),
-        n_trials=np.array([np.unique(drop.select(s).trial).size for s in settings], float),
+        rel_sd=rel_sd,
+        command_sd=command_scatter(rows, rel_sd, fit_area_ratio),
+        n_trials=np.array([np.unique(r.trial).size for r in rows], float),
     )
 
 
