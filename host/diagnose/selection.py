@@ -126,7 +126,9 @@ def _candidate_fit(current: FitResult, name: str) -> FitResult:
     return cold if cold.cost < warm.cost else warm
 
 
-def score(current: FitResult, name: str) -> float:
+def score(
+    current: FitResult, name: str, project: Callable[[np.ndarray], float] | None = None
+) -> float:
     """Cost reduction of the best magnitude on a coarse grid, the others re-fitted linearly.
 
     A cheap screen (four simulations per cause): the cause's magnitude is set
@@ -155,7 +157,7 @@ def score(current: FitResult, name: str) -> float:
     i = model.names.index(p.name)
     w = _fit_weights(current)
     sel = Selection.all(model)
-    project = _refit_projector(current)
+    project = project or _refit_projector(current)
     th = theta0.copy()
     th[i] = p.default
     r0 = residual_vector(model, model.predict(th), w, sel)
@@ -275,7 +277,8 @@ def forward_select(
             break
         round_trials = []
         bic_cur = _bic(current, w_ref)
-        scores = {name: score(current, name) for name in remaining}
+        project = _refit_projector(current)  # one SVD per round, shared by the causes
+        scores = {name: score(current, name, project) for name in remaining}
         for name in remaining:
             say(f"diagnose: round {rnd} score {name}: {scores[name]:.2f}")
         order = sorted(remaining, key=lambda n: -scores[n])
