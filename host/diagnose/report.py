@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +20,11 @@ def _fmt(v: Any, spec: str = ".1f") -> str:
         return format(v, spec)
     except (TypeError, ValueError):
         return str(v)
+
+
+def _span(ci: list[float] | None, fmt: Callable[[float], str]) -> str:
+    """A 95 % interval as "lo .. hi", or "-" when there is none."""
+    return f"{fmt(ci[0])} .. {fmt(ci[1])}" if ci else "-"
 
 
 def write_figures(diag: Diagnosis, out: Path) -> list[str]:
@@ -169,8 +175,7 @@ def markdown(diag: Diagnosis, figures: list[str]) -> str:
         "|---|---|---|---|---|---|---|",
     ]
     for c in d["causes"]:
-        ci = c["ci95"]
-        ci_s = f"{_fmt(ci[0], '.3g')} .. {_fmt(ci[1], '.3g')}" if ci else "-"
+        ci_s = _span(c["ci95"], lambda v: _fmt(v, ".3g"))
         lines.append(
             f"| {c['rank']} | `{c['name']}` | {'yes' if c['accepted'] else 'no'} | "
             f"{_fmt(c['magnitude'], '.3g')} {c['unit']} | {ci_s} | "
@@ -220,8 +225,7 @@ def markdown(diag: Diagnosis, figures: list[str]) -> str:
             "|---|---|---|---|---|",
         ]
         for g in d["gate_areas"]:
-            ci = g["ci95_percent"]
-            span = f"{ci[0]:+.1f} .. {ci[1]:+.1f}" if ci else "-"
+            span = _span(g["ci95_percent"], lambda v: f"{v:+.1f}")
             lines.append(
                 f"| {g['angle_deg']:g} | {g['area_change_percent']:+.1f} | {span} | "
                 f"{g['prior_sd_percent']:.1f} | {g['z']:+.2f} |"
