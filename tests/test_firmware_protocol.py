@@ -42,7 +42,7 @@ def test_info_id_and_table_describe_the_flashed_table(fw, shipped):
     table = shipped.built.table
     (info,) = fw.command("INFO?")
     assert info == (
-        f"OK INFO ipam-sofd 0.1.0 TABLE {crc} POINTS {len(table.apex)} MIN 35.1 MAX 124.6 "
+        f"OK INFO ipam-sofd 0.1.0 TABLE {crc} POINTS {len(table.apex)} MIN 34.1 MAX 122.4 "
         "MARGIN 16.1 SUPPLY 250.0 PAYLOAD 100.0"
     )
     sha = hashlib.sha256(REFERENCE.read_bytes()).hexdigest()[:12]
@@ -85,9 +85,9 @@ def test_overlong_line_gives_one_error_and_the_next_line_works(fw):
         ("JUMP 5.", "ERR SYNTAX NUMBER"),
         ("JUMP", "ERR SYNTAX ARGS"),
         ("JUMP 50 60", "ERR SYNTAX ARGS"),
-        ("JUMP 10", "ERR RANGE 35.1 124.6"),
-        ("JUMP 124.9", "ERR RANGE 35.1 124.6"),
-        ("JUMP 99999999999", "ERR RANGE 35.1 124.6"),
+        ("JUMP 10", "ERR RANGE 34.1 122.4"),
+        ("JUMP 122.5", "ERR RANGE 34.1 122.4"),
+        ("JUMP 99999999999", "ERR RANGE 34.1 122.4"),
         ("ANGLE 160.1", "ERR RANGE 0.0 160.0"),
         ("ANGLE 45.5", "OK ANGLE 45.5"),
         ("FLY 3", "ERR UNKNOWN FLY"),
