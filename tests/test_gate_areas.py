@@ -31,10 +31,10 @@ def _drop(per_trial: dict[float, list[float]]) -> DropData:
 
 
 def _scatter(drop: DropData) -> np.ndarray:
-    """command_scatter as rigging.area_ratios calls it: rows and pooled sd per setting."""
+    """command_scatter as rigging.area_ratios calls it: rows and point sd per setting."""
     rows = [drop.select(s) for s in drop.settings()]
-    pooled = np.array([_ratio(r.supply_pa, r.drop_pa)[1] for r in rows])
-    return command_scatter(rows, pooled, _ratio)
+    point_sd = np.array([_ratio(r.supply_pa, r.drop_pa)[1] for r in rows])
+    return command_scatter(rows, point_sd, _ratio)
 
 
 def test_each_setting_gets_its_own_scatter_or_the_pooled_one_whichever_is_larger() -> None:

@@ -38,7 +38,7 @@ MIN_PRIOR_SD = 0.01
 0.1 % does not make the gate reproducible to 0.1 %."""
 
 
-def command_scatter(per_setting: list[DropData], pooled_sd: np.ndarray, fit_ratio) -> np.ndarray:
+def command_scatter(per_setting: list[DropData], point_sd: np.ndarray, fit_ratio) -> np.ndarray:
     """Per drop setting: sd of log(area) of one commanded setting.
 
     Each trial re-commands the setting, so the spread of the per-trial ratios is
@@ -47,8 +47,7 @@ def command_scatter(per_setting: list[DropData], pooled_sd: np.ndarray, fit_rati
     pooled one (root mean square over settings) when it is smaller: the pooled
     value is the typical reproducibility, a setting's larger own value is kept
     (the end stop really is worse). With fewer than two usable trials anywhere,
-    ``pooled_sd`` (each setting's pooled ratio's sd of log, from its points) is
-    used.
+    ``point_sd`` (each setting's ratio's sd of log, from its points) is used.
 
     ``per_setting`` holds the drop rows of each setting;
     ``fit_ratio(supply_pa, drop_pa) -> (ratio, sd_log)`` is the drop test's
@@ -68,7 +67,7 @@ def command_scatter(per_setting: list[DropData], pooled_sd: np.ndarray, fit_rati
         pooled = float(np.sqrt(np.nanmean(own_a**2)))
         out = np.where(np.isfinite(own_a), np.maximum(own_a, pooled), pooled)
     else:
-        out = np.asarray(pooled_sd, float)
+        out = np.asarray(point_sd, float)
     return np.maximum(np.nan_to_num(out, nan=MIN_PRIOR_SD), MIN_PRIOR_SD)
 
 
