@@ -151,7 +151,7 @@ def many_seeds():
 @pytest.mark.slow
 def test_table1_strict_check_holds_for_most_seeds(many_seeds):
     """With 8 trials a setting the strict check is a random event (docs/BENCH.md):
-    over seeds 0..39 it held for all six settings in 72 % of seeds."""
+    over seeds 0..39 it held for all six settings in 75 % of seeds."""
     passed = [not _table1_failures(a, h) for a, h in many_seeds]
     assert sum(passed) >= 0.6 * len(passed), passed
 

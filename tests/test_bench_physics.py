@@ -83,8 +83,12 @@ def _closed_chamber(rig: RigPreset, x0: float, p0_gauge: float, t_end: float):
 
 
 def test_closed_chamber_conserves_energy():
-    """KE + tube strain energy + gas energy pV/(n-1) + atmosphere's p_atm V is constant."""
-    rig = dataclasses.replace(RIG, chamber=dataclasses.replace(RIG.chamber, seal_leak_area_m2=0))
+    """KE + tube strain energy + gas energy pV/(n-1) + atmosphere's p_atm V is constant
+    (with an adiabatic wall: no leak, no heat exchange)."""
+    chamber = dataclasses.replace(
+        RIG.chamber, seal_leak_area_m2=0, thermal_time_constant_s=float("inf")
+    )
+    rig = dataclasses.replace(RIG, chamber=chamber)
     res = _closed_chamber(rig, 0.02, 250e3, 0.2)
     x = res.x_m[:, 0]
     p = res.p_abs_pa[:, 0]
@@ -97,6 +101,48 @@ def test_closed_chamber_conserves_energy():
     energy = 0.5 * 0.03 * v**2 + np.interp(x, grid, strain) + p * vol / (n - 1) + P_ATM_PA * vol
     assert np.ptp(energy[5:-5]) < 1e-3 * np.mean(np.abs(energy))
     assert np.ptp(x) > 0.005  # it really oscillated
+
+
+def test_a_held_hot_charge_cools_to_the_wall_with_the_thermal_time_constant():
+    """A closed chamber's gas at 350 K relaxes to ambient as exp(-t / tau).
+
+    A 1 L dead volume makes the tube's breathing negligible (< 0.5 % of V), so the
+    temperature's excess is the Newton-cooling decay alone."""
+    tau = RIG.chamber.thermal_time_constant_s
+    chamber = dataclasses.replace(RIG.chamber, seal_leak_area_m2=0, dead_volume_m3=1e-3)
+    rig = dataclasses.replace(RIG, chamber=chamber)
+    one = np.ones(1)
+    x0 = tube.static_extension_m(rig.tube, np.array([250e3 * rig.tube.bore_area_m2]))
+    x, v, m, p = dynamics.initial_state(rig, np.array([250e3]), x0)
+    hot_k = 350.0
+    state = (x, v, m * T_AMBIENT_K / hot_k, p)  # same pressure, less gas: hotter
+    params = dynamics.RunParams(
+        mass_attached_kg=0.03 * one, mass_free_kg=0.03 * one, load_attached_n=0 * one,
+        load_free_n=0 * one, payload_kg=0 * one, viscous_n_s_per_m=5 * one,
+        coulomb_n=0 * one, stiffness_scale=one, supply_abs_pa=(250e3 + P_ATM_PA) * one,
+        fold_limit_m=rig.tube.fold_limit_m * one, tilt_friction=0 * one,
+    )  # fmt: skip
+    res = dynamics.simulate(rig, params, state, lambda t, p: (None, 0 * one), 2 * tau, 1 / 2400)
+    vol = rig.tube.bore_area_m2 * (rig.tube.rest_length_m + res.x_m[:, 0]) + 1e-3
+    temp = res.p_abs_pa[:, 0] * vol / (res.mass_kg[:, 0] * R_AIR_J_PER_KG_K)
+    for frac in (0.5, 1.0, 2.0):
+        i = int(np.searchsorted(res.t_s, frac * tau))
+        expected = T_AMBIENT_K + (hot_k - T_AMBIENT_K) * np.exp(-res.t_s[i] / tau)
+        assert temp[i] == pytest.approx(expected, abs=0.5), frac
+
+
+def test_a_long_prime_launches_as_a_settled_charge():
+    """Filling heats the charge (about 330 K at 1 s); after 3 s of priming it has
+    cooled to the wall, and the launch flies as the dataset's launches do, which
+    start from gas at ambient temperature (nominal_height_mm)."""
+    res = plant.simulate_launch([(0.0, "SUPPLY", 40.0), (3.0, "EXHAUST", 40.0)])
+    nominal = plant.nominal_height_mm(40.0)
+    assert res.height_mm == pytest.approx(nominal, abs=1.0)
+    adiabatic = dataclasses.replace(
+        RIG, chamber=dataclasses.replace(RIG.chamber, thermal_time_constant_s=float("inf"))
+    )
+    hot = plant.simulate_launch([(0.0, "SUPPLY", 40.0), (3.0, "EXHAUST", 40.0)], adiabatic)
+    assert hot.height_mm > nominal + 2.5  # a charge still hot vents faster: the wall matters
 
 
 def test_mass_is_conserved_through_an_exhaust():

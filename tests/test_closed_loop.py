@@ -14,8 +14,9 @@ REFERENCE = Path(__file__).resolve().parents[1] / "data" / "reference"
 RIG_SETTINGS = {"prime_timeout_ms": 6000, "prime_ms": 3000}
 """The dataset's launches start from a tube settled at its static extension; on the
 bench plant the tube still creeps after the firmware's default 1 s of priming
-(at 144 deg: 129 mm after 1 s, 138 mm after 3 s, nominal 138 mm), so the rig is
-configured to prime for 3 s, as an operator would SET it for this rig."""
+(at 144 deg: 127.9 mm after 1 s, 137.1 mm after 3 s, nominal 137.6 mm) and the charge
+is still warm from filling, so the rig is configured to prime for 3 s, as an operator
+would SET it for this rig."""
 
 
 def test_sweep_covers_both_ends() -> None:

@@ -62,6 +62,14 @@ class Chamber:
     seal_leak_area_m2: float = 0.03e-6  # assumed: end-cap seal leak, always present
     valve_area_m2: float = 40e-6  # assumed: 3/2 solenoid exhaust port (series)
     valve_opening_s: float = 0.003  # assumed: solenoid spool travel time
+    # estimated: wall heat exchange of the gas, as the time in which a closed,
+    # still chamber's gas returns to the wall's (ambient) temperature.
+    # rho c_v (V / A_wall) / h with the bore's V / A_wall = r / 2 = 2.4 mm,
+    # rho = 4.2 kg/m3 (350 kPa abs), c_v = 718 J/(kg K), h = 10 W/(m2 K) (still
+    # gas, natural convection): 0.7 s. The polytropic index stands for the
+    # exchange during a stroke; this term is what brings a primed charge back to
+    # ambient while the valve holds it, so a long prime launches as a settled one.
+    thermal_time_constant_s: float = 0.7
 
 
 @dataclass(frozen=True)
