@@ -56,9 +56,9 @@ def clearance_top_deg(
     the margin depends on the angles the table commands (the launch scatter
     grows with the opening), so on a flat top the last few tenths of a mm of
     apex can cost more margin than they add: on the reference calibration the
-    curve rises 0.2 mm from 126 to 140 deg while the interpolated launch sd
-    rises from 8.0 to 9.6 mm, and ending at 140 deg took 2.9 mm off the highest
-    clearable obstacle (119.5 instead of 122.4 mm). Every angle where the curve
+    curve rises 0.3 mm from 126.6 to 147 deg while the interpolated launch sd
+    rises from 8.0 to 10.4 mm, and ending at the peak would take 4.6 mm off the
+    highest clearable obstacle (120.0 instead of 124.6 mm). Every angle where the curve
     reaches a new maximum is a candidate end; the one with the highest
     ``apex - margin`` wins (the smallest such angle on a tie).
     """

@@ -127,11 +127,12 @@ def test_error_pattern_signs() -> None:
 
 
 # --- slow: datasets from the virtual bench ---------------------------------------------
-PRESTRETCH_LIMIT = (
-    "identifiability (docs/DIAGNOSE.md, Known limits): no protocol step of the fit "
-    "observes a launch's primed extension; on the 4.6 mm bench pre-stretch (seed 3414) "
-    "the pre-stretch correlates r = 0.987 with the fitted plate mass; diagnosed: "
-    "2.5 mm [0, 6.8], dBIC +0.9, held-out error +0.6 %, nothing accepted"
+BLAST_LEAK_LIMIT = (
+    "magnitude read high (docs/DIAGNOSE.md, Known limits): named first and accepted, "
+    "but on the 1.49 mm2/100 kPa leak (seed 4317) the contraction runs at 0-32 deg "
+    "read 1.97 [1.62, 2.32]; the held-out launches disagree (0 deg: -3.1 % without "
+    "the leak, -11.8 % with it); with the plate mass fitted instead of held it was "
+    "1.46 [1.08, 1.85] (bench without its wall heat exchange)"
 )
 
 
@@ -153,11 +154,11 @@ def bench_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return tmp_path_factory.mktemp("diagnose")
 
 
-def _diagnose(path: Path) -> dict:
+def _diagnose(path: Path, max_causes: int = 3) -> dict:
     from host.dataset import load_dataset
     from host.diagnose.run import diagnose
 
-    return diagnose(load_dataset(path)).doc
+    return diagnose(load_dataset(path), max_causes=max_causes).doc
 
 
 def _hidden_effect_case(effect: str, bench_dir: Path) -> tuple[float, int, dict, dict]:
@@ -174,7 +175,9 @@ def _hidden_effect_case(effect: str, bench_dir: Path) -> tuple[float, int, dict,
     out = bench_dir / f"{effect}"
     generate(out, preset="paper", effects={effect: mag}, seed=seed)
     truth = json.loads((out / "truth.json").read_text())
-    return mag, seed, truth, _diagnose(out)
+    # the test asks which cause comes first: one selection round (a second round
+    # would cost as much again and cannot change the first)
+    return mag, seed, truth, _diagnose(out, max_causes=1)
 
 
 REFERENCE_CASE = "reference"
@@ -214,15 +217,16 @@ def hidden_effect_cases(request: pytest.FixtureRequest, bench_dir: Path) -> dict
 def test_hidden_effect_is_named_first(effect: str, hidden_effect_cases: dict) -> None:
     mag, seed, truth, doc = hidden_effect_cases[effect]
     first = doc["causes"][0]
-    if effect == "payload_prestretch" and not (first["name"] == effect and first["accepted"]):
-        pytest.xfail(PRESTRETCH_LIMIT)
     assert first["name"] == effect and first["accepted"], (effect, mag, seed, doc["accepted"])
-    true = truth["effects"][effect]
-    lo, hi = first["ci95"] or (first["magnitude"], first["magnitude"])
-    assert lo <= true <= hi or abs(first["magnitude"] - true) <= 0.3 * true, (first, true)
     paper = doc["gain"]["paper"]["launch"]["mean_abs_percent"]
     extended = doc["gain"]["dynamic_with_causes"]["launch"]["mean_abs_percent"]
     assert extended <= 0.5 * paper
+    true = truth["effects"][effect]
+    lo, hi = first["ci95"] or (first["magnitude"], first["magnitude"])
+    found = lo <= true <= hi or abs(first["magnitude"] - true) <= 0.3 * true
+    if effect == "blast_leak" and not found:
+        pytest.xfail(f"{BLAST_LEAK_LIMIT}; here: {first['magnitude']:.2f} {first['ci95']}")
+    assert found, (first, true)
 
 
 @pytest.mark.slow

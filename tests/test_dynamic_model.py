@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from host.dataset import load_dataset
 from host.models.dynamic.fitting import fit
@@ -22,10 +24,13 @@ TRUE = {
     "coulomb_n": 0.1,
     "valve_open_s": 0.002,
     "plate_mass_kg": 0.07,
+    "plate_viscous_n_s_per_m": 0.0,
+    "plate_coulomb_n": 0.0,
     "dead_volume_m3": 35e-6,
     "polytropic_index": 1.25,
     "buckle_n_per_m": 80.0,
     "fold_limit_m": -0.021,
+    "fold_damping_n_s_per_m": 20.0,
     "primed_offset_m": 0.0003,
 }
 
@@ -48,13 +53,34 @@ def skeleton(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def _self_simulated(
-    skeleton: Path, dest: Path, noise_m: float = 0.0, seed: int = 0, **override: float
+    skeleton: Path,
+    dest: Path,
+    noise_m: float = 0.0,
+    seed: int = 0,
+    weighed: bool = False,
+    causes: tuple[str, ...] = (),
+    **override: float,
 ) -> Path:
-    """Replace the tracked displacements and launch heights by the model's own output."""
+    """Replace the tracked displacements and launch heights by the model's own output.
+
+    ``weighed``: rig.toml gives the plate's mass (TRUE's) and launch.csv the primed
+    displacements; otherwise neither, and the plate's mass is fitted. ``causes``:
+    extensions simulated beyond the inherent dynamics (their values in ``override``).
+    """
     shutil.copytree(skeleton, dest)
     (dest / "truth.json").unlink(missing_ok=True)
+    rig_lines = [
+        line
+        for line in (dest / "rig.toml").read_text().splitlines()
+        if not line.startswith("plate_mass_g")
+    ]
+    if weighed:
+        at = rig_lines.index("[catapult]") + 1
+        rig_lines.insert(at, f"plate_mass_g = {TRUE['plate_mass_kg'] * 1e3:g}")
+    (dest / "rig.toml").write_text("\n".join(rig_lines) + "\n")
     ds = load_dataset(dest)
     model = DynamicModel(rigging(ds))
+    model = model.with_causes((*model.causes, *causes))
     theta = _theta(model, **override)
     pred = model.predict(theta)
     rng = np.random.default_rng(seed)
@@ -67,11 +93,13 @@ def _self_simulated(
     (dest / "contraction.csv").write_text("\n".join(lines) + "\n")
     la = ds.launch
     assert la is not None
-    lines = ["angle_deg,trial,height_mm,sequence,supply_kpa,payload_g"]
+    lines = ["angle_deg,trial,height_mm,sequence,supply_kpa,payload_g,primed_displacement_mm"]
+    assert pred.launch_x0_m is not None
     for i in range(la.angle_deg.size):
+        primed = f"{pred.launch_x0_m[i] * 1e3:.4f}" if weighed else ""
         lines.append(
             f"{la.angle_deg[i]:g},{la.trial[i]},{pred.height_m[i] * 1e3:.4f},{la.sequence[i]},"
-            f"{la.supply_pa[i] * 1e-3:.3f},{la.payload_kg[i] * 1e3:g}"
+            f"{la.supply_pa[i] * 1e-3:.3f},{la.payload_kg[i] * 1e3:g},{primed}"
         )
     (dest / "launch.csv").write_text("\n".join(lines) + "\n")
     return dest
@@ -121,7 +149,10 @@ def test_fit_is_deterministic(self_data: Path) -> None:
 
 
 def test_step_halving_changes_little(skeleton: Path) -> None:
-    """The fixed RK4 step is small enough: halving it moves curves < 0.2 mm, heights < 0.1 mm."""
+    """The fixed RK4 step is small enough: halving it moves curves and heights < 0.05 mm,
+    the strokes that bounce off the fold contact included (steps that may reach it are
+    split into substeps, and the contact's damping ramps in, so its force is continuous;
+    with the damping switched on at the fold limit the bounce moved by 0.26 mm)."""
     import host.models.dynamic.model as m
 
     ds = load_dataset(skeleton)
@@ -137,8 +168,10 @@ def test_step_halving_changes_little(skeleton: Path) -> None:
     d = np.concatenate(
         [a - b for a, b in zip(coarse.contraction_m, fine.contraction_m, strict=True)]
     )
-    assert np.max(np.abs(d)) < 0.2e-3
-    assert np.max(np.abs(coarse.height_m - fine.height_m)) < 0.1e-3
+    bounced = [c.min() < TRUE["fold_limit_m"] for c in coarse.contraction_m]
+    assert any(bounced) and not all(bounced)  # the skeleton has both kinds of stroke
+    assert np.max(np.abs(d)) < 0.05e-3
+    assert np.max(np.abs(coarse.height_m - fine.height_m)) < 0.05e-3
 
 
 def test_closed_exhaust_holds_the_primed_state(skeleton: Path) -> None:
@@ -151,7 +184,7 @@ def test_closed_exhaust_holds_the_primed_state(skeleton: Path) -> None:
     # 10 ms through the smallest meter: the tube has barely started to move
     assert abs(x[-1] - x[0]) < 1.5e-3
     # the primed state: the static curve at the supply pressure, plus the fitted offset
-    static = rigging(ds).elastic.extension_m(ds.rig.supply_pressure_pa * ds.rig.bore_area_m2)
+    static = rigging(ds).elastic.extension_at(ds.rig.supply_pressure_pa * ds.rig.bore_area_m2)
     assert x[0] == pytest.approx(static + TRUE["primed_offset_m"], abs=1e-6)
 
 
@@ -236,3 +269,157 @@ def test_forward_steps_follow_scipys_rules() -> None:
         h = _compute_absolute_step(DIFF_STEP, z, np.zeros(3), "2-point")
         h, _ = _adjust_scheme_to_bounds(z, h, 1, "1-sided", lo, hi)
         np.testing.assert_array_equal(forward_steps(z, lo, hi), h)
+
+
+def test_a_weighed_plate_is_held_and_its_friction_fitted(skeleton: Path, tmp_path: Path) -> None:
+    """rig.toml's plate_mass_g is held exactly; the plate friction it unmasks comes back.
+
+    Without a weighed plate the friction is held at 0 (the fitted mass carries it)."""
+    dest = _self_simulated(
+        skeleton, tmp_path / "w", noise_m=0.2e-3, weighed=True, plate_coulomb_n=1.0
+    )
+    ds = load_dataset(dest)
+    assert ds.rig.plate_mass_kg == pytest.approx(TRUE["plate_mass_kg"])
+    assert ds.launch is not None and ds.launch.has_primed
+    model = DynamicModel(rigging(ds))
+    assert model.held() == {"plate_mass_kg": pytest.approx(TRUE["plate_mass_kg"])}
+    res = fit(model)
+    assert res.value("plate_mass_kg") == TRUE["plate_mass_kg"]
+    assert res.sd("plate_mass_kg") == 0.0
+    assert res.value("plate_coulomb_n") == pytest.approx(1.0, rel=0.15)
+    assert res.value("plate_viscous_n_s_per_m") < 0.2
+    assert np.max(np.abs(res.prediction.height_m - ds.launch.height_m)) < 2e-3
+    unweighed = DynamicModel(rigging(load_dataset(_self_simulated(skeleton, tmp_path / "u"))))
+    assert unweighed.held() == {"plate_viscous_n_s_per_m": 0.0, "plate_coulomb_n": 0.0}
+    lo, hi = unweighed.bounds()
+    for name in ("plate_viscous_n_s_per_m", "plate_coulomb_n"):
+        i = unweighed.names.index(name)
+        assert lo[i] == hi[i] == 0.0
+
+
+def test_tracked_primed_displacement_separates_prestretch_from_plate(
+    skeleton: Path, tmp_path: Path
+) -> None:
+    """A 4 mm payload pre-stretch in the model's own output, the plate weighed and the
+    launches' primed displacements tracked: the fit reads the pre-stretch back, and the
+    launch primed block is what carries it (its residuals vanish at the truth).
+    Without the block (bench data, docs/DIAGNOSE.md) the plate's mass absorbed it."""
+    from host.models.dynamic.fitting import launch_primed_residuals
+
+    dest = _self_simulated(skeleton, tmp_path / "ps", noise_m=0.2e-3, weighed=True,
+                           causes=("payload_prestretch",), prestretch_m=0.004)  # fmt: skip
+    ds = load_dataset(dest)
+    plain = DynamicModel(rigging(ds))
+    model = plain.with_causes((*plain.causes, "payload_prestretch"))
+    truth = model.predict(_theta(model, prestretch_m=0.004))
+    assert np.max(np.abs(launch_primed_residuals(model, truth))) < 1e-6
+    res = fit(model)
+    # the tracked block pins the launches' primed extension: pre-stretch plus the
+    # offset every run shares, to the um; the offset itself comes from the noisy
+    # contraction trials (measured: 0.348 mm for 0.300, so 3.95 mm for 4.00)
+    pinned = res.value("prestretch_m") + res.value("primed_offset_m")
+    assert pinned == pytest.approx(0.004 + TRUE["primed_offset_m"], abs=5e-6)
+    assert res.value("prestretch_m") == pytest.approx(0.004, abs=0.1e-3)
+    lo, hi = res.ci95("prestretch_m")
+    assert hi - lo < 0.2e-3 and lo > 0.0035
+
+
+def test_launch_only_columns_re_simulate_only_the_launches_bit_for_bit(skeleton: Path) -> None:
+    """The plate and the launch-only causes are seen by launches alone; a Jacobian column
+    of theirs simulates the launches and must equal a full prediction exactly."""
+    from host.models.dynamic.fitting import Selection, Weights, residual_vector
+
+    base_model = DynamicModel(rigging(load_dataset(skeleton)))
+    model = base_model.with_causes((*base_model.causes, "payload_prestretch", "rack_drift"))
+    theta = _theta(model, prestretch_m=0.001, rack_drift_deg=0.3)
+    base = model.predict(theta)
+    w = Weights(1e-3, 5e-3, 0.02)
+    sel = Selection.all(model)
+    names = model.launch_only_names()
+    assert {"plate_mass_kg", "plate_viscous_n_s_per_m", "plate_coulomb_n", "prestretch_m",
+            "rack_drift_deg"} <= names  # fmt: skip
+    for name in sorted(names):
+        th = theta.copy()
+        th[model.names.index(name)] += 0.01 * max(abs(th[model.names.index(name)]), 0.01)
+        seen = model.runs_seen_by(name)
+        assert seen is not None and np.array_equal(seen, model.runs.inputs_template["is_launch"])
+        full = model.predict(th)
+        local = model.predict(th, only=seen, base=base)
+        assert np.array_equal(residual_vector(model, full, w, sel),
+                              residual_vector(model, local, w, sel)), name  # fmt: skip
+        assert np.array_equal(full.launch_x0_m, local.launch_x0_m)
+        assert not np.array_equal(full.height_m, base.height_m), name
+
+
+@given(
+    st.lists(
+        st.tuples(st.integers(0, 12), st.floats(-0.01, 0.06, allow_nan=False)),
+        min_size=2,
+        max_size=40,
+    )
+)
+def test_monotone_means_pool_backward_steps_only(points: list[tuple[int, float]]) -> None:
+    """Per-pressure means made non-decreasing: one value per level, sorted levels, the
+    count-weighted mean kept, and means already in order left exactly as they were."""
+    from host.models.dynamic.rigging import monotone_means
+
+    p = np.array([25e3 * k for k, _ in points])
+    x = np.array([v for _, v in points])
+    levels, means = monotone_means(p, x)
+    assert np.array_equal(levels, np.unique(p))
+    assert np.all(np.diff(means) >= -1e-15)
+    counts = np.array([np.count_nonzero(p == q) for q in levels])
+    assert float(means @ counts) == pytest.approx(float(x.sum()), abs=1e-12)
+    raw = np.array([x[p == q].mean() for q in levels])
+    if np.all(np.diff(raw) >= 0):
+        np.testing.assert_allclose(means, raw, rtol=0, atol=1e-15)
+
+
+def test_elastic_law_passes_through_the_static_tests_means(skeleton: Path) -> None:
+    """F_el inverted at each held pressure gives that pressure's mean extension (the
+    curve is the static test itself, not a fitted quadratic), and it is monotone."""
+    ds = load_dataset(skeleton)
+    law = rigging(ds).elastic
+    a = ds.rig.bore_area_m2
+    x_at = law.extension_at(law.pressure_pa * a)
+    np.testing.assert_allclose(x_at, law.extension_m, atol=2e-6)
+    levels = np.unique(ds.static.pressure_pa)
+    raw = np.array([ds.static.displacement_m[ds.static.pressure_pa == q].mean() for q in levels])
+    assert np.all(np.diff(raw) > 0)  # this test's data need no pooling
+    np.testing.assert_allclose(law.extension_m, raw, atol=1e-7)
+    assert np.all(np.diff(law.force_n) > 0)
+    assert law.force(law.x_min_m) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_launch_ess_counts_a_shared_error_per_angle_once() -> None:
+    """Launch residuals grouped by angle: independent scatter keeps (almost) every
+    launch; an error shared by all launches at an angle counts once per angle."""
+    from host.models.dynamic.fitting import launch_ess_fraction
+
+    rng = np.random.default_rng(11)
+    group = np.repeat(np.arange(6), 8)
+    independent = [launch_ess_fraction(rng.normal(size=48), group) for _ in range(200)]
+    assert np.mean(independent) > 0.85
+    shared = np.repeat(rng.normal(0, 5.0, 6), 8) + rng.normal(0, 0.1, 48)
+    assert launch_ess_fraction(shared, group) == pytest.approx(1 / 8, rel=0.05)
+    half = np.repeat(np.array([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0]), 8)
+    noise = np.tile(np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0]), 6)
+    # between-angle variance 1.2 - within/m, within 8/7: icc = 1.057 / 2.2
+    icc = (1.2 - (8 / 7) / 8) / (1.2 - (8 / 7) / 8 + 8 / 7)
+    assert launch_ess_fraction(half + noise, group) == pytest.approx(1 / (1 + 7 * icc))
+    assert launch_ess_fraction(np.zeros(48), group) == 1.0
+    assert launch_ess_fraction(rng.normal(size=6), np.arange(6)) == 1.0  # one launch per angle
+
+
+@given(
+    st.lists(st.floats(-50, 50, allow_nan=False), min_size=4, max_size=60),
+    st.integers(2, 6),
+)
+def test_launch_ess_fraction_is_a_fraction(values: list[float], n_groups: int) -> None:
+    from host.models.dynamic.fitting import launch_ess_fraction
+
+    r = np.array(values)
+    group = np.arange(r.size) % n_groups
+    f = launch_ess_fraction(r, group)
+    m = r.size / n_groups
+    assert 1.0 / max(m, 1.0) - 1e-9 <= f <= 1.0

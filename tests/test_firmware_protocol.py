@@ -42,8 +42,8 @@ def test_info_id_and_table_describe_the_flashed_table(fw, shipped):
     table = shipped.built.table
     (info,) = fw.command("INFO?")
     assert info == (
-        f"OK INFO ipam-sofd 0.1.0 TABLE {crc} POINTS {len(table.apex)} MIN 34.1 MAX 122.4 "
-        "MARGIN 16.1 SUPPLY 250.0 PAYLOAD 100.0"
+        f"OK INFO ipam-sofd 0.1.0 TABLE {crc} POINTS {len(table.apex)} MIN 34.4 MAX 124.6 "
+        "MARGIN 16.0 SUPPLY 250.0 PAYLOAD 100.0"
     )
     sha = hashlib.sha256(REFERENCE.read_bytes()).hexdigest()[:12]
     assert fw.command("ID?") == [f"OK ID MODEL dynamic CAL {sha} HOST 0.1.0"]
@@ -85,9 +85,9 @@ def test_overlong_line_gives_one_error_and_the_next_line_works(fw):
         ("JUMP 5.", "ERR SYNTAX NUMBER"),
         ("JUMP", "ERR SYNTAX ARGS"),
         ("JUMP 50 60", "ERR SYNTAX ARGS"),
-        ("JUMP 10", "ERR RANGE 34.1 122.4"),
-        ("JUMP 122.5", "ERR RANGE 34.1 122.4"),
-        ("JUMP 99999999999", "ERR RANGE 34.1 122.4"),
+        ("JUMP 10", "ERR RANGE 34.4 124.6"),
+        ("JUMP 124.9", "ERR RANGE 34.4 124.6"),
+        ("JUMP 99999999999", "ERR RANGE 34.4 124.6"),
         ("ANGLE 160.1", "ERR RANGE 0.0 160.0"),
         ("ANGLE 45.5", "OK ANGLE 45.5"),
         ("FLY 3", "ERR UNKNOWN FLY"),
@@ -101,8 +101,8 @@ def test_replies_to_single_lines(fw, line, reply):
 
 def test_jump_reply_uses_the_table_and_the_margin(fw, shipped):
     lines = fw.command("jump 120")
-    angle = table_lookup(shipped.built.table, 1200 + 161)
-    assert lines[0] == f"OK JUMP 120.0 TARGET 136.1 ANGLE {angle / 10:.1f}"
+    angle = table_lookup(shipped.built.table, 1200 + 160)
+    assert lines[0] == f"OK JUMP 120.0 TARGET 136.0 ANGLE {angle / 10:.1f}"
     assert [line.split()[2] for line in lines[1:]] == ["PRIME", "SERVO"]
 
 

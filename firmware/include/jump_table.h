@@ -1,9 +1,9 @@
 /*
  * GENERATED FILE - DO NOT EDIT.
- * Written by `host codegen` (host 0.1.0) from calibration sha256 80b65083444f...
+ * Written by `host codegen` (host 0.1.0) from calibration sha256 7aa458d9ea7c...
  * (model dynamic, dataset paper-rig, calibrated by host 0.1.0).
  * Regenerate it with `python -m host codegen`.
- * Interpolation error of the table: at most 0.495 mm (docs/CODEGEN.md).
+ * Interpolation error of the table: at most 0.494 mm (docs/CODEGEN.md).
  */
 #ifndef JUMP_TABLE_H
 #define JUMP_TABLE_H
@@ -13,17 +13,17 @@
 #include "hal_flash.h"
 
 /* Apex heights in 0.1 mm, angles in 0.1 deg, slopes in Q16 0.1 deg per 0.1 mm. */
-#define JUMP_TABLE_POINTS 10u
+#define JUMP_TABLE_POINTS 8u
 #define JUMP_TABLE_SLOPE_SHIFT 16u
-#define JUMP_TABLE_CRC32 0xc16422a3UL
+#define JUMP_TABLE_CRC32 0x336d81a6UL
 
 /* Stamps: chain of custody and the rig the table is valid for (0.1 units). */
-#define JUMP_TABLE_CAL_SHA256 "80b65083444f"
+#define JUMP_TABLE_CAL_SHA256 "7aa458d9ea7c"
 #define JUMP_TABLE_MODEL "dynamic"
 #define JUMP_TABLE_HOST_VERSION "0.1.0"
-#define JUMP_TABLE_MARGIN_TENTHS 161u /* 2 x measured launch sd up to 126 deg, the table's top angle */
-#define JUMP_TABLE_MIN_OBSTACLE_TENTHS 341u
-#define JUMP_TABLE_MAX_OBSTACLE_TENTHS 1224u
+#define JUMP_TABLE_MARGIN_TENTHS 160u /* 2 x measured launch sd up to 126.6 deg, the table's top angle */
+#define JUMP_TABLE_MIN_OBSTACLE_TENTHS 344u
+#define JUMP_TABLE_MAX_OBSTACLE_TENTHS 1246u
 #define JUMP_TABLE_SUPPLY_KPA_TENTHS 2500u
 #define JUMP_TABLE_PAYLOAD_G_TENTHS 1000u
 #define JUMP_TABLE_SERVO_MIN_DEG 0u

@@ -47,8 +47,8 @@ class Rig:
     extra: dict[str, Any] = field(default_factory=dict)
     plate_mass_kg: float | None = None
     """Weighed mass of the catapult plate and linkage (optional extension, None when
-    absent). Read and written (the bench weighs its plate) so a model can hold it;
-    the shipped dynamic model still fits an effective plate mass (docs/DIAGNOSE.md)."""
+    absent). When given, the dynamic model holds it and fits the plate's friction
+    instead of an effective plate mass (docs/DYNAMIC_MODEL.md)."""
 
     @property
     def bore_radius_m(self) -> float:
@@ -153,8 +153,8 @@ class LaunchData:
     primed_m: FloatArray
     """Tracked displacement from rest just before the exhaust (extension positive);
     NaN where not measured. Observes a launch's primed extension, which the heights
-    alone cannot separate from the plate's mass (docs/DATASET.md; not yet used by
-    the shipped dynamic model)."""
+    alone cannot separate from the plate's mass (docs/DATASET.md); the dynamic
+    model fits it as a residual block where it was tracked."""
     has_sequence: bool
     has_supply: bool
     has_payload: bool

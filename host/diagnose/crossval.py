@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from host.models.dynamic.fitting import FRAME_STEP, FitResult
+from host.models.dynamic.fitting import FRAME_STEP, FitResult, launch_primed_measured
 
 RIDGE = 1e-9
 PRIOR_GROUP = -999
@@ -47,6 +47,8 @@ def residual_groups(result: FitResult, scheme: str, run_span: int = 2) -> np.nda
     labels = [np.full(t.displacement_m[::FRAME_STEP].size, blk[i]) for i, t in enumerate(trials)]
     labels.append(blk[len(trials) :])
     labels.append(blk[: len(trials)])  # primed extensions, one per contraction trial
+    # tracked primed displacements of the launches: in their launch's fold
+    labels.append(blk[len(trials) :][launch_primed_measured(model)])
     labels.append(np.full(model.gates.angles_deg.size, PRIOR_GROUP))  # priors: never held out
     return np.concatenate(labels)
 
@@ -64,7 +66,7 @@ def held_out_residuals(
     assert jac is not None and r is not None
     lo, hi = result.model.bounds()
     tol = 1e-6 * (hi - lo)
-    free = ~((result.theta - lo < tol) | (hi - result.theta < tol))
+    free = ~((result.theta - lo <= tol) | (hi - result.theta <= tol))  # held: lo == hi
     j = jac[:, free]
     # normalise columns for conditioning
     norm = np.sqrt(np.sum(j**2, axis=0))

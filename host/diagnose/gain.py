@@ -17,20 +17,25 @@ from typing import Any
 import numpy as np
 
 from host.diagnose.crossval import held_out_residuals, residual_groups
-from host.models.dynamic.fitting import FRAME_STEP, FitResult
+from host.models.dynamic.fitting import FRAME_STEP, FitResult, launch_primed_measured
 
 
 def _launch_groups(result: FitResult) -> np.ndarray:
-    """Fold labels: one fold per launch angle; contraction residuals are never held out."""
+    """Fold labels: one fold per launch angle; contraction residuals are never held out.
+
+    A launch's tracked primed displacement goes with its height: an angle held
+    out is held out whole.
+    """
     ds = result.model.rigging.dataset
     n_c = sum(t.displacement_m[::FRAME_STEP].size for t in ds.contraction.trials)
     n_p = len(ds.contraction.trials)  # the primed-extension block is never held out here
-    n_p += result.model.gates.angles_deg.size  # and neither are the priors
+    n_g = result.model.gates.angles_deg.size  # and neither are the priors
     if ds.launch is None:
-        return np.full(n_c + n_p, -1)
+        return np.full(n_c + n_p + n_g, -1)
     angles = np.array(ds.launch.angles())
     lab = np.searchsorted(angles, ds.launch.angle_deg)
-    return np.concatenate([np.full(n_c, -1), lab, np.full(n_p, -1)])
+    primed = lab[launch_primed_measured(result.model)]
+    return np.concatenate([np.full(n_c, -1), lab, np.full(n_p, -1), primed, np.full(n_g, -1)])
 
 
 def held_out_heights_m(result: FitResult) -> np.ndarray:
@@ -41,7 +46,8 @@ def held_out_heights_m(result: FitResult) -> np.ndarray:
     groups = _launch_groups(result)
     ho = held_out_residuals(result, groups, skip=(-1,))
     sigma = result.extra["fit_sigma_launch_m"]
-    return ds.launch.height_m + ho[groups >= 0] * sigma
+    n_c = sum(t.displacement_m[::FRAME_STEP].size for t in ds.contraction.trials)
+    return ds.launch.height_m + ho[n_c : n_c + ds.launch.height_m.size] * sigma
 
 
 def held_out_contraction_rmse_m(result: FitResult) -> float:

@@ -17,7 +17,13 @@ from host.diagnose.gain import (
     held_out_heights_m,
     launch_errors,
 )
-from host.diagnose.selection import SelectionResult, forward_select, magnitude, ranking
+from host.diagnose.selection import (
+    MAX_CAUSES,
+    SelectionResult,
+    forward_select,
+    magnitude,
+    ranking,
+)
 from host.models.causes import CATALOGUE, EXTENSIONS, INHERENT
 from host.models.dynamic.fitting import FitResult, fit_multistart
 from host.models.dynamic.model import DynamicModel
@@ -137,7 +143,13 @@ def diagnose(
     *,
     progress: Callable[[str], None] | None = None,
     candidates: tuple[str, ...] = EXTENSIONS,
+    max_causes: int = MAX_CAUSES,
 ) -> Diagnosis:
+    """Diagnose ``dataset``: the paper model's errors, the causes, the gain.
+
+    ``max_causes`` bounds the selection rounds (each accepted cause costs a round
+    of candidate fits); a test that only asks which cause comes first needs one.
+    """
     say = progress or (lambda _m: None)
     t0 = time.perf_counter()
     say("diagnose: fitting the paper model")
@@ -146,7 +158,7 @@ def diagnose(
     model = DynamicModel(rigging(dataset))
     base = fit_multistart(model)
     say(f"diagnose: trying {len(candidates)} candidate causes")
-    sel = forward_select(base, candidates=candidates, progress=say)
+    sel = forward_select(base, candidates=candidates, max_causes=max_causes, progress=say)
     final = sel.final
     launch = dataset.launch
 

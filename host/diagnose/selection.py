@@ -204,11 +204,7 @@ def _fit_weights(result: FitResult) -> Weights:
     fw = result.extra.get("fit_weights")
     if not fw:
         return result.weights
-    return Weights(
-        fw["sigma_contraction_mm"] * 1e-3,
-        fw["sigma_launch_mm"] * 1e-3,
-        fw["contraction_ess_fraction"],
-    )
+    return Weights.from_json(fw)
 
 
 def _nested_cv(current: FitResult, extended: FitResult, name: str, scheme: str) -> float:

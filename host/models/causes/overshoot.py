@@ -5,7 +5,8 @@ the end cap past rest length, where only a soft folding stiffness stops it;
 the extra travel does extra work on the plate (paper: under-prediction at high
 openings). Folding ends where the folded wall fills the housing: a stiff contact
 at the fold limit (5e4 N/m, fixed: far stiffer than anything else, its exact value
-only sets how briefly the cap bounces).
+only sets how briefly the cap bounces). The contact's loss is a base parameter
+of the dynamic model (``fold_damping_n_s_per_m``, host/models/dynamic/model.py).
 """
 
 from host.models.causes.base import Cause, Param, RunInputs

@@ -28,6 +28,12 @@ from host.models.dynamic.model import DynamicModel, Prediction
 
 START_SIGMA_CONTRACTION_M = 1.0e-3
 START_SIGMA_LAUNCH_M = 5e-3
+START_SIGMA_LAUNCH_PRIMED_M = 0.5e-3
+"""Start scale of a launch's primed-displacement residual: payload placement moves
+the primed cap by a fraction of a mm from launch to launch (re-estimated from
+the residuals after the fit)."""
+MIN_SIGMA_LAUNCH_PRIMED_M = 0.05e-3
+"""Floor of that scale: the tracker's own noise on an average of ten frames."""
 START_ESS_FRACTION = 0.02
 DIFF_STEP = 1e-2
 FRAME_STEP = 3
@@ -48,13 +54,28 @@ class Weights:
     sigma_contraction_m: float
     sigma_launch_m: float
     ess_fraction: float  # contraction N_eff / N
+    sigma_launch_primed_m: float = START_SIGMA_LAUNCH_PRIMED_M
+    launch_ess_fraction: float = 1.0  # launch N_eff / N (:func:`launch_ess_fraction`)
 
     def to_json(self) -> dict[str, float]:
         return {
             "sigma_contraction_mm": self.sigma_contraction_m * 1e3,
             "sigma_launch_mm": self.sigma_launch_m * 1e3,
             "contraction_ess_fraction": self.ess_fraction,
+            "sigma_launch_primed_mm": self.sigma_launch_primed_m * 1e3,
+            "launch_ess_fraction": self.launch_ess_fraction,
         }
+
+    @staticmethod
+    def from_json(doc: dict[str, float]) -> Weights:
+        primed_mm = doc.get("sigma_launch_primed_mm", START_SIGMA_LAUNCH_PRIMED_M * 1e3)
+        return Weights(
+            doc["sigma_contraction_mm"] * 1e-3,
+            doc["sigma_launch_mm"] * 1e-3,
+            doc["contraction_ess_fraction"],
+            primed_mm * 1e-3,
+            doc.get("launch_ess_fraction", 1.0),
+        )
 
 
 @dataclass
@@ -175,10 +196,34 @@ def primed_residuals(model: DynamicModel, pred: Prediction) -> np.ndarray:
     return np.array(out)
 
 
+def launch_primed_measured(model: DynamicModel) -> np.ndarray:
+    """Mask over launches: those whose primed displacement was tracked."""
+    launch = model.rigging.dataset.launch
+    if launch is None:
+        return np.zeros(0, bool)
+    return np.isfinite(launch.primed_m)
+
+
+def launch_primed_residuals(model: DynamicModel, pred: Prediction) -> np.ndarray:
+    """Per launch: simulated minus tracked primed displacement (NaN where not tracked).
+
+    A launch's primed extension is where the static curve, the weight of plate and
+    payload and any pre-stretch put the cap. From the heights alone a heavier
+    plate stands in for a pre-stretch (the fit traded them at r = 0.987); the
+    tracked primed displacement pins the extension itself.
+    """
+    launch = model.rigging.dataset.launch
+    if launch is None or pred.launch_x0_m is None:
+        return np.zeros(0)
+    return pred.launch_x0_m - launch.primed_m
+
+
 def residual_vector(
     model: DynamicModel, pred: Prediction, weights: Weights, sel: Selection
 ) -> np.ndarray:
-    """[contraction frames (every FRAME_STEP-th), launches, primed extensions, priors], weighted.
+    """Weighted residuals, in blocks: contraction frames (every FRAME_STEP-th),
+    launch heights, primed extensions of the contraction trials, tracked primed
+    displacements of the launches (where launch.csv has them), priors.
 
     The priors (:meth:`DynamicModel.prior_residuals`) are already in units of
     their sd and are not data: cross-validation never holds them out.
@@ -188,7 +233,9 @@ def residual_vector(
     parts = [r[::FRAME_STEP] * wc for r, keep in zip(rc, sel.trials, strict=True) if keep]
     rl = launch_residuals(model, pred)[sel.launches] / weights.sigma_launch_m
     rp = primed_residuals(model, pred)[sel.trials] / SIGMA_PRIMED_M
-    return np.concatenate([*parts, rl, rp, prior_residuals(model, pred)])
+    primed = sel.launches & launch_primed_measured(model)
+    rq = launch_primed_residuals(model, pred)[primed] / weights.sigma_launch_primed_m
+    return np.concatenate([*parts, rl, rp, rq, prior_residuals(model, pred)])
 
 
 def prior_residuals(model: DynamicModel, pred: Prediction) -> np.ndarray:
@@ -203,16 +250,50 @@ def lag1(residuals: list[np.ndarray]) -> float:
     return float(np.clip(num / den, 0.0, 0.999)) if den > 0 else 0.0
 
 
+def launch_ess_fraction(residual: np.ndarray, group: np.ndarray) -> float:
+    """Effective fraction of launches, from the residuals' correlation within an angle.
+
+    Launch scatter is independent from launch to launch, but the model's own error
+    at an angle is shared by every launch there: a residual pattern by angle is one
+    observation per angle, not one per launch. The intra-class correlation
+    ``icc`` of the residuals grouped by commanded angle (one-way ANOVA estimator,
+    clipped to [0, 1]) gives the design effect ``1 + (m - 1) icc`` for groups of
+    ``m`` launches, and N_eff = N / design effect. It matters for causes that act
+    on launches: a drift that raises the heights with block position also moves
+    each angle's mean, and without the discount six angle means counted as
+    dozens of launches (a null bench dataset, seed 1, scored a rack drift at
+    dBIC -5.9 against the -6 threshold).
+    """
+    labels = np.unique(group)
+    if residual.size < 3 or labels.size < 2:
+        return 1.0
+    sizes = np.array([np.count_nonzero(group == g) for g in labels], float)
+    if np.any(sizes < 2):
+        return 1.0
+    means = np.array([residual[group == g].mean() for g in labels])
+    within = float(np.mean([residual[group == g].var(ddof=1) for g in labels]))
+    m = float(sizes.mean())
+    between = max(float(means.var(ddof=1)) - within / m, 0.0)
+    icc = between / (between + within) if between + within > 0 else 0.0
+    return 1.0 / (1.0 + (m - 1.0) * icc)
+
+
 def estimate_weights(model: DynamicModel, pred: Prediction, sel: Selection) -> Weights:
     rc = [r for r, k in zip(contraction_residuals(model, pred), sel.trials, strict=True) if k]
     allc = np.concatenate(rc) if rc else np.zeros(1)
     rho = lag1(rc)
     rl = launch_residuals(model, pred)[sel.launches]
     sig_l = float(np.sqrt(np.mean(rl**2))) if rl.size else START_SIGMA_LAUNCH_M
+    rq = launch_primed_residuals(model, pred)[sel.launches & launch_primed_measured(model)]
+    sig_q = float(np.sqrt(np.mean(rq**2))) if rq.size else START_SIGMA_LAUNCH_PRIMED_M
+    launch = model.rigging.dataset.launch
+    angles = launch.angle_deg[sel.launches] if launch is not None else np.zeros(0)
     return Weights(
         sigma_contraction_m=max(float(np.sqrt(np.mean(allc**2))), 1e-5),
         sigma_launch_m=max(sig_l, 0.5e-3),
         ess_fraction=max((1 - rho) / (1 + rho), 1e-3),
+        sigma_launch_primed_m=max(sig_q, MIN_SIGMA_LAUNCH_PRIMED_M),
+        launch_ess_fraction=launch_ess_fraction(rl, angles),
     )
 
 
@@ -226,12 +307,17 @@ def bic_of(pred: Prediction, model: DynamicModel, weights: Weights, k: int) -> f
     total = neff_c * np.log(max(sse_c / max(n_c, 1), 1e-30))
     n_eff = neff_c
     if rl.size:
-        total += rl.size * np.log(max(float(rl @ rl) / rl.size, 1e-30))
-        n_eff += rl.size
+        neff_l = rl.size * weights.launch_ess_fraction
+        total += neff_l * np.log(max(float(rl @ rl) / rl.size, 1e-30))
+        n_eff += neff_l
     rp = primed_residuals(model, pred)
     if rp.size:
         total += rp.size * np.log(max(float(rp @ rp) / rp.size, 1e-30))
         n_eff += rp.size
+    rq = launch_primed_residuals(model, pred)[launch_primed_measured(model)]
+    if rq.size:
+        total += rq.size * np.log(max(float(rq @ rq) / rq.size, 1e-30))
+        n_eff += rq.size
     # the priors' -2 log density (their sd is known, so no log-sse term)
     total += float(np.sum(prior_residuals(model, pred) ** 2))
     return float(total + k * np.log(n_eff))
@@ -239,13 +325,7 @@ def bic_of(pred: Prediction, model: DynamicModel, weights: Weights, k: int) -> f
 
 def launch_only(model: DynamicModel) -> np.ndarray:
     """Mask of parameters that only launches see (the plate, launch-only causes)."""
-    from host.models.causes import CATALOGUE
-
-    names = set()
-    for cause in model.causes:
-        if CATALOGUE[cause].acts_on == "launch":
-            names.update(p.name for p in CATALOGUE[cause].params)
-    names.add("plate_mass_kg")
+    names = model.launch_only_names()
     return np.array([n in names for n in model.names])
 
 
@@ -376,16 +456,18 @@ def fit(
     # then refine the structural optimum instead of steering the structural fit
     # into a basin they imitate
     hold = gate_params(model) if staged else np.zeros(theta.size, bool)
+    movable = lo < hi  # a held parameter (measured on the rig) has equal bounds
     nfev = 0
     no_l = Selection(sel.trials, np.zeros_like(sel.launches))
     no_c = Selection(np.zeros_like(sel.trials), sel.launches)
-    if staged and sel.trials.any() and (~lmask & ~hold).any():
-        theta, res = _solve(model, theta, ~lmask & ~hold, no_l, w, STAGE_A_NFEV, STAGE_A_TOL)
+    stage_a = ~lmask & ~hold & movable
+    if staged and sel.trials.any() and stage_a.any():
+        theta, res = _solve(model, theta, stage_a, no_l, w, STAGE_A_NFEV, STAGE_A_TOL)
         nfev += res.nfev
-    if staged and sel.launches.any() and lmask.any():
-        theta, res = _solve(model, theta, lmask, no_c, w, max_nfev, 1e-6)
+    if staged and sel.launches.any() and (lmask & movable).any():
+        theta, res = _solve(model, theta, lmask & movable, no_c, w, max_nfev, 1e-6)
         nfev += res.nfev
-    everything = np.ones(theta.size, bool)
+    everything = movable
     budget = max_nfev if not staged else POLISH_NFEV
     theta, res = _solve(model, theta, everything & ~hold, sel, w, budget, POLISH_TOL)
     nfev += res.nfev
@@ -398,15 +480,24 @@ def fit(
     rc = contraction_residuals(model, pred)
     n_c = int(sum(r[::FRAME_STEP].size for r, k in zip(rc, sel.trials, strict=True) if k))
     n_l = int(np.count_nonzero(sel.launches))
-    n_eff = n_c * w_est.ess_fraction + n_l
+    n_q = int(np.count_nonzero(sel.launches & launch_primed_measured(model)))
+    n_eff = n_c * w_est.ess_fraction + n_l * w_est.launch_ess_fraction + n_q
+    # held parameters: zero Jacobian columns, reported as at a bound (no variance)
+    jac_all = np.zeros((res.fun.size, theta.size))
+    jac_all[:, movable] = res.jac
+    at_bound = np.ones(theta.size, bool)
+    at_bound[movable] = np.abs(res.active_mask) > 0
     # covariance with the residual-based scales: rescale the Jacobian blocks
-    jac = res.jac / scale[None, :]
+    jac = jac_all / scale[None, :]
     n_cr = int(sum(r[::FRAME_STEP].size for r, k in zip(rc, sel.trials, strict=True) if k))
     fac = np.ones(jac.shape[0])
     fac[:n_cr] = (np.sqrt(w_est.ess_fraction) / w_est.sigma_contraction_m) / (
         np.sqrt(w.ess_fraction) / w.sigma_contraction_m
     )
     fac[n_cr : n_cr + n_l] = w.sigma_launch_m / w_est.sigma_launch_m
+    n_p = int(np.count_nonzero(sel.trials))
+    q0 = n_cr + n_l + n_p
+    fac[q0 : q0 + n_q] = w.sigma_launch_primed_m / w_est.sigma_launch_primed_m
     jac = jac * fac[:, None]
     resid = res.fun * fac
     k = theta.size
@@ -419,7 +510,7 @@ def fit(
         jn = jac / norm
         jtj = jn.T @ jn
         s2 = float(resid @ resid) / max(n_eff - k, 1.0)
-        active = np.abs(res.active_mask) > 0
+        active = at_bound
         inv = np.linalg.pinv(jtj[np.ix_(~active, ~active)], rcond=1e-12)
         cov = np.full((k, k), np.nan)
         cov[np.ix_(~active, ~active)] = s2 * inv / np.outer(norm[~active], norm[~active])
@@ -445,7 +536,7 @@ def fit(
             "fit_sigma_launch_m": w.sigma_launch_m,
             "fit_contraction_weight_per_m": np.sqrt(w.ess_fraction) / w.sigma_contraction_m,
         },
-        jac_fit=res.jac / scale[None, :],
+        jac_fit=jac_all / scale[None, :],
         residual_fit=res.fun.copy(),
     )
 

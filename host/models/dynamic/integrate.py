@@ -137,6 +137,7 @@ class Globals:
     elastic_force_n: np.ndarray
     fold_limit_m: float = -1.0
     contact_n_per_m: float = 5.0e4
+    contact_damping_n_s_per_m: float = 0.0
     coulomb_smoothing_m_per_s: float = 0.01
 
 
@@ -200,6 +201,7 @@ def simulate(
             float(glob.elastic_force_n.size),
             glob.fold_limit_m,
             glob.contact_n_per_m,
+            glob.contact_damping_n_s_per_m,
         ]
     )
     force = np.ascontiguousarray(glob.elastic_force_n, dtype=float)

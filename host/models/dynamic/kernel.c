@@ -19,8 +19,11 @@ typedef struct {
     double a_bore, l0, v_dead, n_poly, visc, coulomb, coulomb_v, k_buckle;
     double p_atm, r_gas, t_amb, gamma, crit, lin_ratio, psi_lin, grav, ratio;
     double ex_min, ex_step; int ex_n; const double *ex_force;
-    double x_fold, k_contact, psi_crit;
+    double x_fold, k_contact, c_contact, psi_crit;
 } Glob;
+
+#define CONTACT_SUBSTEPS 8 /* RK4 substeps of a step that may reach the fold contact */
+#define CONTACT_RAMP_M 0.3e-3 /* penetration over which the contact's damping ramps in */
 
 static double psi(const Glob *g, double r) {
     if (r <= g->crit && g->psi_crit > 0) return g->psi_crit;
@@ -71,6 +74,9 @@ static D deriv(const Glob *g, const double *rp, double t, double x, double v, do
     double mass = attached ? rp[8] : rp[9];
     double load = attached ? rp[10] : rp[11];
     double fric = g->visc * v + g->coulomb * tanh(v / g->coulomb_v);
+    /* the folded stack is lossy; the damping ramps in over the first CONTACT_RAMP_M
+     * of penetration, so the force stays continuous where the contact begins */
+    if (x < g->x_fold) fric += g->c_contact * fmin((g->x_fold - x) / CONTACT_RAMP_M, 1.0) * v;
     double force = (p - g->p_atm) * g->a_bore - f_elastic(g, x, rp[7]) - fric + load;
     d.dx = v; d.dv = force / mass; d.dm = -mdot;
     if (accel) *accel = d.dv;
@@ -89,7 +95,7 @@ int simulate(const double *glob, const double *ex_force, const double *runs, int
     g.crit = glob[12]; g.lin_ratio = glob[13]; g.grav = glob[14]; g.ratio = glob[15];
     g.ex_min = glob[16]; g.ex_step = glob[17]; g.ex_n = (int)glob[18];
     g.ex_force = ex_force;
-    g.x_fold = glob[19]; g.k_contact = glob[20];
+    g.x_fold = glob[19]; g.k_contact = glob[20]; g.c_contact = glob[21];
     g.psi_lin = 0; g.psi_lin = psi(&g, g.lin_ratio - 1e-12);
     g.psi_crit = -1.0; g.psi_crit = psi(&g, g.crit);
     int n_out = n_steps / stride + 1;
@@ -129,15 +135,24 @@ int simulate(const double *glob, const double *ex_force, const double *runs, int
                 k1 = deriv(&g, rp, t, x, v, m, attached, NULL);
             }
             a_prev = a1; x_prev = x; v_prev = v;
-            double h = 0.5 * dt;
-            D k2 = deriv(&g, rp, t + h, x + h * k1.dx, v + h * k1.dv, m + h * k1.dm, attached, NULL);
-            D k3 = deriv(&g, rp, t + h, x + h * k2.dx, v + h * k2.dv, m + h * k2.dm, attached, NULL);
-            D k4 = deriv(&g, rp, t + dt, x + dt * k3.dx, v + dt * k3.dv, m + dt * k3.dm, attached, NULL);
-            double w = dt / 6.0;
-            x += w * (k1.dx + 2 * k2.dx + 2 * k3.dx + k4.dx);
-            v += w * (k1.dv + 2 * k2.dv + 2 * k3.dv + k4.dv);
-            m += w * (k1.dm + 2 * k2.dm + 2 * k3.dm + k4.dm);
-            if (m < 1e-12) m = 1e-12;
+            /* the contact's force has a kink at the fold limit and a period of a few
+             * ms: a step that may reach it (within two steps' travel) is split */
+            int n_sub = (x + 2.0 * dt * fabs(v) > g.x_fold - 1e-9 &&
+                         x - 2.0 * dt * fabs(v) - 1e-4 < g.x_fold) ? CONTACT_SUBSTEPS : 1;
+            double hs = dt / n_sub;
+            for (int s = 0; s < n_sub; s++) {
+                double ts = t + s * hs;
+                if (s > 0) k1 = deriv(&g, rp, ts, x, v, m, attached, NULL);
+                double h = 0.5 * hs;
+                D k2 = deriv(&g, rp, ts + h, x + h * k1.dx, v + h * k1.dv, m + h * k1.dm, attached, NULL);
+                D k3 = deriv(&g, rp, ts + h, x + h * k2.dx, v + h * k2.dv, m + h * k2.dm, attached, NULL);
+                D k4 = deriv(&g, rp, ts + hs, x + hs * k3.dx, v + hs * k3.dv, m + hs * k3.dm, attached, NULL);
+                double w = hs / 6.0;
+                x += w * (k1.dx + 2 * k2.dx + 2 * k3.dx + k4.dx);
+                v += w * (k1.dv + 2 * k2.dv + 2 * k3.dv + k4.dv);
+                m += w * (k1.dm + 2 * k2.dm + 2 * k3.dm + k4.dm);
+                if (m < 1e-12) m = 1e-12;
+            }
             if (!isfinite(x) || !isfinite(v)) return 1;
             if (x < x_min) x_min = x;
             /* a contraction run that has come to rest at atmospheric pressure

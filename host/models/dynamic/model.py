@@ -37,7 +37,10 @@ BASE_PARAMS: tuple[Param, ...] = (
     Param("coulomb_n", "N", 0.0, 3.0, 0.0, 0.1, 1.0, "N"),
     Param("valve_open_s", "ms", 0.0, 0.005, 0.0, 0.002, 1e3, "s"),
     Param("plate_mass_kg", "g", 0.0, 0.4, 0.0, 0.05, 1e3, "kg"),
+    Param("plate_viscous_n_s_per_m", "N s/m", 0.0, 30.0, 0.0, 0.5, 1.0, "N s/m"),
+    Param("plate_coulomb_n", "N", 0.0, 10.0, 0.0, 0.2, 1.0, "N"),
     Param("primed_offset_m", "mm", -0.003, 0.003, 0.0, 0.0, 1e3, "m"),
+    Param("fold_damping_n_s_per_m", "N s/m", 0.0, 100.0, 0.0, 5.0, 1.0, "N s/m"),
 )
 """Base parameters of the dynamic model (beyond the causes).
 
@@ -48,13 +51,28 @@ tests (:meth:`Rigging.equivalent_area_m2`). The 3/2 valve's own exhaust port
 is not a separate parameter: at the rig's openings its series effect is a few
 per cent and the linear Cd(radius) absorbs it (a separate port area was found
 inseparable from Cd and from an uncharacterised restriction). Launch-only: the
-plate's mass (plate and linkage, which no contraction run sees); the plate's
-guide friction is lumped into the viscous term (the two were inseparable from
-six launch heights, |r| > 0.97). ``primed_offset_m``: the primed extension of
-every run sits a constant amount off the static curve (friction holds the cap
-short or long depending on how the pressure was reached); without it the
+plate's mass (plate and linkage, which no contraction run sees) and its guide
+friction, dry (``plate_coulomb_n``, reflected through the linkage as ratio) and
+viscous (``plate_viscous_n_s_per_m``, as ratio^2). From six launch angles mass
+and friction are inseparable (|r| > 0.97), so which is fitted depends on the
+rig: with a weighed plate (rig.toml ``[catapult] plate_mass_g``) the mass is
+held and the friction fitted; without one the friction is held at 0 and the
+fitted mass is an effective one that carries both (:meth:`DynamicModel.held`).
+A viscous plate friction alone takes its loss mostly from the fast strokes;
+with it the held-plate model under-predicted the slow, low-opening launches of
+bench data, and a cause that raises those (a rack drift) was read 80 % high;
+with the dry term too it is read within its interval (docs/DYNAMIC_MODEL.md).
+``primed_offset_m``: the primed extension of every run sits a constant amount
+off the static curve (friction holds the cap short or long depending on how the
+pressure was reached); without it the
 primed-extension residuals carry a constant bias that a drift-type cause
 (softening) would absorb on a dataset that has no drift.
+``fold_damping_n_s_per_m``: the loss of the fold contact that ends a stroke
+past rest length (``overshoot``): the folded latex stack has hysteresis and its
+layers rub. It acts only while the cap is past the fold limit, ramping in over
+the first 0.3 mm of penetration. A lossless contact returned a hard stroke's
+energy as a bounce, and the fit then reached for any cause that slows the
+hardest strokes (a series restriction) to tame it (docs/DYNAMIC_MODEL.md).
 """
 
 
@@ -148,6 +166,7 @@ class Prediction:
     sim: integrate.SimResult | None = None
     run_index: np.ndarray | None = None
     theta: np.ndarray | None = None  # the parameters it was simulated with
+    launch_x0_m: np.ndarray | None = None  # per launch: the primed extension simulated
 
 
 @dataclass
@@ -198,7 +217,33 @@ class DynamicModel:
                 th[names.index("fold_limit_m")] = fold[0]
         if ds.rig.moving_mass_kg:
             th[names.index("moving_mass_kg")] = ds.rig.moving_mass_kg
+        for name, value in self.held().items():
+            th[names.index(name)] = value
         return th
+
+    def held(self) -> dict[str, float]:
+        """Parameters held at a value instead of fitted (their two bounds are equal).
+
+        The plate's mass when rig.toml gives it (``[catapult] plate_mass_g``): from
+        the launch heights alone a heavier plate, a stickier plate guide and a
+        pre-stretched tube are near-interchangeable, and a kitchen scale settles
+        the one that can be weighed. With the mass held, the plate's guide
+        friction is fitted; without a weighed plate the friction is held at 0
+        and the fitted mass is an effective one that carries both (on
+        data/reference it came out 95 g for a 60 g plate).
+        """
+        rig = self.rigging.dataset.rig
+        if rig.plate_mass_kg is not None:
+            return {"plate_mass_kg": float(rig.plate_mass_kg)}
+        return {"plate_viscous_n_s_per_m": 0.0, "plate_coulomb_n": 0.0}
+
+    def launch_only_names(self) -> set[str]:
+        """Parameters only the launch runs see: the plate and launch-only causes."""
+        names = {"plate_mass_kg", "plate_viscous_n_s_per_m", "plate_coulomb_n"}
+        for cause in self.causes:
+            if CATALOGUE[cause].acts_on == "launch":
+                names.update(p.name for p in CATALOGUE[cause].params)
+        return names
 
     def fold_from_data(self) -> tuple[float, float, float] | None:
         """(start, lower, upper) of the fold limit read off the deepest tracked points.
@@ -224,9 +269,12 @@ class DynamicModel:
         return float(np.clip(q + 0.0005, lo, hi)), lo, hi
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of every parameter; a held parameter's two bounds are its value."""
         lo = np.array([p.lower for p in self.params])
         hi = np.array([p.upper for p in self.params])
         names = self.names
+        for name, value in self.held().items():
+            lo[names.index(name)] = hi[names.index(name)] = value
         if "fold_limit_m" in names:
             fold = self.fold_from_data()
             if fold is not None:
@@ -306,7 +354,7 @@ class DynamicModel:
         load_att = np.where(is_l, (m_tube + ratio * (m_plate + payload_kg)) * G_M_PER_S2, 0.0)
         load_free = np.where(is_l, (m_tube + ratio * m_plate) * G_M_PER_S2, 0.0)
         force0 = (inp.p0_gauge_pa * a_bore + load_att) / inp.stiffness_scale
-        x0 = self.rigging.elastic.extension_m(force0) + inp.x0_offset_m + values["primed_offset_m"]
+        x0 = self.rigging.elastic.extension_at(force0) + inp.x0_offset_m + values["primed_offset_m"]
         p0_abs = inp.p0_gauge_pa + P_ATM_PA
         mat = integrate.run_matrix(inp.setting.size)
         c = integrate.col
@@ -349,15 +397,20 @@ class DynamicModel:
         rig = self.rigging.dataset.rig
         el = self.rigging.elastic
         visc = values["viscous_n_s_per_m"]
+        coulomb = values["coulomb_n"]
+        if launch:  # the plate's guide friction, reflected through the linkage
+            visc += rig.plate_travel_per_stroke**2 * values["plate_viscous_n_s_per_m"]
+            coulomb += rig.plate_travel_per_stroke * values["plate_coulomb_n"]
         return integrate.Globals(
             bore_area_m2=rig.bore_area_m2,
             rest_length_m=rig.tube_length_m,
             dead_volume_m3=g.get("dead_volume_m3", 0.0),
             polytropic_index=g.get("polytropic_index", 1.0),
             viscous_n_s_per_m=visc,
-            coulomb_n=values["coulomb_n"],
+            coulomb_n=coulomb,
             buckle_n_per_m=g.get("buckle_n_per_m", 0.0),
             fold_limit_m=g.get("fold_limit_m", -1.0),
+            contact_damping_n_s_per_m=values["fold_damping_n_s_per_m"],
             travel_ratio=rig.plate_travel_per_stroke,
             elastic_x_min_m=el.x_min_m,
             elastic_dx_m=el.dx_m,
@@ -417,16 +470,18 @@ class DynamicModel:
         keep = np.concatenate([np.full(nc, contractions), np.full(runs.n_launch, launches)])
         if only is not None:
             keep = keep & np.asarray(only, bool)
+        x0 = np.full(keep.size, np.nan)
         if not keep.any():
             idx = np.full(keep.size, -1)
             res = None
         elif not keep.all():
             tpl = {k: v[keep] for k, v in runs.inputs_template.items()}
-            res, idx_k, _ = self.simulate_runs(theta, tpl, p0[keep], payload[keep])
+            res, idx_k, x0[keep] = self.simulate_runs(theta, tpl, p0[keep], payload[keep])
             idx = np.full(keep.size, -1)
             idx[keep] = idx_k
         else:
-            res, idx, _ = self.simulate_runs(theta, runs.inputs_template, p0, payload)
+            res, idx, x0 = self.simulate_runs(theta, runs.inputs_template, p0, payload)
+        x0_l = np.asarray(x0, float)[nc:]
         curves = []
         for i, trial in enumerate(self.rigging.dataset.contraction.trials):
             if idx[i] >= 0 and res is not None:
@@ -440,18 +495,24 @@ class DynamicModel:
         h_all = np.append(h_sim, np.nan)
         heights = h_all[idx[nc:]] if runs.n_launch else np.zeros(0)
         ok = res.ok if res is not None else True
+        th = np.asarray(theta, float).copy()
         if base is not None:
             heights = np.where(idx[nc:] >= 0, heights, base.height_m)
+            if base.launch_x0_m is not None:
+                x0_l = np.where(idx[nc:] >= 0, x0_l, base.launch_x0_m)
             ok = ok and base.ok
-            return Prediction(curves, heights, ok, None, None, np.asarray(theta, float).copy())
-        return Prediction(curves, heights, ok, res, idx, np.asarray(theta, float).copy())
+            return Prediction(curves, heights, ok, None, None, th, x0_l)
+        return Prediction(curves, heights, ok, res, idx, th, x0_l)
 
     def runs_seen_by(self, name: str) -> np.ndarray | None:
         """Runs whose simulation depends on parameter ``name`` (None: all of them).
 
-        Only the gate-area corrections are local: each is seen by the SOFD runs
-        commanded to its angle (contraction trials and launches alike).
+        The gate-area corrections are seen by the SOFD runs commanded to their
+        angle (contraction trials and launches alike); the plate and the
+        launch-only causes by the launches.
         """
+        if name in self.launch_only_names():
+            return np.asarray(self.runs.inputs_template["is_launch"], bool).copy()
         gates = self.gates
         for a, p in zip(gates.angles_deg, gates.params, strict=True):
             if p.name == name:

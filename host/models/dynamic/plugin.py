@@ -27,6 +27,7 @@ def _json_float(v: float | None) -> float | None:
 def parameters_json(result: FitResult) -> dict[str, Any]:
     """Every parameter in its reported unit, with sd and 95 % interval (JSON-ready)."""
     out: dict[str, Any] = {}
+    held = result.model.held()
     for p in result.model.params:
         v = result.value(p.name)
         sd = result.sd(p.name)
@@ -40,6 +41,7 @@ def parameters_json(result: FitResult) -> dict[str, Any]:
             "ci95": [_json_float(p.reported(c)) for c in ci] if ci else None,
             "bounds": [p.reported(p.lower), p.reported(p.upper)],
             "at_bound": at_bound,
+            "held": p.name in held,  # measured on the rig (rig.toml) or unused: not fitted
         }
     return out
 
@@ -77,6 +79,9 @@ def statistics_json(result: FitResult, wall_s: float) -> dict[str, Any]:
                 "error_percent": 100.0 * (model - meas) / meas if meas > 0 else None,
             }
         stats["launch_by_angle"] = per
+        if pred.launch_x0_m is not None and np.isfinite(ds.launch.primed_m).any():
+            rq = pred.launch_x0_m - ds.launch.primed_m
+            stats["launch_primed_rmse_mm"] = float(np.sqrt(np.nanmean(rq**2)) * 1e3)
     return stats
 
 

@@ -3,9 +3,11 @@
 Two things come from the static and drop tests, with no free parameter:
 
 * the elastic force law. At equilibrium the bore's pressure force balances the
-  tube, ``p A_bore = F_el(x)``, so the static curve ``x(p)`` (the paper
-  pipeline's pooled quadratic, reused) inverted gives ``F_el(x)`` directly. It
-  is tabulated on a uniform grid for the kernel.
+  tube, ``p A_bore = F_el(x)``, so the static curve ``x(p)`` inverted gives
+  ``F_el(x)`` directly. The curve is the static test's own per-pressure means
+  joined by a monotone cubic (not the paper pipeline's quadratic, which misses
+  a strain-stiffening tube by up to a millimetre), tabulated on a uniform grid
+  for the kernel.
 * every restriction's effective area *relative to the drop test's reference
   restriction*. In the drop test the regulator feeds a chamber through a fixed
   reference restriction and the chamber vents through the device; in steady
@@ -29,7 +31,6 @@ import numpy as np
 from host.constants import CRITICAL_PRESSURE_RATIO, GAMMA_AIR, P_ATM_PA
 from host.dataset import Dataset, DropData
 from host.models.dynamic.gate_areas import command_scatter
-from host.models.polyfit import PolyFit
 from host.models.static_fit import fit_static
 
 MIN_DROP_SUPPLY_PA = 50e3
@@ -176,12 +177,17 @@ def resolved_meters(meters: AreaRatios) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True)
 class ElasticLaw:
-    """F_el(x) = A_bore p_static(x) on a uniform grid, from x(p = 0) upward."""
+    """F_el(x) = A_bore p_static(x) on a uniform grid, from x(p = 0) upward.
+
+    ``pressure_pa``/``extension_m``: the static curve's knots it was built from
+    (per-pressure means, made non-decreasing), kept for plots and reports.
+    """
 
     x_min_m: float
     dx_m: float
     force_n: np.ndarray
-    static: PolyFit
+    pressure_pa: np.ndarray
+    extension_m: np.ndarray
 
     def force(self, x_m: np.ndarray | float, buckle_n_per_m: float = 0.0) -> np.ndarray:
         x = np.asarray(x_m, float)
@@ -192,7 +198,7 @@ class ElasticLaw:
         below = buckle_n_per_m * (x - self.x_min_m)
         return np.where(x < self.x_min_m, below, np.where(x > grid[-1], above, inside))
 
-    def extension_m(self, force_n: np.ndarray | float) -> np.ndarray:
+    def extension_at(self, force_n: np.ndarray | float) -> np.ndarray:
         """Inverse: the extension where the elastic force equals ``force_n`` (>= 0)."""
         f = np.asarray(force_n, float)
         grid = self.x_min_m + self.dx_m * np.arange(self.force_n.size)
@@ -202,27 +208,64 @@ class ElasticLaw:
         return np.where(f > self.force_n[-1], above, inside)
 
 
-def elastic_law(dataset: Dataset) -> ElasticLaw:
-    """Tabulate the inverted static curve from 0 to 1.6x the highest static pressure.
+def monotone_means(pressure_pa: np.ndarray, x_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean extension per held pressure, made non-decreasing by pooling neighbours.
 
-    Beyond the characterised range the quadratic is continued only while it
-    keeps rising; a turning point would mean a negative stiffness, which is an
-    artefact of the fit, so the table stops there (the kernel extrapolates its
-    last slope).
+    A tube extends further under more pressure. A mean that goes backwards
+    (tracking noise, hysteresis between rising and falling sweeps) is pooled with
+    its neighbour, weighted by point counts (pool-adjacent-violators), so that the
+    curve can be inverted. Returns (pressure levels, pooled mean at each level).
     """
-    static = fit_static(dataset.static)
+    levels = np.unique(pressure_pa)
+    blocks: list[tuple[float, float, int]] = []  # (mean, weight, levels pooled)
+    for p in levels:
+        sel = pressure_pa == p
+        blocks.append((float(np.mean(x_m[sel])), float(np.count_nonzero(sel)), 1))
+        while len(blocks) > 1 and blocks[-2][0] > blocks[-1][0]:
+            m2, w2, n2 = blocks.pop()
+            m1, w1, n1 = blocks.pop()
+            blocks.append(((m1 * w1 + m2 * w2) / (w1 + w2), w1 + w2, n1 + n2))
+    x = np.concatenate([np.full(n, m) for m, _, n in blocks])
+    return levels.astype(float), x
+
+
+def elastic_law(dataset: Dataset) -> ElasticLaw:
+    """Tabulate the static curve inverted, from p = 0 to 1.6x the highest static pressure.
+
+    The curve is the static test itself: the mean extension at each held pressure
+    (:func:`monotone_means`) joined by a monotone cubic (PCHIP), not the paper
+    pipeline's pooled quadratic. The quadratic misses the bench's strain-stiffening
+    tube by up to 0.9 mm (data/reference: +0.54 mm at the 250 kPa priming
+    pressure, 0.00 mm near a launch's loaded primed state, -0.94 mm at 300 kPa),
+    and a force law that wrong at the primed state shifts the primed extension
+    of the horizontal contraction runs and of the loaded, vertical launches by
+    different amounts, which no constant offset can fix. Levels whose pooled means
+    are equal are separated by a 1 nm slope so the curve stays invertible.
+    Outside the tested pressures the end segments' slopes continue.
+    """
+    from scipy.interpolate import PchipInterpolator
+
+    static = dataset.static
+    fit_static(static)  # the contract's checks (enough distinct pressures, trials)
     a_bore = dataset.rig.bore_area_m2
-    p_top = 1.6 * float(np.max(dataset.static.pressure_pa))
-    p = np.linspace(0.0, p_top, 4000)
-    x = static(p)
-    rising = np.diff(x) > 0
-    if not rising.all():
-        stop = int(np.argmin(rising)) + 1
-        p, x = p[:stop], x[:stop]
+    p_knots, x_knots = monotone_means(static.pressure_pa, static.displacement_m)
+    x_knots = x_knots + 1e-9 * np.arange(x_knots.size)  # strictly increasing
+    curve = PchipInterpolator(p_knots, x_knots, extrapolate=False)
+    p_lo, p_hi = float(p_knots[0]), float(p_knots[-1])
+    p = np.linspace(min(0.0, p_lo), 1.6 * p_hi, 4000)
+    x = curve(np.clip(p, p_lo, p_hi))
+    slope_lo = (x_knots[1] - x_knots[0]) / (p_knots[1] - p_knots[0])
+    slope_hi = (x_knots[-1] - x_knots[-2]) / (p_knots[-1] - p_knots[-2])
+    x = np.where(p < p_lo, x_knots[0] + slope_lo * (p - p_lo), x)
+    x = np.where(p > p_hi, x_knots[-1] + slope_hi * (p - p_hi), x)
     grid = np.linspace(x[0], x[-1], ELASTIC_POINTS)
     force = a_bore * np.interp(grid, x, p)
     return ElasticLaw(
-        x_min_m=float(grid[0]), dx_m=float(grid[1] - grid[0]), force_n=force, static=static
+        x_min_m=float(grid[0]),
+        dx_m=float(grid[1] - grid[0]),
+        force_n=force,
+        pressure_pa=p_knots,
+        extension_m=x_knots,
     )
 
 
