@@ -69,15 +69,21 @@ def test_static_extension_at_250_kpa_is_several_tens_of_mm():
     assert 0.025 < x < 0.07
 
 
-def _closed_chamber(rig: RigPreset, x0: float, p0_gauge: float, t_end: float):
-    """One frictionless, leak-free run with the exhaust shut: a pure gas-tube spring."""
+def _shut_run_params(rig: RigPreset, viscous_n_s_per_m: float) -> dynamics.RunParams:
+    """One 30 g run with no load, payload, dry friction or tilt (exhaust shut)."""
     one = np.ones(1)
-    params = dynamics.RunParams(
+    return dynamics.RunParams(
         mass_attached_kg=0.03 * one, mass_free_kg=0.03 * one, load_attached_n=0 * one,
-        load_free_n=0 * one, payload_kg=0 * one, viscous_n_s_per_m=0 * one,
+        load_free_n=0 * one, payload_kg=0 * one, viscous_n_s_per_m=viscous_n_s_per_m * one,
         coulomb_n=0 * one, stiffness_scale=one, supply_abs_pa=(250e3 + P_ATM_PA) * one,
         fold_limit_m=rig.tube.fold_limit_m * one, tilt_friction=0 * one,
     )  # fmt: skip
+
+
+def _closed_chamber(rig: RigPreset, x0: float, p0_gauge: float, t_end: float):
+    """One frictionless, leak-free run with the exhaust shut: a pure gas-tube spring."""
+    one = np.ones(1)
+    params = _shut_run_params(rig, 0.0)
     state = dynamics.initial_state(rig, np.array([p0_gauge]), np.array([x0]))
     return dynamics.simulate(rig, params, state, lambda t, p: (None, 0 * one), t_end, 1 / 9600)
 
@@ -116,12 +122,7 @@ def test_a_held_hot_charge_cools_to_the_wall_with_the_thermal_time_constant():
     x, v, m, p = dynamics.initial_state(rig, np.array([250e3]), x0)
     hot_k = 350.0
     state = (x, v, m * T_AMBIENT_K / hot_k, p)  # same pressure, less gas: hotter
-    params = dynamics.RunParams(
-        mass_attached_kg=0.03 * one, mass_free_kg=0.03 * one, load_attached_n=0 * one,
-        load_free_n=0 * one, payload_kg=0 * one, viscous_n_s_per_m=5 * one,
-        coulomb_n=0 * one, stiffness_scale=one, supply_abs_pa=(250e3 + P_ATM_PA) * one,
-        fold_limit_m=rig.tube.fold_limit_m * one, tilt_friction=0 * one,
-    )  # fmt: skip
+    params = _shut_run_params(rig, 5.0)  # damped: the tube settles as the gas cools
     res = dynamics.simulate(rig, params, state, lambda t, p: (None, 0 * one), 2 * tau, 1 / 2400)
     vol = rig.tube.bore_area_m2 * (rig.tube.rest_length_m + res.x_m[:, 0]) + 1e-3
     temp = res.p_abs_pa[:, 0] * vol / (res.mass_kg[:, 0] * R_AIR_J_PER_KG_K)
