@@ -127,15 +127,6 @@ def test_error_pattern_signs() -> None:
 
 
 # --- slow: datasets from the virtual bench ---------------------------------------------
-BLAST_LEAK_LIMIT = (
-    "magnitude read high (docs/DIAGNOSE.md, Known limits): named first and accepted, "
-    "but on the 1.49 mm2/100 kPa leak (seed 4317) the contraction runs at 0-32 deg "
-    "read 1.97 [1.62, 2.32]; the held-out launches disagree (0 deg: -3.1 % without "
-    "the leak, -11.8 % with it); with the plate mass fitted instead of held it was "
-    "1.46 [1.08, 1.85] (bench without its wall heat exchange)"
-)
-
-
 def _magnitude(name: str, rng: np.random.Generator) -> float:
     """Random magnitude in the upper half of the bench's documented realistic range.
 
@@ -224,9 +215,17 @@ def test_hidden_effect_is_named_first(effect: str, hidden_effect_cases: dict) ->
     true = truth["effects"][effect]
     lo, hi = first["ci95"] or (first["magnitude"], first["magnitude"])
     found = lo <= true <= hi or abs(first["magnitude"] - true) <= 0.3 * true
-    if effect == "blast_leak" and not found:
-        pytest.xfail(f"{BLAST_LEAK_LIMIT}; here: {first['magnitude']:.2f} {first['ci95']}")
     assert found, (first, true)
+    # a named cause's interval is its profile (docs/DIAGNOSE.md, section 4-5)
+    assert first["evidence"]["ci95_method"] == "profile"
+    assert first["evidence"]["profile_open_ends"] == [False, False]
+    from types import SimpleNamespace
+
+    from host.diagnose.report import markdown
+
+    row = next(line for line in markdown(SimpleNamespace(doc=doc), []).splitlines()  # type: ignore[arg-type]
+               if line.startswith(f"| 1 | `{effect}` |"))  # fmt: skip
+    assert row.split(" | ")[4].endswith("(profile)"), row
 
 
 @pytest.mark.slow

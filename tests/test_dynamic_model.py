@@ -12,7 +12,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from host.dataset import load_dataset
-from host.models.dynamic.fitting import fit
+from host.models.dynamic.fitting import PROFILE_CHI2_95, fit, profile_ci95
 from host.models.dynamic.model import DynamicModel
 from host.models.dynamic.rigging import rigging
 
@@ -139,6 +139,41 @@ def test_recovers_its_own_parameters(self_data: Path) -> None:
     assert rms < 0.4e-3
     assert ds.launch is not None
     assert np.max(np.abs(res.prediction.height_m - ds.launch.height_m)) < 2e-3
+
+
+def test_a_pinned_parameter_stays_where_it_is_pinned(self_data: Path) -> None:
+    model = DynamicModel(rigging(load_dataset(self_data)))
+    pinned = model.pinned_at("moving_mass_kg", 0.031)
+    lo, hi = pinned.bounds()
+    i = model.names.index("moving_mass_kg")
+    assert lo[i] == hi[i] == 0.031
+    assert model.bounds()[0][i] < model.bounds()[1][i]  # the original is untouched
+    res = fit(pinned, staged=False, max_nfev=5)
+    assert res.value("moving_mass_kg") == 0.031
+
+
+@pytest.mark.slow
+def test_profile_interval_reaches_the_threshold_at_its_ends(self_data: Path) -> None:
+    """At each end of the profile interval, refitting with the parameter pinned
+    there raises the objective by about chi2(1, 95 %) in units of the fit's
+    residual variance; for a well-identified parameter the interval is close to
+    the covariance one."""
+    res = fit(DynamicModel(rigging(load_dataset(self_data))))
+    name = "moving_mass_kg"
+    prof = profile_ci95(res, name)
+    lo, hi = prof.ci95
+    assert lo < res.value(name) < hi
+    assert prof.open_ends == (False, False)
+    i = res.model.names.index(name)
+    for end in (lo, hi):
+        theta0 = prof.reference_theta.copy()
+        theta0[i] = end
+        pinned = res.model.pinned_at(name, end)
+        at = fit(pinned, theta0=theta0, weights=res.weights, staged=False, max_nfev=60)
+        rise = 2.0 * (at.cost - prof.reference_cost) / prof.s2
+        assert 0.6 * PROFILE_CHI2_95 < rise < 1.6 * PROFILE_CHI2_95, (end, rise)
+    c_lo, c_hi = res.ci95(name)
+    assert 0.5 < (hi - lo) / (c_hi - c_lo) < 2.0, (prof.ci95, (c_lo, c_hi))
 
 
 def test_fit_is_deterministic(self_data: Path) -> None:

@@ -176,6 +176,8 @@ def markdown(diag: Diagnosis, figures: list[str]) -> str:
     ]
     for c in d["causes"]:
         ci_s = _span(c["ci95"], lambda v: _fmt(v, ".3g"))
+        if c["evidence"].get("ci95_method") == "profile":
+            ci_s += " (profile)"
         lines.append(
             f"| {c['rank']} | `{c['name']}` | {'yes' if c['accepted'] else 'no'} | "
             f"{_fmt(c['magnitude'], '.3g')} {c['unit']} | {ci_s} | "

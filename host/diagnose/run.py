@@ -25,7 +25,7 @@ from host.diagnose.selection import (
     ranking,
 )
 from host.models.causes import CATALOGUE, EXTENSIONS, INHERENT
-from host.models.dynamic.fitting import FitResult, fit_multistart
+from host.models.dynamic.fitting import FitResult, fit_multistart, profile_ci95
 from host.models.dynamic.model import DynamicModel
 from host.models.dynamic.rigging import rigging
 
@@ -193,6 +193,23 @@ def diagnose(
         cause = CATALOGUE[tr.name]
         v, lo, hi = magnitude(tr.result, tr.name)
         accepted = tr.name in sel.accepted
+        interval: dict[str, Any] = {"ci95_method": "covariance"}
+        if accepted:
+            # a named cause's interval is its profile: the covariance's quadratic
+            # picture fails along the discharge / trapped-air valley
+            say(f"diagnose: profile interval of {tr.name}")
+            mp = cause.magnitude_param
+            prof = profile_ci95(tr.result, mp.name)
+            interval = {
+                "ci95_method": "profile",
+                "ci95_covariance": [lo, hi] if lo is not None else None,
+                "profile_open_ends": list(prof.open_ends),
+                "profile_points": [[mp.reported(x), d] for x, d in prof.points],
+                "profile_lower_cost_at": (
+                    None if prof.lower_cost_at is None else mp.reported(prof.lower_cost_at)
+                ),
+            }
+            lo, hi = mp.reported(prof.ci95[0]), mp.reported(prof.ci95[1])
         causes.append(
             {
                 "rank": rank,
@@ -212,6 +229,7 @@ def diagnose(
                     "cv_scheme": tr.scheme,
                     "contraction_rmse_mm": _rmse_mm(dataset, tr.result.prediction.contraction_m),
                     "signature_seen": _signature(base, tr.result) if accepted else [],
+                    **interval,
                 },
                 "confounded": [
                     c

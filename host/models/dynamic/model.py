@@ -10,7 +10,7 @@ into simulated contractions and launch heights for the dataset's runs.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -176,6 +176,8 @@ class DynamicModel:
     rigging: Rigging
     causes: tuple[str, ...] = INHERENT
     t_end_s: float = 0.0
+    pinned: tuple[tuple[str, float], ...] = ()
+    """Parameters held at a value for one fit (a profile's point), beside ``held()``'s."""
     runs: Runs = field(init=False)
     gates: GateAreas = field(init=False)
 
@@ -234,8 +236,14 @@ class DynamicModel:
         """
         rig = self.rigging.dataset.rig
         if rig.plate_mass_kg is not None:
-            return {"plate_mass_kg": float(rig.plate_mass_kg)}
-        return {"plate_viscous_n_s_per_m": 0.0, "plate_coulomb_n": 0.0}
+            out = {"plate_mass_kg": float(rig.plate_mass_kg)}
+        else:
+            out = {"plate_viscous_n_s_per_m": 0.0, "plate_coulomb_n": 0.0}
+        return {**out, **dict(self.pinned)}
+
+    def pinned_at(self, name: str, value: float) -> DynamicModel:
+        """This model with ``name`` held at ``value`` (for a profile of that parameter)."""
+        return replace(self, pinned=(*self.pinned, (name, float(value))))
 
     def launch_only_names(self) -> set[str]:
         """Parameters only the launch runs see: the plate and launch-only causes."""
