@@ -219,6 +219,7 @@ def test_hidden_effect_is_named_first(effect: str, hidden_effect_cases: dict) ->
     # a named cause's interval is its profile (docs/DIAGNOSE.md, section 4-5)
     assert first["evidence"]["ci95_method"] == "profile"
     assert first["evidence"]["profile_open_ends"] == [False, False]
+    assert any(p["ci95"] == first["ci95"] for p in first["parameters"])  # the magnitude's
     from types import SimpleNamespace
 
     from host.diagnose.report import markdown

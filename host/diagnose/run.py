@@ -218,7 +218,13 @@ def diagnose(
                 "magnitude": v,
                 "unit": cause.magnitude_param.unit,
                 "ci95": [lo, hi] if lo is not None else None,
-                "parameters": [_param_entry(tr.result, p.name) for p in cause.params],
+                "parameters": [
+                    # the magnitude's entry carries the same interval as the cause
+                    {**entry, "ci95": [lo, hi] if lo is not None else None}
+                    if entry["name"] == cause.magnitude_param.name
+                    else entry
+                    for entry in (_param_entry(tr.result, p.name) for p in cause.params)
+                ],
                 "acts_on": cause.acts_on,
                 "explanation": cause.explanation,
                 "signature_expected": cause.signature,
