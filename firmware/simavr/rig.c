@@ -52,6 +52,12 @@
 #define BATCH 2000 /* instructions between pty services */
 #define UCSR0B_ADDR 0xC1 /* ATmega328P; RXEN0 is bit 4 */
 #define RXEN0_BIT 4
+/* Wall time between a client's open and the reset. A serial client flushes its
+ * input while it opens the port (pyserial: tcflush after configuring it); a
+ * banner printed before that flush is lost, and the client then waits for a
+ * READY that never comes (seen once in CI under load). An Arduino's bootloader
+ * likewise waits after the DTR reset before the sketch runs. */
+#define CONNECT_SETTLE_US 100000
 
 typedef struct {
     uint8_t level;
@@ -326,6 +332,7 @@ int main(int argc, char **argv) {
                 continue;
             }
             connected = 1;
+            usleep(CONNECT_SETTLE_US);
             avr_reset(avr);
             reset_cycle = avr->cycle;
             on_reset_state();
