@@ -153,6 +153,7 @@ def simulate(
     # Newton cooling towards the wall: at fixed volume and mass p is proportional to
     # T, so the gas's pressure relaxes towards m R T_wall / V with the time constant.
     cooling_rate = 1.0 / rig.chamber.thermal_time_constant_s
+    t_wall = T_AMBIENT_K
 
     def deriv(t, x, v, m, p, mass, load, tilt):
         vol = a_bore * (l0 + x) + v_dead
@@ -166,7 +167,7 @@ def simulate(
             heat = t_in * mdot_in - t_out * mdot_out
         dm = mdot_in - mdot_out
         dp = n_poly / vol * (r_gas * heat - p * a_bore * v)
-        dp = dp + cooling_rate * (m * r_gas * t_supply / vol - p)
+        dp = dp + cooling_rate * (m * r_gas * t_wall / vol - p)
         tension = tube.elastic_force_n(g_tube, x, scale, fold)
         # An off-centre payload tilts the plate; the linkage tension then presses the
         # guide bushes sideways, so that friction grows with the tension.

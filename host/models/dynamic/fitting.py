@@ -667,9 +667,7 @@ def profile_ci95(result: FitResult, name: str) -> Profile:
             v_in, d_in = v, d
             step *= 2.0
         else:
-            end = v_in
-        if is_open and v_in == bound:
-            end = bound
+            end = v_in  # not crossed within the steps: the farthest point tried
         ends.append(end)
         open_ends.append(is_open)
     return Profile(
