@@ -15,7 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from host.diagnose.breakdown import error_pattern, phase_labels
+from host.diagnose.breakdown import (
+    error_pattern,
+    peak_speed_table,
+    phase_labels,
+    tracked_peak_speed_m_s,
+)
 from host.diagnose.crossval import held_out_residuals
 from host.models.causes import CATALOGUE, EXTENSIONS, INHERENT
 
@@ -71,6 +76,41 @@ def test_phases_follow_the_measured_stroke() -> None:
     assert "main_stroke" in set(lab)
     assert set(lab[x < 0]) == {"past_rest"}
     assert lab[-1] in {"rebound", "past_rest"}
+
+
+def test_tracked_peak_speed_reads_through_the_marker_jitter() -> None:
+    """A stroke at 1.5 m/s with 0.2 mm jitter at 960 fps: one frame's difference
+    would read up to ~0.7 m/s high, five frames stay within 0.15 m/s."""
+    from host.dataset import Trial
+
+    rng = np.random.default_rng(3)
+    t = np.arange(0, 0.05, 1 / 960)
+    x = np.maximum(0.045 - 1.5 * t, 0.0) + rng.uniform(-2e-4, 2e-4, t.size)
+    v = tracked_peak_speed_m_s(Trial("orifice", 1e-3, 1, t, x, 1, 2))
+    assert 1.5 <= v <= 1.65
+    one = np.max(np.abs(np.diff(x)) * 960)
+    assert one > v  # what the five frames are for
+    assert np.isnan(tracked_peak_speed_m_s(Trial("orifice", 1e-3, 1, t[:4], x[:4], 1, 2)))
+
+
+def test_peak_speed_table_pairs_each_meter_with_the_model() -> None:
+    from types import SimpleNamespace
+
+    from host.dataset import Trial
+
+    t = np.arange(0, 0.1, 1 / 960)
+    trials = {
+        r: [Trial("orifice", r, k, t, np.maximum(0.04 - v * t, 0), k, 2) for k in (1, 2)]
+        for r, v in ((0.5e-3, 0.5), (2e-3, 2.0))
+    }
+    contraction = SimpleNamespace(
+        settings=lambda valve: sorted(trials), select=lambda valve, r: trials[r]
+    )
+    rows = peak_speed_table(SimpleNamespace(contraction=contraction), lambda r: 250.0 * r)  # type: ignore[arg-type]
+    assert [r["radius_mm"] for r in rows] == pytest.approx([0.5, 2.0])
+    assert [r["tracked_peak_m_s"] for r in rows] == pytest.approx([0.5, 2.0])
+    assert [r["tracked_over_model"] for r in rows] == pytest.approx([4.0, 4.0])
+    assert [r["trials"] for r in rows] == [2, 2]
 
 
 def test_one_step_held_out_is_exact_for_a_linear_model() -> None:
@@ -274,6 +314,12 @@ def test_reference_attributes_the_error_to_inherent_dynamics(hidden_effect_cases
     assert "## SOFD areas in use against the drop test" in page
     assert f"| 32 | {gates[1]['area_change_percent']:+.1f} |" in page
     assert [c for c in doc["accepted"] if c in BENCH_EFFECTS] == []
+    # why the paper model falls short on bench data: the quasi-static curve that
+    # matches a meter's stroke timing moves 2.1-6 times slower than the tracked tube
+    speeds = doc["where_wrong"]["paper"]["peak_speed"]
+    assert len(speeds) == 8
+    assert all(r["tracked_over_model"] > 1.5 for r in speeds), speeds
+    assert "## Peak contraction speed: paper model against the tracked strokes" in page
     att = doc["attribution"]
     # the half of the paper's pattern the bench reproduces: under-prediction at high
     # openings, which the dynamic model's overshoot past rest length removes

@@ -1,4 +1,5 @@
-"""Where a model is wrong: contraction residuals by setting and phase, launches by angle.
+"""Where a model is wrong: contraction residuals by setting and phase, launches by
+angle, and (for the paper model) peak contraction speeds by orifice meter.
 
 Phases are read off the *measured* trajectory, so every model is judged on
 the same frames:
@@ -112,6 +113,47 @@ def launch_table(dataset: Dataset, heights_m: np.ndarray) -> list[dict[str, Any]
                 "measured_sd_mm": float(meas.std(ddof=1) * 1e3) if meas.size > 1 else None,
                 "model_mm": model * 1e3,
                 "error_percent": 100.0 * (model - mean) / mean if mean > 0 else None,
+            }
+        )
+    return rows
+
+
+PEAK_SPEED_FRAMES = 5
+"""Frames over which a tracked stroke's speed is taken: one frame's difference is
+dominated by marker jitter (0.2 mm at 960 fps is 0.2 m/s), five are not."""
+
+
+def tracked_peak_speed_m_s(trial: Trial, frames: int = PEAK_SPEED_FRAMES) -> float:
+    """Largest contraction speed of a tracked stroke, as a difference over ``frames``."""
+    x, t = trial.displacement_m, trial.time_s
+    if x.size <= frames:
+        return float("nan")
+    dt = t[frames:] - t[:-frames]
+    v = np.abs(x[frames:] - x[:-frames]) / np.where(dt > 0, dt, np.inf)
+    return float(np.max(v))
+
+
+def peak_speed_table(
+    dataset: Dataset, model_peak_m_s: Callable[[float], float]
+) -> list[dict[str, Any]]:
+    """Per orifice meter: the tracked strokes' peak speed (mean over trials) beside
+    a model's peak speed for that meter.
+
+    The paper model's launch height is eq. 3 of its peak speed, and its Co is fitted
+    to the tracked strokes' timing, not their speed, so this table shows whether a
+    curve that matches the timing also moves as fast as the tube does."""
+    rows = []
+    for r in dataset.contraction.settings("orifice"):
+        tracked = [tracked_peak_speed_m_s(t) for t in dataset.contraction.select("orifice", r)]
+        v_tr = float(np.nanmean(tracked)) if np.isfinite(tracked).any() else float("nan")
+        v_model = float(model_peak_m_s(r))
+        rows.append(
+            {
+                "radius_mm": r * 1e3,
+                "trials": len(tracked),
+                "tracked_peak_m_s": v_tr,
+                "model_peak_m_s": v_model,
+                "tracked_over_model": v_tr / v_model if v_model > 0 else None,
             }
         )
     return rows

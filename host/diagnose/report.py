@@ -95,6 +95,21 @@ def write_figures(diag: Diagnosis, out: Path) -> list[str]:
         fig.savefig(out / "residuals.png", dpi=110)
         plt.close(fig)
         names.append("residuals.png")
+    # the paper model's peak speed against the tracked strokes
+    speeds = doc["where_wrong"].get("paper", {}).get("peak_speed", [])
+    if speeds:
+        fig, ax = plt.subplots(figsize=(5.6, 3.6))
+        r_mm = [r["radius_mm"] for r in speeds]
+        ax.plot(r_mm, [r["tracked_peak_m_s"] for r in speeds], "ko", label="tracked (5 frames)")
+        ax.plot(r_mm, [r["model_peak_m_s"] for r in speeds], "s--", label="paper model (its Co)")
+        ax.set_xlabel("orifice radius (mm)")
+        ax.set_ylabel("peak contraction speed (m/s)")
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(out / "peak_speed.png", dpi=110)
+        plt.close(fig)
+        names.append("peak_speed.png")
     # example contractions
     trials = [
         t for t in ds.contraction.trials if t.trial == min(x.trial for x in ds.contraction.trials)
@@ -261,6 +276,25 @@ def markdown(diag: Diagnosis, figures: list[str]) -> str:
                 f"| {ph} | {v['frames']} | {v['mean_error_mm']:+.2f} | {v['rmse_mm']:.2f} |"
             )
         lines.append("")
+        speeds = d["where_wrong"]["paper"].get("peak_speed", [])
+        if speeds:
+            lines += [
+                "## Peak contraction speed: paper model against the tracked strokes",
+                "",
+                "The paper model's launch height is eq. 3 of its peak speed; its Co is "
+                "fitted to each meter's stroke timing. Where the tracked stroke is "
+                "faster than the quasi-static curve that matches its timing, the launches "
+                "come out low (docs/DIAGNOSE.md, Known limits).",
+                "",
+                "| orifice radius (mm) | tracked peak (m/s) | paper model peak (m/s) | ratio |",
+                "|---|---|---|---|",
+            ]
+            for r in speeds:
+                lines.append(
+                    f"| {r['radius_mm']:.3f} | {_fmt(r['tracked_peak_m_s'], '.3f')} | "
+                    f"{_fmt(r['model_peak_m_s'], '.3f')} | {_fmt(r['tracked_over_model'], '.2f')} |"
+                )
+            lines.append("")
     if d["confounded"]:
         lines += ["## Confounded parameters (|r| > 0.95)", ""]
         lines += [f"- {x['a']} ~ {x['b']}: r = {x['r']:+.3f}" for x in d["confounded"]]

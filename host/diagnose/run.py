@@ -174,6 +174,11 @@ def diagnose(
             "contraction": rows,
             "contraction_by_phase": breakdown.phase_summary(rows),
         }
+        quasi_static = paper.details.get("paper_model")
+        if quasi_static is not None:
+            wrong["paper"]["peak_speed"] = breakdown.peak_speed_table(
+                dataset, quasi_static.orifice_peak_speed_m_s
+            )
         if launch is not None:
             ph = np.asarray(paper.height_m(launch.angle_deg), float)
             lt = breakdown.launch_table(dataset, ph)

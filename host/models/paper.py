@@ -98,6 +98,16 @@ class PaperModel:
             )
         return self._curves[key]
 
+    def orifice_peak_speed_m_s(self, radius_m: float) -> float:
+        """v_max of a meter's quasi-static curve at the Co that drives its contraction."""
+        return self.orifice_curve(radius_m).v_max_m_s(self._orifice_co(radius_m))
+
+    def _orifice_co(self, radius_m: float) -> float:
+        """A meter's own fitted Co if it was tracked, else Co(radius)."""
+        if radius_m in self.bands:
+            return self.co_measured(radius_m)
+        return float(self.co_of_radius(radius_m))
+
     def sofd_curve(self, angle_deg: float) -> QuasiStaticCurve:
         """Co = 1 curve through the SOFD at any angle: effective area, SOFD's drop line."""
         key = ("sofd", float(angle_deg))
@@ -124,12 +134,7 @@ class PaperModel:
     # --- the ModelFit callables ----------------------------------------------------
     def contraction_m(self, valve: str, setting: float, time_s: np.ndarray) -> np.ndarray:
         if valve == "orifice":
-            co = (
-                self.co_measured(setting)
-                if setting in self.bands
-                else float(self.co_of_radius(setting))
-            )
-            return self.orifice_curve(setting).at(co, time_s)
+            return self.orifice_curve(setting).at(self._orifice_co(setting), time_s)
         if valve == "sofd":
             return self.sofd_curve(setting).at(float(self.sofd_co(setting)), time_s)
         raise ValueError(f"unknown valve {valve!r}")
