@@ -215,38 +215,55 @@ REFERENCE_CASE = "reference"
 """Key of data/reference's diagnosis among the pooled cases."""
 
 
+NULL_SEEDS = range(1, 11)
+"""Bench seeds of the null datasets (no hidden effect): at least ten, by the issue."""
+
+
 @pytest.fixture(scope="session")
-def hidden_effect_cases(request: pytest.FixtureRequest, bench_dir: Path) -> dict[str, tuple]:
-    """The selected hidden-effect cases and the reference diagnosis, two at a time (the
-    CI machine has two cores; each case is independent). Only the cases this session
-    will run are made; the reference goes first, so the pool's cores finish together."""
+def pooled_diagnoses(request: pytest.FixtureRequest, bench_dir: Path) -> dict:
+    """Every diagnosis the selected slow tests need, in one pool of two processes (the
+    CI machine has two cores; each case is independent): the hidden-effect cases,
+    data/reference and the null seeds. Only the cases this session will run are
+    made. One pool for all of them, the long ones (hidden effects, reference)
+    submitted first, keeps both cores busy to the end; separate pools per test
+    left a core idle while each pool's last case finished.
+
+    Keys: the effect's name -> (magnitude, seed, truth, diagnosis), REFERENCE_CASE
+    -> (0, 0, {}, diagnosis), ("null", seed) -> the causes accepted there."""
     names = {getattr(item, "originalname", item.name) for item in request.session.items}
     effects = [
         item.callspec.params["effect"]
         for item in request.session.items
         if getattr(item, "originalname", "") == "test_hidden_effect_is_named_first"
     ]
-    with_reference = "test_reference_attributes_the_error_to_inherent_dynamics" in names
+    with_reference = (
+        "test_reference_attributes_the_error_to_inherent_dynamics" in names and REFERENCE.is_dir()
+    )
+    nulls = list(NULL_SEEDS) if "test_null_datasets_accept_no_bench_effect" in names else []
     if os.environ.get("DIAG_RANDOM"):  # str hashes differ between processes
-        cases = {e: _hidden_effect_case(e, bench_dir) for e in effects}
-        if with_reference and REFERENCE.is_dir():
+        cases: dict = {e: _hidden_effect_case(e, bench_dir) for e in effects}
+        if with_reference:
             cases[REFERENCE_CASE] = (0.0, 0, {}, _diagnose(REFERENCE))
+        cases.update({("null", seed): _null_accepted(seed, bench_dir) for seed in nulls})
         return cases
     with ProcessPoolExecutor(max_workers=2) as pool:
-        reference = (
-            pool.submit(_diagnose, REFERENCE) if with_reference and REFERENCE.is_dir() else None
-        )
-        made = pool.map(_hidden_effect_case, effects, [bench_dir] * len(effects))
-        cases = dict(zip(effects, made, strict=True))
-        if reference is not None:
-            cases[REFERENCE_CASE] = (0.0, 0, {}, reference.result())
-        return cases
+        futures = {}
+        if with_reference:
+            futures[REFERENCE_CASE] = pool.submit(_diagnose, REFERENCE)
+        for e in effects:
+            futures[e] = pool.submit(_hidden_effect_case, e, bench_dir)
+        for seed in nulls:
+            futures["null", seed] = pool.submit(_null_accepted, seed, bench_dir)
+        cases = {key: f.result() for key, f in futures.items()}
+    if with_reference:
+        cases[REFERENCE_CASE] = (0.0, 0, {}, cases[REFERENCE_CASE])
+    return cases
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("effect", BENCH_EFFECTS)
-def test_hidden_effect_is_named_first(effect: str, hidden_effect_cases: dict) -> None:
-    mag, seed, truth, doc = hidden_effect_cases[effect]
+def test_hidden_effect_is_named_first(effect: str, pooled_diagnoses: dict) -> None:
+    mag, seed, truth, doc = pooled_diagnoses[effect]
     first = doc["causes"][0]
     assert first["name"] == effect and first["accepted"], (effect, mag, seed, doc["accepted"])
     paper = doc["gain"]["paper"]["launch"]["mean_abs_percent"]
@@ -270,12 +287,10 @@ def test_hidden_effect_is_named_first(effect: str, hidden_effect_cases: dict) ->
 
 
 @pytest.mark.slow
-def test_null_datasets_accept_no_bench_effect(bench_dir: Path) -> None:
+def test_null_datasets_accept_no_bench_effect(pooled_diagnoses: dict) -> None:
     """Ten seeds without a hidden effect: no bench effect may be accepted (FP rate 0)."""
-    # independent datasets: two processes (the CI machine has two cores)
-    with ProcessPoolExecutor(max_workers=2) as pool:
-        accepted = list(pool.map(_null_accepted, range(1, 11), [bench_dir] * 10))
-    false = [(seed, c) for seed, causes in zip(range(1, 11), accepted, strict=True) for c in causes]
+    assert len(NULL_SEEDS) >= 10
+    false = [(seed, c) for seed in NULL_SEEDS for c in pooled_diagnoses["null", seed]]
     assert false == []
 
 
@@ -297,8 +312,8 @@ def _null_accepted(seed: int, bench_dir: Path) -> list[str]:
 
 @pytest.mark.slow
 @pytest.mark.skipif(not REFERENCE.is_dir(), reason="data/reference not present")
-def test_reference_attributes_the_error_to_inherent_dynamics(hidden_effect_cases: dict) -> None:
-    doc = hidden_effect_cases[REFERENCE_CASE][3]
+def test_reference_attributes_the_error_to_inherent_dynamics(pooled_diagnoses: dict) -> None:
+    doc = pooled_diagnoses[REFERENCE_CASE][3]
     dyn = doc["gain"]["dynamic"]["launch"]
     assert dyn["mean_abs_percent"] <= 3.0
     # no hidden effect: every SOFD angle's area in use agrees with its drop test

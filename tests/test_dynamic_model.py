@@ -458,3 +458,31 @@ def test_launch_ess_fraction_is_a_fraction(values: list[float], n_groups: int) -
     f = launch_ess_fraction(r, group)
     m = r.size / n_groups
     assert 1.0 / max(m, 1.0) - 1e-9 <= f <= 1.0
+
+
+def test_primed_block_is_the_per_trial_mean_over_the_primed_frames(skeleton: Path) -> None:
+    """The vectorised primed block (padded rows) equals, bit for bit, the mean of
+    (model - data) over each trial's frames up to PRIMED_WINDOW_S, or its first two
+    frames when none is that early."""
+    import dataclasses
+    from types import SimpleNamespace
+
+    from host.models.dynamic.fitting import PRIMED_WINDOW_S, primed_residuals
+
+    ds = load_dataset(skeleton)
+    late = ds.contraction.trials[0]  # tracking starts late: the first two frames count
+    late = dataclasses.replace(late, time_s=late.time_s + 0.01)
+    trials = (late, *ds.contraction.trials[1:])
+    ds = dataclasses.replace(ds, contraction=dataclasses.replace(ds.contraction, trials=trials))
+    model = SimpleNamespace(rigging=rigging(ds))
+    rng = np.random.default_rng(5)
+    curves = [t.displacement_m + rng.normal(0, 1e-4, t.time_s.size) for t in trials]
+    got = primed_residuals(model, SimpleNamespace(contraction_m=curves))  # type: ignore[arg-type]
+    want = []
+    for t, c in zip(trials, curves, strict=True):
+        m = t.time_s <= PRIMED_WINDOW_S
+        if not m.any():
+            m = np.arange(t.time_s.size) < 2
+        want.append(np.mean(c[m] - t.displacement_m[m]))
+    assert np.array_equal(got, np.array(want))
+    assert model.rigging.primed_frames[1][0].sum() == 2

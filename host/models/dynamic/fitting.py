@@ -25,6 +25,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from host.models.dynamic.model import DynamicModel, Prediction
+from host.models.dynamic.rigging import PRIMED_WINDOW_S  # noqa: F401  (re-exported: the primed block)
 
 START_SIGMA_CONTRACTION_M = 1.0e-3
 START_SIGMA_LAUNCH_M = 5e-3
@@ -171,8 +172,6 @@ def launch_residuals(model: DynamicModel, pred: Prediction) -> np.ndarray:
     return pred.height_m - launch.height_m
 
 
-PRIMED_WINDOW_S = 0.002
-"""Frames before this time are the primed extension (the valve has barely moved)."""
 SIGMA_PRIMED_M = 0.3e-3
 """Scale of a primed-extension residual: tracking jitter over two frames plus the
 static curve's own fit error (~0.15 + 0.25 mm)."""
@@ -187,13 +186,14 @@ def primed_residuals(model: DynamicModel, pred: Prediction) -> np.ndarray:
     what carries a supply droop or a softening tube (both change the primed
     extension run by run).
     """
-    out = []
-    for i, t in enumerate(model.rigging.dataset.contraction.trials):
-        m = t.time_s <= PRIMED_WINDOW_S
-        if not m.any():
-            m = np.arange(t.time_s.size) < 2
-        out.append(float(np.mean(pred.contraction_m[i][m] - t.displacement_m[m])))
-    return np.array(out)
+    index, valid, measured = model.rigging.primed_frames
+    if index.shape[0] == 0:
+        return np.zeros(0)
+    simulated = np.array([c[i] for c, i in zip(pred.contraction_m, index, strict=True)])
+    # padding adds exact zeros at the end of each row: the sums equal the per-trial
+    # means' sums (a few frames, summed in order), so this is np.mean bit for bit
+    err = np.where(valid, simulated - measured, 0.0)
+    return err.sum(axis=1) / valid.sum(axis=1)
 
 
 def launch_primed_measured(model: DynamicModel) -> np.ndarray:

@@ -33,6 +33,9 @@ from host.dataset import Dataset, DropData
 from host.models.dynamic.gate_areas import command_scatter
 from host.models.static_fit import fit_static
 
+PRIMED_WINDOW_S = 0.002
+"""A contraction trial's frames before this time are its primed extension (the
+valve has barely moved); the fit gives them their own residual block."""
 MIN_DROP_SUPPLY_PA = 50e3
 """Drop points below this supply carry little information on the area ratio."""
 
@@ -277,6 +280,28 @@ class Rigging:
     elastic: ElasticLaw
     orifice: AreaRatios
     sofd: AreaRatios
+
+    @cached_property
+    def primed_frames(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per contraction trial, the frames that read its primed extension, once.
+
+        (index, valid, displacement): rows padded to the longest trial's count
+        (index 0, valid False, displacement 0), so that the fit's primed block is
+        one vectorised mean. The frames are those up to ``PRIMED_WINDOW_S`` (the
+        valve has barely moved), else the first two.
+        """
+        rows = []
+        for t in self.dataset.contraction.trials:
+            idx = np.flatnonzero(t.time_s <= PRIMED_WINDOW_S)
+            rows.append(idx if idx.size else np.arange(min(2, t.time_s.size)))
+        k = max((r.size for r in rows), default=0)
+        index = np.zeros((len(rows), k), int)
+        valid = np.zeros((len(rows), k), bool)
+        measured = np.zeros((len(rows), k))
+        for i, (r, t) in enumerate(zip(rows, self.dataset.contraction.trials, strict=True)):
+            index[i, : r.size], valid[i, : r.size] = r, True
+            measured[i, : r.size] = t.displacement_m[r]
+        return index, valid, measured
 
     @cached_property
     def resolved_meters(self) -> tuple[np.ndarray, np.ndarray]:
