@@ -1,9 +1,11 @@
-"""Fixtures shared by the firmware tests: the host-compiled core and a booted simulator."""
+"""Fixtures shared by the firmware tests (the host-compiled core and a booted simulator),
+and the hooks that run the slow diagnoses in the background (tests/diagnose_cases.py)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import diagnose_cases
 import pytest
 
 from host.sim import BuildError, FirmwareSim, library_build
@@ -24,3 +26,24 @@ def fw(library: Path) -> FirmwareSim:
     sim = FirmwareSim(library=library)
     sim.read_lines()
     return sim
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """The tests that read the pooled diagnoses go last: the pool computes while the
+    rest of the suite runs (keeps the order within each group)."""
+    pooled = [i for i in items if getattr(i, "originalname", i.name) in diagnose_cases.POOLED_TESTS]
+    if pooled:
+        rest = [i for i in items if i not in set(pooled)]
+        items[:] = rest + pooled
+
+
+def pytest_collection_finish(session: pytest.Session) -> None:
+    if session.config.option.collectonly:
+        return
+    session.config.stash[diagnose_cases.POOLED_KEY] = diagnose_cases.Pooled.start(session.items)
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    pooled = session.config.stash.get(diagnose_cases.POOLED_KEY, None)
+    if pooled is not None:
+        pooled.close()

@@ -7,13 +7,9 @@ never sees either.
 
 from __future__ import annotations
 
-import json
-import os
-from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
-
 import numpy as np
 import pytest
+from diagnose_cases import BENCH_EFFECTS, NULL_SEEDS, POOLED_KEY, REFERENCE, REFERENCE_CASE
 
 from host.diagnose.breakdown import (
     error_pattern,
@@ -23,18 +19,6 @@ from host.diagnose.breakdown import (
 )
 from host.diagnose.crossval import held_out_residuals
 from host.models.causes import CATALOGUE, EXTENSIONS, INHERENT
-
-ROOT = Path(__file__).resolve().parents[1]
-REFERENCE = ROOT / "data" / "reference"
-BENCH_EFFECTS = (
-    "rack_drift",
-    "supply_droop",
-    "valve_delay",
-    "softening",
-    "payload_prestretch",
-    "exhaust_restriction",
-    "blast_leak",
-)
 
 
 # --- fast ---------------------------------------------------------------------------
@@ -167,97 +151,15 @@ def test_error_pattern_signs() -> None:
 
 
 # --- slow: datasets from the virtual bench ---------------------------------------------
-def _magnitude(name: str, rng: np.random.Generator) -> float:
-    """Random magnitude in the upper half of the bench's documented realistic range.
-
-    The lower half includes magnitudes a few per cent of a tracking pixel or of
-    the launch scatter; how small an effect can be and still be found is what
-    benchmarks/diagnose_confusion.py measures.
-    """
-    from host.bench.effects import EFFECTS
-
-    lo, hi = EFFECTS[name].realistic
-    return float(rng.uniform(lo + 0.5 * (hi - lo), hi))
-
-
 @pytest.fixture(scope="session")
-def bench_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return tmp_path_factory.mktemp("diagnose")
-
-
-def _diagnose(path: Path, max_causes: int = 3) -> dict:
-    from host.dataset import load_dataset
-    from host.diagnose.run import diagnose
-
-    return diagnose(load_dataset(path), max_causes=max_causes).doc
-
-
-def _hidden_effect_case(effect: str, bench_dir: Path) -> tuple[float, int, dict, dict]:
-    """Make the effect's dataset and diagnose it: (magnitude, seed, truth, diagnosis)."""
-    from host.bench import generate
-
-    rng = np.random.default_rng(
-        abs(hash(effect)) % 2**32
-        if os.environ.get("DIAG_RANDOM")
-        else BENCH_EFFECTS.index(effect) + 100
-    )
-    mag = _magnitude(effect, rng)
-    seed = int(rng.integers(1, 10_000))
-    out = bench_dir / f"{effect}"
-    generate(out, preset="paper", effects={effect: mag}, seed=seed)
-    truth = json.loads((out / "truth.json").read_text())
-    # the test asks which cause comes first: one selection round (a second round
-    # would cost as much again and cannot change the first)
-    return mag, seed, truth, _diagnose(out, max_causes=1)
-
-
-REFERENCE_CASE = "reference"
-"""Key of data/reference's diagnosis among the pooled cases."""
-
-
-NULL_SEEDS = range(1, 11)
-"""Bench seeds of the null datasets (no hidden effect): at least ten, by the issue."""
-
-
-@pytest.fixture(scope="session")
-def pooled_diagnoses(request: pytest.FixtureRequest, bench_dir: Path) -> dict:
-    """Every diagnosis the selected slow tests need, in one pool of two processes (the
-    CI machine has two cores; each case is independent): the hidden-effect cases,
-    data/reference and the null seeds. Only the cases this session will run are
-    made. One pool for all of them, the long ones (hidden effects, reference)
-    submitted first, keeps both cores busy to the end; separate pools per test
-    left a core idle while each pool's last case finished.
+def pooled_diagnoses(request: pytest.FixtureRequest) -> dict:
+    """Every diagnosis the selected slow tests read (tests/diagnose_cases.py): started
+    in the background when collection finished (conftest.py), awaited here.
 
     Keys: the effect's name -> (magnitude, seed, truth, diagnosis), REFERENCE_CASE
     -> (0, 0, {}, diagnosis), ("null", seed) -> the causes accepted there."""
-    names = {getattr(item, "originalname", item.name) for item in request.session.items}
-    effects = [
-        item.callspec.params["effect"]
-        for item in request.session.items
-        if getattr(item, "originalname", "") == "test_hidden_effect_is_named_first"
-    ]
-    with_reference = (
-        "test_reference_attributes_the_error_to_inherent_dynamics" in names and REFERENCE.is_dir()
-    )
-    nulls = list(NULL_SEEDS) if "test_null_datasets_accept_no_bench_effect" in names else []
-    if os.environ.get("DIAG_RANDOM"):  # str hashes differ between processes
-        cases: dict = {e: _hidden_effect_case(e, bench_dir) for e in effects}
-        if with_reference:
-            cases[REFERENCE_CASE] = (0.0, 0, {}, _diagnose(REFERENCE))
-        cases.update({("null", seed): _null_accepted(seed, bench_dir) for seed in nulls})
-        return cases
-    with ProcessPoolExecutor(max_workers=2) as pool:
-        futures = {}
-        if with_reference:
-            futures[REFERENCE_CASE] = pool.submit(_diagnose, REFERENCE)
-        for e in effects:
-            futures[e] = pool.submit(_hidden_effect_case, e, bench_dir)
-        for seed in nulls:
-            futures["null", seed] = pool.submit(_null_accepted, seed, bench_dir)
-        cases = {key: f.result() for key, f in futures.items()}
-    if with_reference:
-        cases[REFERENCE_CASE] = (0.0, 0, {}, cases[REFERENCE_CASE])
-    return cases
+    pooled = request.config.stash[POOLED_KEY]
+    return pooled.results(request.session.items)
 
 
 @pytest.mark.slow
@@ -292,22 +194,6 @@ def test_null_datasets_accept_no_bench_effect(pooled_diagnoses: dict) -> None:
     assert len(NULL_SEEDS) >= 10
     false = [(seed, c) for seed in NULL_SEEDS for c in pooled_diagnoses["null", seed]]
     assert false == []
-
-
-def _null_accepted(seed: int, bench_dir: Path) -> list[str]:
-    """Causes forward selection accepts on a bench dataset with no hidden effect."""
-    from host.bench import generate
-    from host.dataset import load_dataset
-    from host.diagnose.selection import forward_select
-    from host.models.dynamic.fitting import fit_multistart
-    from host.models.dynamic.model import DynamicModel
-    from host.models.dynamic.rigging import rigging
-
-    out = bench_dir / f"null{seed}"
-    generate(out, preset="paper", effects={}, seed=seed, trials=4)
-    # forward_select would refit a single-start base from the same starts anyway
-    base = fit_multistart(DynamicModel(rigging(load_dataset(out))))
-    return forward_select(base, max_causes=1).accepted
 
 
 @pytest.mark.slow
