@@ -17,6 +17,8 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import subprocess
+import sys
 import tempfile
 from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -89,9 +91,20 @@ def hidden_effect_case(effect: str, workdir: Path) -> tuple[float, int, dict, di
     return mag, seed, truth, diagnose_doc(out, max_causes=1)
 
 
-def reference_case(workdir: Path) -> tuple[float, int, dict, dict]:
-    """data/reference's diagnosis (``workdir`` unused: the data are shipped)."""
-    return 0.0, 0, {}, diagnose_doc(REFERENCE)
+def reference_case(workdir: Path) -> dict[str, Any]:
+    """data/reference diagnosed the way a user does it: ``host diagnose DATASET -o DIR
+    --json`` in its own process. Returns the JSON printed on stdout (``doc``), the
+    files written (``files``) and whether diagnosis.json is that same JSON."""
+    out = workdir / "reference-diagnosis"
+    run = subprocess.run(
+        [sys.executable, "-m", "host", "diagnose", str(REFERENCE), "-o", str(out), "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    doc = json.loads(run.stdout)
+    written = json.loads((out / "diagnosis.json").read_text())
+    return {"doc": doc, "files": sorted(p.name for p in out.iterdir()), "same": doc == written}
 
 
 def null_accepted(seed: int, workdir: Path) -> list[str]:

@@ -157,7 +157,8 @@ def pooled_diagnoses(request: pytest.FixtureRequest) -> dict:
     in the background when collection finished (conftest.py), awaited here.
 
     Keys: the effect's name -> (magnitude, seed, truth, diagnosis), REFERENCE_CASE
-    -> (0, 0, {}, diagnosis), ("null", seed) -> the causes accepted there."""
+    -> {doc, files, same} (``host diagnose`` run as a user runs it), ("null", seed) ->
+    the causes accepted there."""
     pooled = request.config.stash[POOLED_KEY]
     return pooled.results(request.session.items)
 
@@ -199,7 +200,12 @@ def test_null_datasets_accept_no_bench_effect(pooled_diagnoses: dict) -> None:
 @pytest.mark.slow
 @pytest.mark.skipif(not REFERENCE.is_dir(), reason="data/reference not present")
 def test_reference_attributes_the_error_to_inherent_dynamics(pooled_diagnoses: dict) -> None:
-    doc = pooled_diagnoses[REFERENCE_CASE][3]
+    ref = pooled_diagnoses[REFERENCE_CASE]
+    # the CLI wrote the report, its figures and diagnosis.json, which is what --json printed
+    figures = ["contractions.png", "launch.png", "peak_speed.png", "residuals.png"]
+    assert ref["files"] == sorted(["diagnosis.json", "report.md", "selection.png", *figures])
+    assert ref["same"]
+    doc = ref["doc"]
     dyn = doc["gain"]["dynamic"]["launch"]
     assert dyn["mean_abs_percent"] <= 3.0
     # no hidden effect: every SOFD angle's area in use agrees with its drop test

@@ -27,6 +27,20 @@ def _span(ci: list[float] | None, fmt: Callable[[float], str]) -> str:
     return f"{fmt(ci[0])} .. {fmt(ci[1])}" if ci else "-"
 
 
+def _save_xy(fig: Any, ax: Any, xlabel: str, ylabel: str, path: Path) -> str:
+    """Label, legend and grid an x-y figure, write it and close it; its file name."""
+    import matplotlib.pyplot as plt
+
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path.name
+
+
 def write_figures(diag: Diagnosis, out: Path) -> list[str]:
     import matplotlib
 
@@ -61,14 +75,9 @@ def write_figures(diag: Diagnosis, out: Path) -> list[str]:
                     style,
                     label=f"{label} (held out)",
                 )
-        ax.set_xlabel("servo angle (deg)")
-        ax.set_ylabel("launch height (mm)")
-        ax.legend(fontsize=8)
-        ax.grid(alpha=0.3)
-        fig.tight_layout()
-        fig.savefig(out / "launch.png", dpi=110)
-        plt.close(fig)
-        names.append("launch.png")
+        names.append(
+            _save_xy(fig, ax, "servo angle (deg)", "launch height (mm)", out / "launch.png")
+        )
     # residual breakdown heatmaps
     panels = [k for k in ("paper", "dynamic", "dynamic_with_causes") if k in doc["where_wrong"]]
     if panels:
@@ -102,14 +111,8 @@ def write_figures(diag: Diagnosis, out: Path) -> list[str]:
         r_mm = [r["radius_mm"] for r in speeds]
         ax.plot(r_mm, [r["tracked_peak_m_s"] for r in speeds], "ko", label="tracked (5 frames)")
         ax.plot(r_mm, [r["model_peak_m_s"] for r in speeds], "s--", label="paper model (its Co)")
-        ax.set_xlabel("orifice radius (mm)")
-        ax.set_ylabel("peak contraction speed (m/s)")
-        ax.legend(fontsize=8)
-        ax.grid(alpha=0.3)
-        fig.tight_layout()
-        fig.savefig(out / "peak_speed.png", dpi=110)
-        plt.close(fig)
-        names.append("peak_speed.png")
+        path = out / "peak_speed.png"
+        names.append(_save_xy(fig, ax, "orifice radius (mm)", "peak contraction speed (m/s)", path))
     # example contractions
     trials = [
         t for t in ds.contraction.trials if t.trial == min(x.trial for x in ds.contraction.trials)
