@@ -31,10 +31,11 @@ def fw(library: Path) -> FirmwareSim:
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """The tests that read the pooled diagnoses go last: the pool computes while the
     rest of the suite runs (keeps the order within each group)."""
-    pooled = [i for i in items if getattr(i, "originalname", i.name) in diagnose_cases.POOLED_TESTS]
-    if pooled:
-        rest = [i for i in items if i not in set(pooled)]
-        items[:] = rest + pooled
+
+    def reads_pool(item: pytest.Item) -> bool:
+        return getattr(item, "originalname", item.name) in diagnose_cases.POOLED_TESTS
+
+    items[:] = [i for i in items if not reads_pool(i)] + [i for i in items if reads_pool(i)]
 
 
 def pytest_collection_finish(session: pytest.Session) -> None:

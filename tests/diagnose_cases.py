@@ -124,10 +124,10 @@ def null_accepted(seed: int, workdir: Path) -> list[str]:
 
 
 def wanted(items: list[Any]) -> list[tuple[Any, Any, tuple]]:
-    """(key, function, args) of every case the collected ``items`` will read (the
-    function takes ``*args, workdir``), the
-    long ones first (hidden effects and the reference take about twice a null's
-    time), so that the pool's two workers finish together."""
+    """(key, function, args) of every case the collected ``items`` will read; the
+    function takes ``*args, workdir``. The long ones come first (hidden effects and
+    the reference take about twice a null's time), so that the pool's two workers
+    finish together."""
     names = {getattr(item, "originalname", item.name) for item in items}
     effects = [
         item.callspec.params["effect"]
