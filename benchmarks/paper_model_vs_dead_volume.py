@@ -17,16 +17,15 @@ separate process through the CLI.
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import json
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from host.bench import generate, get_preset
+from paper_pattern_worlds import paper_model_errors, with_volume  # same folder
+
+from host.bench import get_preset
 
 
 def main() -> int:
@@ -36,20 +35,9 @@ def main() -> int:
     args = parser.parse_args()
     preset = get_preset("paper")
     with tempfile.TemporaryDirectory() as tmp:
-        for text in args.volumes_ml.split(","):
-            volume_m3 = float(text) * 1e-6
-            world = dataclasses.replace(
-                preset, chamber=dataclasses.replace(preset.chamber, dead_volume_m3=volume_m3)
-            )
-            out = Path(tmp) / f"dv{text}"
-            generate(out, preset=world, seed=args.seed)
-            cal = out.with_suffix(".json")
-            subprocess.run(
-                [sys.executable, "-m", "host", "calibrate", str(out), "-o", str(cal)],
-                check=True,
-                capture_output=True,
-            )
-            rows = json.loads(cal.read_text())["launch_table"]
+        for i, text in enumerate(args.volumes_ml.split(",")):
+            world = with_volume(preset, float(text) * 1e-6)
+            rows = paper_model_errors(world, args.seed, Path(tmp), f"dv{i}")
             print(f"dead volume {float(text):g} mL")
             print("  % open  measured mm  paper model mm  (model - measured) / measured")
             for row in rows:

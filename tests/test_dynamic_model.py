@@ -467,7 +467,8 @@ def test_primed_block_is_the_per_trial_mean_over_the_primed_frames(skeleton: Pat
     import dataclasses
     from types import SimpleNamespace
 
-    from host.models.dynamic.fitting import PRIMED_WINDOW_S, primed_residuals
+    from host.models.dynamic.fitting import primed_residuals
+    from host.models.dynamic.rigging import PRIMED_WINDOW_S
 
     ds = load_dataset(skeleton)
     late = ds.contraction.trials[0]  # tracking starts late: the first two frames count

@@ -25,7 +25,6 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from host.models.dynamic.model import DynamicModel, Prediction
-from host.models.dynamic.rigging import PRIMED_WINDOW_S  # noqa: F401  (re-exported: the primed block)
 
 START_SIGMA_CONTRACTION_M = 1.0e-3
 START_SIGMA_LAUNCH_M = 5e-3
