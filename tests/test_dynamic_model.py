@@ -225,7 +225,7 @@ def test_closed_exhaust_holds_the_primed_state(skeleton: Path) -> None:
 
 def test_plugin_returns_json_ready_modelfit(self_data: Path) -> None:
     from host.calibrate.api import CalibrateOptions
-    from host.models.dynamic import fit as plugin_fit
+    from host.models.dynamic.plugin import fit as plugin_fit
 
     ds = load_dataset(self_data)
     mf = plugin_fit(ds, CalibrateOptions(model="dynamic"), lambda _m: None)
@@ -377,7 +377,7 @@ def test_launch_only_columns_re_simulate_only_the_launches_bit_for_bit(skeleton:
         th = theta.copy()
         th[model.names.index(name)] += 0.01 * max(abs(th[model.names.index(name)]), 0.01)
         seen = model.runs_seen_by(name)
-        assert seen is not None and np.array_equal(seen, model.runs.inputs_template["is_launch"])
+        assert seen is not None and np.array_equal(seen, model.runs.is_launch)
         full = model.predict(th)
         local = model.predict(th, only=seen, base=base)
         assert np.array_equal(residual_vector(model, full, w, sel),
@@ -487,3 +487,18 @@ def test_primed_block_is_the_per_trial_mean_over_the_primed_frames(skeleton: Pat
         want.append(np.mean(c[m] - t.displacement_m[m]))
     assert np.array_equal(got, np.array(want))
     assert model.rigging.primed_frames[1][0].sum() == 2
+
+
+def test_causes_write_only_fields_the_model_reads(skeleton: Path) -> None:
+    """Every cause applies to the typed run inputs (slotted: a misspelt field raises),
+    and the dynamic model's own runs table is what it reads."""
+    from host.models.causes import CATALOGUE, RunInputs
+
+    model = DynamicModel(rigging(load_dataset(skeleton)))
+    for name, cause in CATALOGUE.items():
+        inp = RunInputs.of(model.runs, model.rigging.dataset.rig.bore_area_m2)
+        cause.apply(inp, {p.name: p.start for p in cause.params})
+        assert inp.runs is model.runs, name
+    inp = RunInputs.of(model.runs, 1.0)
+    with pytest.raises(AttributeError):
+        inp.shared.dead_volume = 1.0  # type: ignore[attr-defined]

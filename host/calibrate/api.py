@@ -97,7 +97,7 @@ FitFn = Callable[[Dataset, CalibrateOptions, Progress], ModelFit]
 
 MODELS: dict[str, str] = {
     "paper": "host.models.paper:fit",
-    "dynamic": "host.models.dynamic:fit",
+    "dynamic": "host.models.dynamic.plugin:fit",
 }
 """Model id -> ``"module:function"`` of its fit function (imported lazily)."""
 

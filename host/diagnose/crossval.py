@@ -36,9 +36,8 @@ def residual_groups(result: FitResult, scheme: str, run_span: int = 2) -> np.nda
     model = result.model
     ds = model.rigging.dataset
     trials = ds.contraction.trials
-    tpl = model.runs.inputs_template
     if scheme == "sequence":
-        blk = tpl["block_pos"] // run_span
+        blk = model.runs.block_pos // run_span
     else:
         trial_no = [t.trial for t in trials]
         if ds.launch is not None:

@@ -98,7 +98,7 @@ def _signature(base: FitResult, extended: FitResult) -> list[dict[str, Any]]:
         )
     if ds.launch is not None:
         launch = ds.launch
-        pos = base.model.runs.inputs_template["block_pos"][base.model.runs.n_contraction :]
+        pos = base.model.runs.block_pos[base.model.runs.is_launch]
         for a in launch.angles():
             k = launch.angle_deg == a
             rb = base.prediction.height_m[k] - launch.height_m[k]

@@ -10,9 +10,9 @@ how stiff it is.
 from host.models.causes.base import Cause, Param, RunInputs
 
 
-def _apply(runs: RunInputs, v: dict[str, float]) -> None:
-    runs.globals["dead_volume_m3"] = v["dead_volume_m3"]
-    runs.globals["polytropic_index"] = v["polytropic_index"]
+def _apply(inp: RunInputs, v: dict[str, float]) -> None:
+    inp.shared.dead_volume_m3 = v["dead_volume_m3"]
+    inp.shared.polytropic_index = v["polytropic_index"]
 
 
 CAUSE = Cause(

@@ -4,7 +4,8 @@ A cause owns one or two parameters (unit, bounds, a default that means "off"),
 says which data it acts on, explains itself in one line, and states the
 residual signature it explains. Its ``apply`` edits the per-run inputs of a
 simulation (opening, priming pressure, delay, stiffness, series area, leak)
-or the shared globals. The dynamic model composes the active causes in catalogue
+or the inputs every run shares (:class:`SharedInputs`), all typed fields the
+model reads. The dynamic model composes the active causes in catalogue
 order, so adding an effect is adding a module here, not editing the model.
 """
 
@@ -14,6 +15,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from host.models.dynamic.runs import RunTable
 
 
 @dataclass(frozen=True)
@@ -50,16 +53,33 @@ class Param:
         return sd * (self.reported(hi) - self.reported(lo)) / (hi - lo)
 
 
-@dataclass
-class RunInputs:
-    """Per-run inputs a cause may edit (arrays over runs; SI)."""
+@dataclass(slots=True)
+class SharedInputs:
+    """Inputs of one simulation that every run shares, as a cause may set them (SI).
 
-    is_launch: np.ndarray  # bool
-    valve: np.ndarray  # str: "orifice" | "sofd"
-    setting: np.ndarray  # radius (m) or commanded angle (deg)
-    sequence: np.ndarray  # int, -1 when unknown
-    block_pos: np.ndarray  # int, 0-based position in its block of identical runs
-    session_frac: np.ndarray  # sequence / max sequence (0..1), 0 when unknown
+    The defaults are the model without the inherent dynamics: no trapped air
+    (an isothermal, empty chamber), no stiffness past rest length, no fold contact.
+    Slotted, like :class:`RunInputs`: a misspelt field is an error, not a value
+    the model never reads.
+    """
+
+    dead_volume_m3: float = 0.0
+    polytropic_index: float = 1.0
+    buckle_n_per_m: float = 0.0
+    fold_limit_m: float = -1.0
+
+
+@dataclass(slots=True)
+class RunInputs:
+    """Per-run inputs a cause may edit (arrays over ``runs``; SI), and the shared ones.
+
+    ``runs`` says what each run is (read it, do not edit it); the arrays start
+    at "no cause" (no offset, no delay, nominal stiffness, no series
+    restriction, no leak) and the priming pressure at the run's own.
+    """
+
+    runs: RunTable
+    bore_area_m2: float
     angle_offset_deg: np.ndarray
     p0_gauge_pa: np.ndarray
     delay_s: np.ndarray
@@ -67,9 +87,22 @@ class RunInputs:
     x0_offset_m: np.ndarray
     inv_series_area2: np.ndarray  # sum of 1/A^2 of series restrictions (1/m^4)
     leak_m2_per_pa: np.ndarray
-    t_end_s: np.ndarray | None = None  # integration end per run (0 = whole record)
-    bore_area_m2: float = 0.0
-    globals: dict[str, float] = field(default_factory=dict)
+    shared: SharedInputs = field(default_factory=SharedInputs)
+
+    @staticmethod
+    def of(runs: RunTable, bore_area_m2: float) -> RunInputs:
+        n = runs.size
+        return RunInputs(
+            runs=runs,
+            bore_area_m2=bore_area_m2,
+            angle_offset_deg=np.zeros(n),
+            p0_gauge_pa=runs.p0_gauge_pa.astype(float).copy(),
+            delay_s=np.zeros(n),
+            stiffness_scale=np.ones(n),
+            x0_offset_m=np.zeros(n),
+            inv_series_area2=np.zeros(n),
+            leak_m2_per_pa=np.zeros(n),
+        )
 
 
 Apply = Callable[[RunInputs, dict[str, float]], None]

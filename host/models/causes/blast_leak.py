@@ -7,9 +7,9 @@ from host.models.causes.base import Cause, Param, RunInputs
 PER_100KPA = 1e-5  # (m2 per Pa) per (m2 per 100 kPa)
 
 
-def _apply(runs: RunInputs, v: dict[str, float]) -> None:
-    on = runs.valve == "sofd"
-    runs.leak_m2_per_pa += np.where(on, v["blast_leak_m2_per_pa"], 0.0)
+def _apply(inp: RunInputs, v: dict[str, float]) -> None:
+    on = inp.runs.valve == "sofd"
+    inp.leak_m2_per_pa += np.where(on, v["blast_leak_m2_per_pa"], 0.0)
 
 
 CAUSE = Cause(

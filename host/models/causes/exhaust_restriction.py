@@ -30,9 +30,9 @@ def inv2_excess(fraction: float) -> float:
     return 1.0 / (1.0 - fraction) ** 2 - 1.0
 
 
-def _apply(runs: RunInputs, v: dict[str, float]) -> None:
+def _apply(inp: RunInputs, v: dict[str, float]) -> None:
     k = 1.0 + max(v["restriction_inv2_excess"], 0.0)
-    runs.inv_series_area2 += np.full(runs.inv_series_area2.shape, k / runs.bore_area_m2**2)
+    inp.inv_series_area2 += np.full(inp.inv_series_area2.shape, k / inp.bore_area_m2**2)
 
 
 CAUSE = Cause(

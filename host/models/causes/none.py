@@ -3,7 +3,7 @@
 from host.models.causes.base import Cause, RunInputs
 
 
-def _apply(runs: RunInputs, v: dict[str, float]) -> None:
+def _apply(inp: RunInputs, v: dict[str, float]) -> None:
     return None
 
 

@@ -12,9 +12,9 @@ of the dynamic model (``fold_damping_n_s_per_m``, host/models/dynamic/model.py).
 from host.models.causes.base import Cause, Param, RunInputs
 
 
-def _apply(runs: RunInputs, v: dict[str, float]) -> None:
-    runs.globals["buckle_n_per_m"] = v["buckle_n_per_m"]
-    runs.globals["fold_limit_m"] = v["fold_limit_m"]
+def _apply(inp: RunInputs, v: dict[str, float]) -> None:
+    inp.shared.buckle_n_per_m = v["buckle_n_per_m"]
+    inp.shared.fold_limit_m = v["fold_limit_m"]
 
 
 CAUSE = Cause(

@@ -5,8 +5,8 @@ import numpy as np
 from host.models.causes.base import Cause, Param, RunInputs
 
 
-def _apply(runs: RunInputs, v: dict[str, float]) -> None:
-    runs.x0_offset_m += np.where(runs.is_launch, v["prestretch_m"], 0.0)
+def _apply(inp: RunInputs, v: dict[str, float]) -> None:
+    inp.x0_offset_m += np.where(inp.runs.is_launch, v["prestretch_m"], 0.0)
 
 
 CAUSE = Cause(

@@ -5,9 +5,9 @@ import numpy as np
 from host.models.causes.base import Cause, Param, RunInputs
 
 
-def _apply(runs: RunInputs, v: dict[str, float]) -> None:
-    on = runs.is_launch & (runs.valve == "sofd")
-    runs.angle_offset_deg += np.where(on, v["rack_drift_deg"] * runs.block_pos, 0.0)
+def _apply(inp: RunInputs, v: dict[str, float]) -> None:
+    on = inp.runs.is_launch & (inp.runs.valve == "sofd")
+    inp.angle_offset_deg += np.where(on, v["rack_drift_deg"] * inp.runs.block_pos, 0.0)
 
 
 CAUSE = Cause(

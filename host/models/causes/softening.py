@@ -3,8 +3,8 @@
 from host.models.causes.base import Cause, Param, RunInputs
 
 
-def _apply(runs: RunInputs, v: dict[str, float]) -> None:
-    runs.stiffness_scale *= 1.0 - v["softening_frac"] * runs.session_frac
+def _apply(inp: RunInputs, v: dict[str, float]) -> None:
+    inp.stiffness_scale *= 1.0 - v["softening_frac"] * inp.runs.session_frac
 
 
 CAUSE = Cause(

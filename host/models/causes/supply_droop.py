@@ -16,11 +16,10 @@ from host.models.causes.base import Cause, Param, RunInputs
 RECOVERY_RATIO = 0.6
 
 
-def _apply(runs: RunInputs, v: dict[str, float]) -> None:
-    deficit = v["supply_droop_pa"] * (1.0 - RECOVERY_RATIO ** runs.block_pos.astype(float))
-    measured = runs.globals.get("launch_supply_measured", 0.0) > 0
-    on = ~runs.is_launch if measured else np.ones(runs.is_launch.shape, bool)
-    runs.p0_gauge_pa -= np.where(on, deficit, 0.0)
+def _apply(inp: RunInputs, v: dict[str, float]) -> None:
+    deficit = v["supply_droop_pa"] * (1.0 - RECOVERY_RATIO ** inp.runs.block_pos.astype(float))
+    # a measured priming pressure already carries the droop
+    inp.p0_gauge_pa -= np.where(inp.runs.p0_measured, 0.0, deficit)
 
 
 CAUSE = Cause(

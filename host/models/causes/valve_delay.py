@@ -5,8 +5,8 @@ import numpy as np
 from host.models.causes.base import Cause, Param, RunInputs
 
 
-def _apply(runs: RunInputs, v: dict[str, float]) -> None:
-    runs.delay_s += np.full(runs.delay_s.shape, v["valve_delay_s"])
+def _apply(inp: RunInputs, v: dict[str, float]) -> None:
+    inp.delay_s += np.full(inp.delay_s.shape, v["valve_delay_s"])
 
 
 CAUSE = Cause(

@@ -8,11 +8,9 @@ Coulomb friction; launches integrate the plate with the payload until the
 contact force vanishes. Fitted by bounded least squares on the contraction
 trajectories and launch heights, pooled over trials. See docs/DYNAMIC_MODEL.md.
 
-Modules: :mod:`rigging` (what the characterisation tests fix), :mod:`integrate`
-(the compiled RK4 kernel), :mod:`model` (runs, parameters, causes composed),
-:mod:`fitting` (least squares, covariance, BIC), :mod:`plugin` (``fit``).
+Modules: :mod:`rigging` (what the characterisation tests fix), :mod:`runs` (the
+runs to simulate, one typed table), :mod:`integrate` (the compiled RK4 kernel),
+:mod:`model` (parameters, causes composed, predictions), :mod:`fitting` (least
+squares, covariance, BIC), :mod:`plugin` (the ``host calibrate`` entry point,
+``fit``).
 """
-
-from host.models.dynamic.plugin import fit
-
-__all__ = ["fit"]

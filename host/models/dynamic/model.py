@@ -15,11 +15,12 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from host.constants import G_M_PER_S2, P_ATM_PA, R_AIR_J_PER_KG_K, T_AMBIENT_K
-from host.dataset import Dataset
 from host.models.causes import CATALOGUE, INHERENT, Param, RunInputs
+from host.models.causes.base import SharedInputs
 from host.models.dynamic import integrate
 from host.models.dynamic.gate_areas import GateAreas
 from host.models.dynamic.rigging import Rigging
+from host.models.dynamic.runs import RunTable, dataset_runs, fresh_runs
 
 DT_S = 5e-4
 """Fixed RK4 step. Fastest dynamics: the exhaust empties the chamber in ~4 ms at
@@ -76,86 +77,6 @@ hardest strokes (a series restriction) to tame it (docs/DYNAMIC_MODEL.md).
 """
 
 
-@dataclass(frozen=True)
-class Runs:
-    """The dataset's runs in one table: every contraction trial, then every launch."""
-
-    inputs_template: dict[str, np.ndarray]
-    n_contraction: int
-    n_launch: int
-    launch_supply_measured: bool
-    launch_p0_gauge_pa: np.ndarray
-    launch_payload_kg: np.ndarray
-
-
-def _block_positions(keys: list[tuple], sequence: np.ndarray, order_hint: np.ndarray) -> np.ndarray:
-    """0-based position of each run within its block of identical consecutive runs."""
-    n = len(keys)
-    seq = np.where(sequence >= 0, sequence, -1)
-    if np.all(seq >= 0):
-        order = np.argsort(seq, kind="stable")
-    else:
-        order = np.lexsort((order_hint, np.array([hash(k) for k in keys])))
-    pos = np.zeros(n, int)
-    prev = None
-    k = 0
-    for idx in order:
-        k = k + 1 if keys[idx] == prev else 0
-        pos[idx] = k
-        prev = keys[idx]
-    return pos
-
-
-def build_runs(dataset: Dataset) -> Runs:
-    trials = dataset.contraction.trials
-    launch = dataset.launch
-    valve = [t.valve for t in trials]
-    setting = [t.setting for t in trials]
-    seq = [t.sequence if t.sequence is not None else -1 for t in trials]
-    tr = [t.trial for t in trials]
-    is_launch = [False] * len(trials)
-    nl = 0
-    p0_l = np.zeros(0)
-    payload_l = np.zeros(0)
-    measured = False
-    if launch is not None:
-        nl = launch.angle_deg.size
-        valve += ["sofd"] * nl
-        setting += list(launch.angle_deg)
-        seq += list(launch.sequence if launch.has_sequence else -np.ones(nl, int))
-        tr += list(launch.trial)
-        is_launch += [True] * nl
-        measured = bool(launch.has_supply)
-        nominal = dataset.rig.supply_pressure_pa
-        p0_l = launch.supply_pa.copy() if measured else np.full(nl, nominal)
-        p0_l = np.where(np.isfinite(p0_l), p0_l, nominal)
-        payload_l = launch.payload_kg if launch.has_payload else np.full(nl, np.nan)
-        payload_l = np.where(np.isfinite(payload_l), payload_l, dataset.rig.payload_mass_kg)
-    sequence = np.array(seq, int)
-    keys = [("L" if il else "C", v, s) for il, v, s in zip(is_launch, valve, setting, strict=True)]
-    pos = _block_positions(keys, sequence, np.array(tr))
-    smax = sequence.max() if sequence.size and sequence.max() > 0 else 0
-    frac = np.where(sequence > 0, sequence / smax, 0.0) if smax > 0 else np.zeros(sequence.size)
-    # each contraction run is integrated only as far as its setting's longest record
-    t_end = np.zeros(len(valve))
-    longest: dict[tuple[str, float], float] = {}
-    for t in trials:
-        key = (t.valve, t.setting)
-        longest[key] = max(longest.get(key, 0.0), float(t.time_s.max()))
-    for i, t in enumerate(trials):
-        t_end[i] = longest[(t.valve, t.setting)] + 0.002
-    template = {
-        "t_end_s": t_end,
-        "is_launch": np.array(is_launch, bool),
-        "valve": np.array(valve, dtype=object),
-        "setting": np.array(setting, float),
-        "sequence": sequence,
-        "block_pos": pos,
-        "session_frac": frac,
-    }
-    return Runs(template, len(trials), nl, measured, p0_l, payload_l)
-
-
 @dataclass
 class Prediction:
     """Simulated data for the dataset's runs."""
@@ -178,15 +99,16 @@ class DynamicModel:
     t_end_s: float = 0.0
     pinned: tuple[tuple[str, float], ...] = ()
     """Parameters held at a value for one fit (a profile's point), beside ``held()``'s."""
-    runs: Runs = field(init=False)
+    runs: RunTable = field(init=False)
+    """The dataset's runs (:func:`~host.models.dynamic.runs.dataset_runs`)."""
     gates: GateAreas = field(init=False)
 
     def __post_init__(self) -> None:
-        self.runs = build_runs(self.rigging.dataset)
-        tpl = self.runs.inputs_template
+        self.runs = dataset_runs(self.rigging.dataset)
+        runs = self.runs
         sofd = self.rigging.sofd
         self.gates = GateAreas.of(
-            tpl["setting"][tpl["valve"] == "sofd"], sofd.setting, sofd.command_sd, sofd.n_trials
+            runs.setting[runs.valve == "sofd"], sofd.setting, sofd.command_sd, sofd.n_trials
         )
         if self.t_end_s <= 0:
             tmax = max(float(t.time_s.max()) for t in self.rigging.dataset.contraction.trials)
@@ -303,53 +225,34 @@ class DynamicModel:
         return DynamicModel(self.rigging, causes, self.t_end_s)
 
     # --- simulation ----------------------------------------------------------------
-    def _inputs(self, template: dict[str, np.ndarray], p0: np.ndarray) -> RunInputs:
-        n = template["setting"].size
-        return RunInputs(
-            **template,
-            angle_offset_deg=np.zeros(n),
-            p0_gauge_pa=p0.astype(float).copy(),
-            delay_s=np.zeros(n),
-            stiffness_scale=np.ones(n),
-            x0_offset_m=np.zeros(n),
-            inv_series_area2=np.zeros(n),
-            leak_m2_per_pa=np.zeros(n),
-            bore_area_m2=self.rigging.dataset.rig.bore_area_m2,
-            globals={"launch_supply_measured": float(self.runs.launch_supply_measured)},
-        )
-
     def simulate_runs(
-        self,
-        theta: np.ndarray,
-        template: dict[str, np.ndarray],
-        p0: np.ndarray,
-        payload_kg: np.ndarray,
+        self, theta: np.ndarray, runs: RunTable
     ) -> tuple[integrate.SimResult, np.ndarray, np.ndarray]:
         """Simulate distinct runs; returns (result, index of each run's column, x0)."""
         rig = self.rigging.dataset.rig
         values = dict(zip(self.names, theta, strict=True))
-        inp = self._inputs(template, p0)
+        inp = RunInputs.of(runs, rig.bore_area_m2)
         for name in self.causes:
             cause = CATALOGUE[name]
             cause.apply(inp, {p.name: values[p.name] for p in cause.params})
-        g = inp.globals
         a_bore = rig.bore_area_m2
         ratio = rig.plate_travel_per_stroke
-        is_l = inp.is_launch
+        is_l = runs.is_launch
+        payload_kg = runs.payload_kg
         # effective device areas from the drop-test ratios
-        sofd = inp.valve == "sofd"
-        angle = np.clip(inp.setting + inp.angle_offset_deg, rig.servo_min_deg, rig.servo_max_deg)
+        sofd = runs.valve == "sofd"
+        angle = np.clip(runs.setting + inp.angle_offset_deg, rig.servo_min_deg, rig.servo_max_deg)
 
         def meter_area(radius_m: np.ndarray) -> np.ndarray:
             return self.discharge(values, radius_m) * np.pi * np.asarray(radius_m) ** 2
 
         # the gate's correction goes with the commanded angle (a drifted run keeps
         # its block's), interpolated between corrected angles for the jump table
-        gate = self.gates.scale(self.gate_deltas(theta), inp.setting)
+        gate = self.gates.scale(self.gate_deltas(theta), runs.setting)
         area = np.where(
             sofd,
             self.rigging.equivalent_area_m2(self.rigging.sofd.at(angle), meter_area) * gate,
-            meter_area(inp.setting),
+            meter_area(runs.setting),
         )
         inv2 = inp.inv_series_area2
         series = np.where(inv2 > 0, 1.0 / np.sqrt(np.maximum(inv2, 1e-300)), 0.0)
@@ -364,7 +267,7 @@ class DynamicModel:
         force0 = (inp.p0_gauge_pa * a_bore + load_att) / inp.stiffness_scale
         x0 = self.rigging.elastic.extension_at(force0) + inp.x0_offset_m + values["primed_offset_m"]
         p0_abs = inp.p0_gauge_pa + P_ATM_PA
-        mat = integrate.run_matrix(inp.setting.size)
+        mat = integrate.run_matrix(runs.size)
         c = integrate.col
         mat[:, c("x0_m")] = x0
         mat[:, c("p0_abs_pa")] = p0_abs
@@ -380,14 +283,13 @@ class DynamicModel:
         mat[:, c("load_free_n")] = load_free
         mat[:, c("launch")] = is_l.astype(float)
         mat[:, c("rho_ref_kg_m3")] = p0_abs / (R_AIR_J_PER_KG_K * T_AMBIENT_K)
-        if "t_end_s" in template:
-            mat[:, c("t_end_s")] = template["t_end_s"]
+        mat[:, c("t_end_s")] = runs.t_end_s
         # runs that differ only in launch-specific columns still differ; dedupe exact rows
         uniq, inverse = np.unique(mat, axis=0, return_inverse=True)
         # viscous friction of the plate acts only in launches: fold it into a
         # per-run coulomb-free viscous term by splitting launch/contraction globals
-        glob_c = self._globals(values, g, launch=False)
-        glob_l = self._globals(values, g, launch=True)
+        glob_c = self._globals(values, inp.shared, launch=False)
+        glob_l = self._globals(values, inp.shared, launch=True)
         is_lu = uniq[:, c("launch")] > 0.5
         res = self._sim_split(glob_c, glob_l, uniq, is_lu)
         return res, inverse.ravel(), x0
@@ -400,7 +302,7 @@ class DynamicModel:
         return values["cd_small"] + (values["cd_large"] - values["cd_small"]) * u
 
     def _globals(
-        self, values: dict[str, float], g: dict[str, float], launch: bool
+        self, values: dict[str, float], shared: SharedInputs, launch: bool
     ) -> integrate.Globals:
         rig = self.rigging.dataset.rig
         el = self.rigging.elastic
@@ -412,12 +314,12 @@ class DynamicModel:
         return integrate.Globals(
             bore_area_m2=rig.bore_area_m2,
             rest_length_m=rig.tube_length_m,
-            dead_volume_m3=g.get("dead_volume_m3", 0.0),
-            polytropic_index=g.get("polytropic_index", 1.0),
+            dead_volume_m3=shared.dead_volume_m3,
+            polytropic_index=shared.polytropic_index,
             viscous_n_s_per_m=visc,
             coulomb_n=coulomb,
-            buckle_n_per_m=g.get("buckle_n_per_m", 0.0),
-            fold_limit_m=g.get("fold_limit_m", -1.0),
+            buckle_n_per_m=shared.buckle_n_per_m,
+            fold_limit_m=shared.fold_limit_m,
             contact_damping_n_s_per_m=values["fold_damping_n_s_per_m"],
             travel_ratio=rig.plate_travel_per_stroke,
             elastic_x_min_m=el.x_min_m,
@@ -471,11 +373,7 @@ class DynamicModel:
         """
         runs = self.runs
         nc = runs.n_contraction
-        p0 = np.concatenate(
-            [np.full(nc, self.rigging.dataset.rig.supply_pressure_pa), runs.launch_p0_gauge_pa]
-        )
-        payload = np.concatenate([np.zeros(nc), runs.launch_payload_kg])
-        keep = np.concatenate([np.full(nc, contractions), np.full(runs.n_launch, launches)])
+        keep = np.where(runs.is_launch, launches, contractions)
         if only is not None:
             keep = keep & np.asarray(only, bool)
         x0 = np.full(keep.size, np.nan)
@@ -483,12 +381,11 @@ class DynamicModel:
             idx = np.full(keep.size, -1)
             res = None
         elif not keep.all():
-            tpl = {k: v[keep] for k, v in runs.inputs_template.items()}
-            res, idx_k, x0[keep] = self.simulate_runs(theta, tpl, p0[keep], payload[keep])
+            res, idx_k, x0[keep] = self.simulate_runs(theta, runs.subset(keep))
             idx = np.full(keep.size, -1)
             idx[keep] = idx_k
         else:
-            res, idx, x0 = self.simulate_runs(theta, runs.inputs_template, p0, payload)
+            res, idx, x0 = self.simulate_runs(theta, runs)
         x0_l = np.asarray(x0, float)[nc:]
         curves = []
         for i, trial in enumerate(self.rigging.dataset.contraction.trials):
@@ -519,46 +416,34 @@ class DynamicModel:
         angle (contraction trials and launches alike); the plate and the
         launch-only causes by the launches.
         """
+        runs = self.runs
         if name in self.launch_only_names():
-            return np.asarray(self.runs.inputs_template["is_launch"], bool).copy()
+            return runs.is_launch.copy()
         gates = self.gates
         for a, p in zip(gates.angles_deg, gates.params, strict=True):
             if p.name == name:
-                tpl = self.runs.inputs_template
-                return (tpl["valve"] == "sofd") & (tpl["setting"] == a)
+                return (runs.valve == "sofd") & (runs.setting == a)
         return None
 
     # --- predictions at arbitrary settings (the ModelFit callables) ----------------
-    def _template(self, valve: str, settings: np.ndarray, launch: bool) -> dict[str, np.ndarray]:
-        n = settings.size
-        return {
-            "is_launch": np.full(n, launch),
-            "valve": np.array([valve] * n, dtype=object),
-            "setting": settings.astype(float),
-            "sequence": -np.ones(n, int),
-            "block_pos": np.zeros(n, int),
-            "session_frac": np.zeros(n),
-        }
-
     def height_at(self, theta: np.ndarray, angle_deg: np.ndarray) -> np.ndarray:
         """Launch height of a fresh run at each commanded angle (nominal supply, payload)."""
         rig = self.rigging.dataset.rig
         a = np.atleast_1d(np.asarray(angle_deg, float))
-        tpl = self._template("sofd", a, True)
-        res, idx, _ = self.simulate_runs(
-            theta,
-            tpl,
-            np.full(a.size, rig.supply_pressure_pa),
-            np.full(a.size, rig.payload_mass_kg),
-        )
+        runs = fresh_runs(
+            "sofd", a, launch=True, p0_gauge_pa=rig.supply_pressure_pa,
+            payload_kg=rig.payload_mass_kg,
+        )  # fmt: skip
+        res, idx, _ = self.simulate_runs(theta, runs)
         return res.height_m(rig.plate_travel_per_stroke)[idx]
 
     def contraction_at(
         self, theta: np.ndarray, valve: str, setting: float, time_s: np.ndarray
     ) -> np.ndarray:
         rig = self.rigging.dataset.rig
-        tpl = self._template(valve, np.array([setting]), False)
-        res, idx, _ = self.simulate_runs(
-            theta, tpl, np.array([rig.supply_pressure_pa]), np.zeros(1)
-        )
+        runs = fresh_runs(
+            valve, np.array([setting]), launch=False, p0_gauge_pa=rig.supply_pressure_pa,
+            payload_kg=0.0,
+        )  # fmt: skip
+        res, idx, _ = self.simulate_runs(theta, runs)
         return np.interp(np.asarray(time_s, float), res.t_s, res.x_m[:, idx[0]])
