@@ -12,8 +12,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from host.dataset import load_dataset
-from host.models.dynamic.fitting import PROFILE_CHI2_95, fit, profile_ci95
+from host.models.dynamic.fitting import fit
 from host.models.dynamic.model import DynamicModel
+from host.models.dynamic.profile import PROFILE_CHI2_95, profile_ci95
 from host.models.dynamic.rigging import rigging
 
 TRUE = {
@@ -251,7 +252,7 @@ def test_gate_area_corrections_are_read_from_the_runs_at_their_angle(
     bench-like (1 mm, 2 % effective frames); this dataset is white 0.2 mm noise,
     so the fit is given its scales (with the defaults it reads 0.018: the data
     count 1250x less than they should against the prior)."""
-    from host.models.dynamic.fitting import Weights
+    from host.models.dynamic.residuals import Weights
 
     dest = _self_simulated(skeleton, tmp_path / "gate", noise_m=0.2e-3, gate_area_0deg=0.08)
     res = fit(DynamicModel(rigging(load_dataset(dest))), weights=Weights(0.2e-3, 1e-3, 1.0))
@@ -265,7 +266,7 @@ def test_gate_area_corrections_are_read_from_the_runs_at_their_angle(
 def test_gate_area_columns_re_simulate_only_their_runs_bit_for_bit(skeleton: Path) -> None:
     """A Jacobian column of a gate-area correction simulates the runs at its angle only
     and takes the rest from the base prediction; the result must equal a full run."""
-    from host.models.dynamic.fitting import Selection, Weights, residual_vector
+    from host.models.dynamic.residuals import Selection, Weights, residual_vector
 
     model = DynamicModel(rigging(load_dataset(skeleton)))
     theta = _theta(model)
@@ -339,7 +340,7 @@ def test_tracked_primed_displacement_separates_prestretch_from_plate(
     launches' primed displacements tracked: the fit reads the pre-stretch back, and the
     launch primed block is what carries it (its residuals vanish at the truth).
     Without the block (bench data, docs/DIAGNOSE.md) the plate's mass absorbed it."""
-    from host.models.dynamic.fitting import launch_primed_residuals
+    from host.models.dynamic.residuals import launch_primed_residuals
 
     dest = _self_simulated(skeleton, tmp_path / "ps", noise_m=0.2e-3, weighed=True,
                            causes=("payload_prestretch",), prestretch_m=0.004)  # fmt: skip
@@ -362,7 +363,7 @@ def test_tracked_primed_displacement_separates_prestretch_from_plate(
 def test_launch_only_columns_re_simulate_only_the_launches_bit_for_bit(skeleton: Path) -> None:
     """The plate and the launch-only causes are seen by launches alone; a Jacobian column
     of theirs simulates the launches and must equal a full prediction exactly."""
-    from host.models.dynamic.fitting import Selection, Weights, residual_vector
+    from host.models.dynamic.residuals import Selection, Weights, residual_vector
 
     base_model = DynamicModel(rigging(load_dataset(skeleton)))
     model = base_model.with_causes((*base_model.causes, "payload_prestretch", "rack_drift"))
@@ -429,7 +430,7 @@ def test_elastic_law_passes_through_the_static_tests_means(skeleton: Path) -> No
 def test_launch_ess_counts_a_shared_error_per_angle_once() -> None:
     """Launch residuals grouped by angle: independent scatter keeps (almost) every
     launch; an error shared by all launches at an angle counts once per angle."""
-    from host.models.dynamic.fitting import launch_ess_fraction
+    from host.models.dynamic.residuals import launch_ess_fraction
 
     rng = np.random.default_rng(11)
     group = np.repeat(np.arange(6), 8)
@@ -451,7 +452,7 @@ def test_launch_ess_counts_a_shared_error_per_angle_once() -> None:
     st.integers(2, 6),
 )
 def test_launch_ess_fraction_is_a_fraction(values: list[float], n_groups: int) -> None:
-    from host.models.dynamic.fitting import launch_ess_fraction
+    from host.models.dynamic.residuals import launch_ess_fraction
 
     r = np.array(values)
     group = np.arange(r.size) % n_groups
@@ -467,7 +468,7 @@ def test_primed_block_is_the_per_trial_mean_over_the_primed_frames(skeleton: Pat
     import dataclasses
     from types import SimpleNamespace
 
-    from host.models.dynamic.fitting import primed_residuals
+    from host.models.dynamic.residuals import primed_residuals
     from host.models.dynamic.rigging import PRIMED_WINDOW_S
 
     ds = load_dataset(skeleton)
@@ -487,6 +488,63 @@ def test_primed_block_is_the_per_trial_mean_over_the_primed_frames(skeleton: Pat
         want.append(np.mean(c[m] - t.displacement_m[m]))
     assert np.array_equal(got, np.array(want))
     assert model.rigging.primed_frames[1][0].sum() == 2
+
+
+def test_residual_layout_names_every_row_of_the_residual_vector(
+    skeleton: Path, tmp_path: Path
+) -> None:
+    """The layout's slices hold exactly the blocks residual_vector writes, in BLOCKS
+    order, and each row's run is the trial or launch it was computed from; for the
+    full selection and for one that leaves a trial and some launches out."""
+    from host.models.dynamic.residuals import (
+        BLOCKS,
+        FRAME_STEP,
+        SIGMA_PRIMED_M,
+        Selection,
+        Weights,
+        launch_primed_residuals,
+        launch_residuals,
+        primed_residuals,
+        residual_layout,
+        residual_vector,
+    )
+
+    ds = load_dataset(_self_simulated(skeleton, tmp_path / "lay", noise_m=0.2e-3, weighed=True))
+    model = DynamicModel(rigging(ds))
+    assert ds.launch is not None
+    pred = model.predict(_theta(model, primed_offset_m=0.0005))
+    w = Weights(1e-3, 5e-3, 0.02, 0.4e-3)
+    nc = model.runs.n_contraction
+    trials = np.ones(nc, bool)
+    trials[2] = False
+    launches = np.arange(model.runs.n_launch) % 3 != 0
+    for sel in (Selection.all(model), Selection(trials, launches)):
+        lay = residual_layout(model, sel)
+        r = residual_vector(model, pred, w, sel)
+        assert lay.size == r.size
+        starts = [getattr(lay, b).start for b in BLOCKS]
+        stops = [getattr(lay, b).stop for b in BLOCKS]
+        assert starts[0] == 0 and stops[-1] == r.size and starts[1:] == stops[:-1]
+        kept = np.flatnonzero(sel.trials)
+        frames = [ds.contraction.trials[i].displacement_m[::FRAME_STEP].size for i in kept]
+        assert np.array_equal(lay.run[lay.contraction], np.repeat(kept, frames))
+        assert np.array_equal(lay.run[lay.primed], kept)
+        assert np.array_equal(lay.run[lay.launch], nc + np.flatnonzero(sel.launches))
+        assert np.all(lay.run[lay.priors] == -1) and lay.count("priors") == 6
+        assert lay.count("launch_primed") == np.count_nonzero(sel.launches)
+        np.testing.assert_array_equal(
+            r[lay.launch], launch_residuals(model, pred)[sel.launches] / w.sigma_launch_m
+        )
+        np.testing.assert_array_equal(
+            r[lay.primed], primed_residuals(model, pred)[sel.trials] / SIGMA_PRIMED_M
+        )
+        q = launch_primed_residuals(model, pred)[sel.launches] / w.sigma_launch_primed_m
+        np.testing.assert_array_equal(r[lay.launch_primed], q)
+        first = ds.contraction.trials[0]
+        np.testing.assert_array_equal(
+            r[: frames[0]],
+            (pred.contraction_m[0] - first.displacement_m)[::FRAME_STEP] * w.contraction_per_m,
+        )
 
 
 def test_causes_write_only_fields_the_model_reads(skeleton: Path) -> None:

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from host.models.dynamic.fitting import FRAME_STEP, FitResult, launch_primed_measured
+from host.models.dynamic.fitting import FitResult
 
 RIDGE = 1e-9
 PRIOR_GROUP = -999
@@ -33,23 +33,19 @@ def residual_groups(result: FitResult, scheme: str, run_span: int = 2) -> np.nda
     sequence ranges are not held out: that would remove every run of some
     settings and turn validation into extrapolation to unseen settings.
     """
-    model = result.model
-    ds = model.rigging.dataset
-    trials = ds.contraction.trials
+    runs = result.model.runs
     if scheme == "sequence":
-        blk = model.runs.block_pos // run_span
+        blk = runs.block_pos // run_span
     else:
-        trial_no = [t.trial for t in trials]
-        if ds.launch is not None:
-            trial_no += list(ds.launch.trial)
+        trial_no = [t.trial for t in result.model.rigging.dataset.contraction.trials]
+        launch = result.model.rigging.dataset.launch
+        if launch is not None:
+            trial_no += list(launch.trial)
         blk = np.array(trial_no)
-    labels = [np.full(t.displacement_m[::FRAME_STEP].size, blk[i]) for i, t in enumerate(trials)]
-    labels.append(blk[len(trials) :])
-    labels.append(blk[: len(trials)])  # primed extensions, one per contraction trial
-    # tracked primed displacements of the launches: in their launch's fold
-    labels.append(blk[len(trials) :][launch_primed_measured(model)])
-    labels.append(np.full(model.gates.angles_deg.size, PRIOR_GROUP))  # priors: never held out
-    return np.concatenate(labels)
+    # every row goes in its run's fold (a launch's primed displacement with its
+    # height, a trial's primed extension with its frames); priors never held out
+    run = result.layout.run
+    return np.where(run >= 0, blk[run], PRIOR_GROUP)
 
 
 def held_out_residuals(

@@ -17,25 +17,24 @@ from typing import Any
 import numpy as np
 
 from host.diagnose.crossval import held_out_residuals, residual_groups
-from host.models.dynamic.fitting import FRAME_STEP, FitResult, launch_primed_measured
+from host.models.dynamic.fitting import FitResult
 
 
 def _launch_groups(result: FitResult) -> np.ndarray:
     """Fold labels: one fold per launch angle; contraction residuals are never held out.
 
-    A launch's tracked primed displacement goes with its height: an angle held
-    out is held out whole.
+    A launch's tracked primed displacement goes with its height (a row of its
+    run): an angle held out is held out whole. The contraction trials' rows and
+    the priors are never held out here.
     """
-    ds = result.model.rigging.dataset
-    n_c = sum(t.displacement_m[::FRAME_STEP].size for t in ds.contraction.trials)
-    n_p = len(ds.contraction.trials)  # the primed-extension block is never held out here
-    n_g = result.model.gates.angles_deg.size  # and neither are the priors
-    if ds.launch is None:
-        return np.full(n_c + n_p + n_g, -1)
-    angles = np.array(ds.launch.angles())
-    lab = np.searchsorted(angles, ds.launch.angle_deg)
-    primed = lab[launch_primed_measured(result.model)]
-    return np.concatenate([np.full(n_c, -1), lab, np.full(n_p, -1), primed, np.full(n_g, -1)])
+    runs = result.model.runs
+    launch = result.model.rigging.dataset.launch
+    per_run = np.full(runs.size, -1)
+    if launch is not None:
+        angles = np.array(launch.angles())
+        per_run[runs.is_launch] = np.searchsorted(angles, launch.angle_deg)
+    run = result.layout.run
+    return np.where(run >= 0, per_run[run], -1)
 
 
 def held_out_heights_m(result: FitResult) -> np.ndarray:
@@ -45,19 +44,16 @@ def held_out_heights_m(result: FitResult) -> np.ndarray:
         return np.zeros(0)
     groups = _launch_groups(result)
     ho = held_out_residuals(result, groups, skip=(-1,))
-    sigma = result.extra["fit_sigma_launch_m"]
-    n_c = sum(t.displacement_m[::FRAME_STEP].size for t in ds.contraction.trials)
-    return ds.launch.height_m + ho[n_c : n_c + ds.launch.height_m.size] * sigma
+    sigma = result.fit_weights.sigma_launch_m
+    return ds.launch.height_m + ho[result.layout.launch] * sigma
 
 
 def held_out_contraction_rmse_m(result: FitResult) -> float:
     """Leave-one-trial-out contraction RMSE (m), from the fitted frames."""
     groups = residual_groups(result, "trial")
     ho = held_out_residuals(result, groups)
-    ds = result.model.rigging.dataset
-    n_c = sum(t.displacement_m[::FRAME_STEP].size for t in ds.contraction.trials)
-    wc = result.extra["fit_contraction_weight_per_m"]
-    return float(np.sqrt(np.mean((ho[:n_c] / wc) ** 2)))
+    wc = result.fit_weights.contraction_per_m
+    return float(np.sqrt(np.mean((ho[result.layout.contraction] / wc) ** 2)))
 
 
 def launch_errors(

@@ -25,8 +25,9 @@ from host.diagnose.selection import (
     ranking,
 )
 from host.models.causes import CATALOGUE, EXTENSIONS, INHERENT
-from host.models.dynamic.fitting import FitResult, fit_multistart, profile_ci95
+from host.models.dynamic.fitting import FitResult, fit_multistart
 from host.models.dynamic.model import DynamicModel
+from host.models.dynamic.profile import profile_ci95
 from host.models.dynamic.rigging import rigging
 
 SCHEMA = "ipam-diagnosis/1"

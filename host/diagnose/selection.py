@@ -20,7 +20,8 @@ import numpy as np
 
 from host.diagnose.crossval import cv_score
 from host.models.causes import CATALOGUE, EXTENSIONS
-from host.models.dynamic.fitting import FitResult, Weights, bic_of, fit, fit_multistart
+from host.models.dynamic.fitting import FitResult, fit, fit_multistart
+from host.models.dynamic.residuals import Selection, Weights, bic_of, residual_vector
 
 MAX_CAUSES = 3
 BIC_STRONG = 6.0
@@ -150,12 +151,10 @@ def score(
     three refitted. The score only orders the candidates; acceptance is
     always decided on the full fit.
     """
-    from host.models.dynamic.fitting import Selection, residual_vector
-
     model, theta0 = _warm_start(current, (*current.model.causes, name))
     p = CATALOGUE[name].magnitude_param
     i = model.names.index(p.name)
-    w = _fit_weights(current)
+    w = current.fit_weights
     sel = Selection.all(model)
     project = project or _refit_projector(current)
     th = theta0.copy()
@@ -200,13 +199,6 @@ def _refit_projector(current: FitResult) -> Callable[[np.ndarray], float]:
     return cost
 
 
-def _fit_weights(result: FitResult) -> Weights:
-    fw = result.extra.get("fit_weights")
-    if not fw:
-        return result.weights
-    return Weights.from_json(fw)
-
-
 def _nested_cv(current: FitResult, extended: FitResult, name: str, scheme: str) -> float:
     """Held-out error of the model *without* the cause, evaluated at the extended fit.
 
@@ -218,8 +210,6 @@ def _nested_cv(current: FitResult, extended: FitResult, name: str, scheme: str) 
     """
     from types import SimpleNamespace
 
-    from host.models.dynamic.fitting import Selection, residual_vector
-
     model = extended.model
     cause_params = {p.name for p in CATALOGUE[name].params}
     keep = np.array([n not in cause_params for n in model.names])
@@ -227,9 +217,13 @@ def _nested_cv(current: FitResult, extended: FitResult, name: str, scheme: str) 
     for i, p in enumerate(model.params):
         if p.name in cause_params:
             theta[i] = p.default
-    r0 = residual_vector(model, model.predict(theta), _fit_weights(extended), Selection.all(model))
+    r0 = residual_vector(model, model.predict(theta), extended.fit_weights, Selection.all(model))
     nested = SimpleNamespace(
-        jac_fit=extended.jac_fit[:, keep], residual_fit=r0, theta=theta[keep], model=current.model
+        jac_fit=extended.jac_fit[:, keep],
+        residual_fit=r0,
+        theta=theta[keep],
+        model=current.model,
+        layout=extended.layout,
     )
     return cv_score(nested, scheme)  # type: ignore[arg-type]
 
@@ -257,7 +251,7 @@ def forward_select(
     progress: Callable[[str], None] | None = None,
 ) -> SelectionResult:
     say = progress or (lambda _m: None)
-    if not base.extra.get("multistart"):
+    if not base.multistart:
         # candidates are also fitted from cold starts (_candidate_fit); the nested
         # model must get the same starts, or a candidate wins by its basin alone
         again = fit_multistart(base.model)

@@ -10,7 +10,8 @@ trajectories and launch heights, pooled over trials. See docs/DYNAMIC_MODEL.md.
 
 Modules: :mod:`rigging` (what the characterisation tests fix), :mod:`runs` (the
 runs to simulate, one typed table), :mod:`integrate` (the compiled RK4 kernel),
-:mod:`model` (parameters, causes composed, predictions), :mod:`fitting` (least
-squares, covariance, BIC), :mod:`plugin` (the ``host calibrate`` entry point,
-``fit``).
+:mod:`model` (parameters, causes composed, predictions), :mod:`residuals` (the
+residual vector, its layout and weights, the BIC), :mod:`fitting` (least squares,
+covariance, multistart), :mod:`profile` (profile intervals), :mod:`plugin` (the
+``host calibrate`` entry point, ``fit``).
 """
