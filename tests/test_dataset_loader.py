@@ -189,12 +189,43 @@ def test_nan_in_rig(ds: Path) -> None:
     [
         ("static.csv", 3, "1,-25,0.5", "pressure_kpa"),
         ("orifice_drop.csv", 4, "0.425,1,-50,1.0", "supply_kpa"),
-        ("sofd_drop.csv", 2, "0,1,10,-0.5", "drop_kpa"),
+        ("sofd_drop.csv", 2, "0,1,10,-2.5", "drop_kpa"),
     ],
 )
 def test_negative_pressure(ds: Path, file: str, line: int, text: str, column: str) -> None:
     replace_line(ds / file, line, text)
-    expect_error(ds, f"{file}:{line}", f"column '{column}'", "negative pressure")
+    expect_error(ds, f"{file}:{line}", f"column '{column}'", "negative pressure", "-2 kPa")
+
+
+@pytest.mark.parametrize(
+    ("file", "line", "text"),
+    [
+        ("static.csv", 2, "1,-0.23,0.001"),
+        ("orifice_drop.csv", 4, "0.425,1,-1.9,-0.4"),
+        ("sofd_drop.csv", 2, "0,1,10,-2.0"),
+    ],
+)
+def test_gauge_noise_below_zero_is_a_reading(ds: Path, file: str, line: int, text: str) -> None:
+    """A gauge at atmospheric reads slightly negative: kept as read, not rejected."""
+    replace_line(ds / file, line, text)
+    data = load_dataset(ds)
+    if file == "static.csv":
+        assert data.static.pressure_pa[0] == pytest.approx(-230.0)
+    elif file == "orifice_drop.csv":
+        assert np.min(data.orifice_drop.supply_pa) == pytest.approx(-1900.0)
+        assert np.min(data.orifice_drop.drop_pa) == pytest.approx(-400.0)
+    else:
+        assert np.min(data.sofd_drop.drop_pa) == pytest.approx(-2000.0)
+
+
+def test_gauge_noise_tolerance_from_rig_toml(ds: Path) -> None:
+    replace_line(ds / "static.csv", 2, "1,-0.23,0.001")
+    rewrite(ds / "rig.toml", lambda s: s + "[sensors]\npressure_noise_kpa = 0.1\n")
+    expect_error(ds, "static.csv:2", "column 'pressure_kpa'", "-0.1 kPa", "pressure_noise_kpa")
+    rewrite(ds / "rig.toml", lambda s: s.replace("pressure_noise_kpa = 0.1", "pressure_noise_kpa = 5"))
+    assert load_dataset(ds).rig.pressure_noise_pa == pytest.approx(5e3)
+    rewrite(ds / "rig.toml", lambda s: s.replace("pressure_noise_kpa = 5", "pressure_noise_kpa = -1"))
+    expect_error(ds, "rig.toml", "[sensors] pressure_noise_kpa", ">= 0")
 
 
 @pytest.mark.parametrize(

@@ -1,7 +1,8 @@
 """Load a dataset directory into typed SI objects, checking every contract rule.
 
 The rules (docs/DATASET.md, "Bad input"): missing file or column, non-numeric
-value, NaN or infinity, negative pressure or radius, a radius larger than the
+value, NaN or infinity, negative pressure (beyond the gauge's noise tolerance,
+``Rig.pressure_noise_pa``) or radius, a radius larger than the
 bore, time stamps that go backwards within a trial, an angle outside the servo
 range, a trial with fewer than 5 frames. Each violation raises one
 :class:`InputError` naming file, line and column.
@@ -59,7 +60,7 @@ def load_dataset(path: str | Path, *, require_launch: bool = False) -> Dataset:
     if not directory.is_dir():
         raise InputError("expected a dataset directory, found a file", file=directory)
     rig = load_rig(directory / "rig.toml")
-    static = _load_static(directory / "static.csv")
+    static = _load_static(directory / "static.csv", rig)
     orifice = _load_drop(directory / "orifice_drop.csv", "radius_mm", rig)
     sofd = _load_drop(directory / "sofd_drop.csv", "angle_deg", rig)
     contraction = load_contraction(directory / "contraction.csv", rig)
@@ -103,6 +104,21 @@ def _check_nonnegative(table: Table, name: str, what: str) -> None:
             raise table.error(row, name, f"negative {what} ({value:g}); expected a value >= 0")
 
 
+def _check_gauge(table: Table, name: str, rig: Rig) -> None:
+    """A gauge pressure: readings down to -``rig.pressure_noise_pa`` are noise around
+    atmospheric and are kept as read; lower ones cannot be a gauge reading."""
+    floor_kpa = -rig.pressure_noise_pa / KPA
+    for row, value in enumerate(table.columns[name]):
+        if value is not None and value < floor_kpa:  # type: ignore[operator]
+            raise table.error(
+                row,
+                name,
+                f"negative pressure ({value:g} kPa) below the gauge noise tolerance of "
+                f"{floor_kpa:g} kPa (rig.toml [sensors] pressure_noise_kpa); expected a "
+                "gauge reading >= 0",
+            )
+
+
 def _check_positive_int(table: Table, name: str) -> None:
     for row, value in enumerate(table.columns[name]):
         if value is not None and value < 1:  # type: ignore[operator]
@@ -134,12 +150,12 @@ def _check_radius(table: Table, name: str, rig: Rig, value: float, row: int) -> 
         )
 
 
-def _load_static(path: Path) -> StaticData:
+def _load_static(path: Path, rig: Rig) -> StaticData:
     t = read_table(
         path, [Column("trial", "int"), Column("pressure_kpa"), Column("displacement_mm")]
     )
     _check_positive_int(t, "trial")
-    _check_nonnegative(t, "pressure_kpa", "pressure")
+    _check_gauge(t, "pressure_kpa", rig)
     return StaticData(
         trial=_ints(t, "trial"),
         pressure_pa=_floats(t, "pressure_kpa", KPA),
@@ -153,8 +169,8 @@ def _load_drop(path: Path, setting: str, rig: Rig) -> DropData:
         [Column(setting), Column("trial", "int"), Column("supply_kpa"), Column("drop_kpa")],
     )
     _check_positive_int(t, "trial")
-    _check_nonnegative(t, "supply_kpa", "pressure")
-    _check_nonnegative(t, "drop_kpa", "pressure")
+    _check_gauge(t, "supply_kpa", rig)
+    _check_gauge(t, "drop_kpa", rig)
     if setting == "radius_mm":
         for row, value in enumerate(t.columns[setting]):
             _check_radius(t, setting, rig, value, row)  # type: ignore[arg-type]
@@ -262,7 +278,7 @@ def _load_launch(path: Path, rig: Rig, required: bool) -> LaunchData | None:
     _check_positive_int(t, "trial")
     _check_positive_int(t, "sequence")
     _check_angle(t, "angle_deg", rig)
-    _check_nonnegative(t, "supply_kpa", "pressure")
+    _check_gauge(t, "supply_kpa", rig)
     _check_nonnegative(t, "payload_g", "payload mass")
     return LaunchData(
         angle_deg=_floats(t, "angle_deg"),

@@ -34,7 +34,14 @@ _KEYS: list[tuple[str, str, bool, float, float, bool]] = [
     ("catapult", "plate_travel_per_stroke", True, 1.0, 0.0, False),
     ("catapult", "plate_mass_g", False, G, 0.0, False),
     ("tracking", "frame_rate_hz", True, 1.0, 0.0, False),
+    ("sensors", "pressure_noise_kpa", False, KPA, 0.0, True),
 ]
+
+PRESSURE_NOISE_KPA = 2.0
+"""Default of ``[sensors] pressure_noise_kpa``: how far below zero a gauge reading at
+atmospheric pressure may read from noise and zero drift and still be a reading.
+Two kPa is ~0.3 % of a 0-700 kPa gauge's span, the class of the cheap pressure
+sensors these rigs use (their offset error alone is 0.25-1 % of span)."""
 
 
 def _line_of(text: str, section: str, key: str | None = None) -> int | None:
@@ -135,4 +142,9 @@ def load_rig(path: Path) -> Rig:
         plate_mass_kg=values["plate_mass_g"],
         frame_rate_hz=values["frame_rate_hz"],  # type: ignore[arg-type]
         extra=extra,
+        pressure_noise_pa=(
+            PRESSURE_NOISE_KPA * KPA
+            if values["pressure_noise_kpa"] is None
+            else values["pressure_noise_kpa"]
+        ),
     )

@@ -49,6 +49,11 @@ class Rig:
     """Weighed mass of the catapult plate and linkage (optional extension, None when
     absent). When given, the dynamic model holds it and fits the plate's friction
     instead of an effective plate mass (docs/DYNAMIC_MODEL.md)."""
+    pressure_noise_pa: float = 2e3
+    """How far below zero a gauge pressure may read and still be accepted as a
+    reading (rig.toml ``[sensors] pressure_noise_kpa``, default 2 kPa): a gauge at
+    atmospheric reads a little negative from noise. The loader keeps such readings
+    as they are; anything lower cannot be a gauge reading and is an error."""
 
     @property
     def bore_radius_m(self) -> float:
