@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from host.calibrate.api import CalibrateOptions, get_fit_function
 from host.cli import main
 from host.dataset import load_dataset
 from host.errors import InputError
+from host.models.interface import CalibrateOptions, get_fit_function
 from tests.dataset_builder import build_dataset, rewrite
 
 

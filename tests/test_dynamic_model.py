@@ -225,8 +225,8 @@ def test_closed_exhaust_holds_the_primed_state(skeleton: Path) -> None:
 
 
 def test_plugin_returns_json_ready_modelfit(self_data: Path) -> None:
-    from host.calibrate.api import CalibrateOptions
     from host.models.dynamic.plugin import fit as plugin_fit
+    from host.models.interface import CalibrateOptions
 
     ds = load_dataset(self_data)
     mf = plugin_fit(ds, CalibrateOptions(model="dynamic"), lambda _m: None)

@@ -1,25 +1,6 @@
 """Calibration: fit a model to a bench dataset and write calibration.json.
 
-:mod:`host.calibrate.api` is the model plug-in interface (registry, options,
-``ModelFit``); :mod:`host.calibrate.document` builds the calibration document.
+The models and their plug-in interface live in :mod:`host.models`
+(:mod:`host.models.interface`); :mod:`host.calibrate.document` is the
+calibration.json document, :mod:`host.calibrate.table` the Table I layout.
 """
-
-from host.calibrate.api import (
-    CO_FITS,
-    MODELS,
-    CalibrateOptions,
-    ModelFit,
-    Progress,
-    fit_model,
-    get_fit_function,
-)
-
-__all__ = [
-    "CO_FITS",
-    "MODELS",
-    "CalibrateOptions",
-    "ModelFit",
-    "Progress",
-    "fit_model",
-    "get_fit_function",
-]

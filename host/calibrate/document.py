@@ -15,8 +15,8 @@ from typing import Any
 import numpy as np
 
 import host
-from host.calibrate.api import CalibrateOptions, ModelFit
 from host.dataset import Dataset
+from host.models.interface import CalibrateOptions, ModelFit
 
 SCHEMA = "ipam-calibration"
 SCHEMA_VERSION = 1

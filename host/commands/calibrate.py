@@ -26,7 +26,7 @@ Exit status 2 on bad input (message names the file and what is wrong).
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from host.calibrate.api import CO_FITS, MODELS
+    from host.models.interface import CO_FITS, MODELS
 
     parser.add_argument("dataset", metavar="DATASET", help="bench dataset directory")
     parser.add_argument(
@@ -44,10 +44,10 @@ def _progress(message: str) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from host.atomic import write_text
-    from host.calibrate.api import CalibrateOptions, fit_model
     from host.calibrate.document import build_document, dumps
     from host.calibrate.table import format_table
     from host.dataset import load_dataset
+    from host.models.interface import CalibrateOptions, fit_model
 
     options = CalibrateOptions(model=args.model, co_fit=args.co_fit)
     output = Path(args.output)

@@ -49,10 +49,10 @@ def _warn_if_stale(stored: dict, fresh: dict) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from host.atomic import directory, write_text
-    from host.calibrate.api import fit_model
     from host.calibrate.document import build_document
     from host.dataset import load_dataset
     from host.errors import InputError
+    from host.models.interface import fit_model
     from host.models.paper import build
     from host.report import page, plots
     from host.report.inputs import check_matches, options_of, read_calibration

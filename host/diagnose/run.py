@@ -9,7 +9,6 @@ from typing import Any
 
 import numpy as np
 
-from host.calibrate.api import CalibrateOptions, ModelFit, get_fit_function
 from host.dataset import Dataset
 from host.diagnose import breakdown
 from host.diagnose.gain import (
@@ -29,6 +28,7 @@ from host.models.dynamic.fitting import FitResult, fit_multistart
 from host.models.dynamic.model import DynamicModel
 from host.models.dynamic.profile import profile_ci95
 from host.models.dynamic.rigging import rigging
+from host.models.interface import CalibrateOptions, ModelFit, get_fit_function
 
 SCHEMA = "ipam-diagnosis/1"
 CONFOUNDED_R = 0.95

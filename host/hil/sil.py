@@ -131,9 +131,9 @@ class Chain:
 def calibrate(dataset: Path, out: Path, model: str, progress: Progress) -> Path:
     """``host calibrate`` through its Python API; returns the calibration.json path."""
     from host.atomic import write_text
-    from host.calibrate.api import CalibrateOptions, fit_model
     from host.calibrate.document import build_document, dumps
     from host.dataset import load_dataset
+    from host.models.interface import CalibrateOptions, fit_model
 
     options = CalibrateOptions(model=model)
     data = load_dataset(dataset)

@@ -16,7 +16,6 @@ from pathlib import Path
 
 import numpy as np
 
-from host.calibrate.api import CalibrateOptions, ModelFit, Progress
 from host.constants import G_M_PER_S2
 from host.dataset import Dataset, Rig
 from host.errors import InputError
@@ -30,6 +29,7 @@ from host.models.discharge import (
     lsq_search,
     paper_search,
 )
+from host.models.interface import CalibrateOptions, ModelFit, Progress
 from host.models.launch import launch_height_m
 from host.models.polyfit import PolyFit
 from host.models.pressure_drop import AreaDropModel, DropFit, fit_area_model, fit_drops
@@ -226,7 +226,7 @@ def build(dataset: Dataset, co_fit: str, progress: Progress) -> PaperModel:
 
 
 def fit(dataset: Dataset, options: CalibrateOptions, progress: Progress) -> ModelFit:
-    """The registry entry of ``--model paper`` (see :mod:`host.calibrate.api`)."""
+    """The registry entry of ``--model paper`` (see :mod:`host.models.interface`)."""
     model = build(dataset, options.co_fit, progress)
     from host.models.paper_params import parameters, statistics
 

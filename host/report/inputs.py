@@ -12,10 +12,10 @@ import json
 from pathlib import Path
 from typing import Any
 
-from host.calibrate.api import CalibrateOptions
 from host.calibrate.document import SCHEMA, SCHEMA_VERSION
 from host.dataset import Dataset
 from host.errors import InputError
+from host.models.interface import CalibrateOptions
 
 
 def read_calibration(path: str | Path) -> dict[str, Any]:

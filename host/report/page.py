@@ -6,10 +6,10 @@ from typing import Any
 
 import numpy as np
 
-from host.calibrate.api import ModelFit
 from host.calibrate.table import markdown_table
 from host.dataset import Dataset
 from host.models.band import setting_band
+from host.models.interface import ModelFit
 from host.models.paper import PaperModel
 
 

@@ -16,9 +16,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from host.calibrate.api import ModelFit
 from host.dataset import Dataset
 from host.models.band import measured_band
+from host.models.interface import ModelFit
 from host.models.paper import PaperModel
 from host.models.pressure_drop import BREAKPOINT_PA
 

@@ -7,13 +7,13 @@ from typing import Any
 
 import numpy as np
 
-from host.calibrate.api import CalibrateOptions, ModelFit, Progress
 from host.dataset import Dataset
 from host.models.causes import INHERENT
 from host.models.dynamic.fitting import FitResult
 from host.models.dynamic.fitting import fit as fit_model
 from host.models.dynamic.model import DynamicModel
 from host.models.dynamic.rigging import rigging
+from host.models.interface import CalibrateOptions, ModelFit, Progress
 
 MODEL_ID = "dynamic"
 

@@ -1,12 +1,13 @@
-"""The model plug-in interface of ``host calibrate`` (stable: other models build on it).
+"""The model plug-in interface (stable: other models build on it).
 
 A *model* turns a :class:`~host.dataset.Dataset` into a :class:`ModelFit`: fitted
 parameters (JSON-ready), fit statistics, and callables that predict launch height
 and contraction curves. ``host calibrate`` writes calibration.json from a
 ``ModelFit``; ``host report`` and ``host diagnose`` draw and analyse with its
-callables. Models are registered by id in :data:`MODELS` as ``"module:function"``
-strings and imported only when asked for, so a model that is not part of this
-build (or pulls in heavy dependencies) costs nothing until it is used.
+callables. It lives with the models, below everything that uses them. Models
+are registered by id in :data:`MODELS` as ``"module:function"`` strings and
+imported only when asked for, so a model that is not part of this build (or
+pulls in heavy dependencies) costs nothing until it is used.
 
 Conventions every model follows:
 
