@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     from host.dataset import load_dataset
     from host.errors import InputError
     from host.models.interface import fit_model
-    from host.models.paper import build
+    from host.models.paper.model import build
     from host.report import page, plots
     from host.report.inputs import check_matches, options_of, read_calibration
 

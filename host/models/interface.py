@@ -97,7 +97,7 @@ class ModelFit:
 FitFn = Callable[[Dataset, CalibrateOptions, Progress], ModelFit]
 
 MODELS: dict[str, str] = {
-    "paper": "host.models.paper:fit",
+    "paper": "host.models.paper.plugin:fit",
     "dynamic": "host.models.dynamic.plugin:fit",
 }
 """Model id -> ``"module:function"`` of its fit function (imported lazily)."""

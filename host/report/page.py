@@ -10,7 +10,7 @@ from host.calibrate.table import markdown_table
 from host.dataset import Dataset
 from host.models.band import setting_band
 from host.models.interface import ModelFit
-from host.models.paper import PaperModel
+from host.models.paper.model import PaperModel
 
 
 def _figure(name: str | None, caption: str) -> str:

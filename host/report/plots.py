@@ -19,7 +19,7 @@ import numpy as np
 from host.dataset import Dataset
 from host.models.band import measured_band
 from host.models.interface import ModelFit
-from host.models.paper import PaperModel
+from host.models.paper.model import PaperModel
 from host.models.pressure_drop import BREAKPOINT_PA
 
 DPI = 130

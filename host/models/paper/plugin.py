@@ -1,19 +1,23 @@
-"""calibration.json's ``parameters`` and ``statistics`` blocks for the paper model.
+"""``fit(dataset, options, progress) -> ModelFit``: the calibrate plug-in of the paper model.
 
-Values are SI (the unit is named beside each); every parameter carries the
-statistics of the fit it came from: ``r2``, ``rmse``, ``n`` and the
-coefficient's ``stderr`` (None where the fit has no residual degrees of
-freedom). Keys are flat, dotted names so one parameter is one JSON object.
+It fits :class:`~host.models.paper.model.PaperModel` and writes calibration.json's
+``parameters`` and ``statistics`` blocks. Values are SI (the unit is named beside
+each); every parameter carries the statistics of the fit it came from: ``r2``,
+``rmse``, ``n`` and the coefficient's ``stderr`` (None where the fit has no
+residual degrees of freedom). Keys are flat, dotted names so one parameter is
+one JSON object.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+from host.dataset import Dataset
+from host.models.interface import CalibrateOptions, ModelFit, Progress
+from host.models.paper.model import PaperModel, build
 from host.models.polyfit import PolyFit
 
-if TYPE_CHECKING:
-    from host.models.paper import PaperModel
+MODEL_ID = "paper"
 
 
 def _poly(prefix: str, fit: PolyFit, units: list[str], rmse_unit: str) -> dict[str, Any]:
@@ -130,3 +134,17 @@ def statistics(model: PaperModel) -> dict[str, Any]:
         "band_points": {_mm(float(r)): int(b.time_s.size) for r, b in model.bands.items()},
         "band_trials": {_mm(float(r)): int(b.n_trials) for r, b in model.bands.items()},
     }
+
+
+def fit(dataset: Dataset, options: CalibrateOptions, progress: Progress) -> ModelFit:
+    """The registry entry of ``--model paper`` (see :mod:`host.models.interface`)."""
+    model = build(dataset, options.co_fit, progress)
+    return ModelFit(
+        model=MODEL_ID,
+        parameters=parameters(model),
+        statistics=statistics(model),
+        height_m=model.height_m,
+        contraction_m=model.contraction_m,
+        height_sd_m=model.height_sd_m,
+        details={"paper_model": model},
+    )

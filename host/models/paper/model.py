@@ -1,6 +1,7 @@
-"""The source paper's model (section III), fitted to a dataset: ``--model paper``.
+"""The source paper's model (section III), fitted to a dataset: :class:`PaperModel`.
 
-This module only wires the steps together; each step lives in its own module:
+This module only wires the steps together; each step lives in its own module
+under :mod:`host.models`:
 static quadratic (:mod:`static_fit`), drop lines and their area quadratics
 (:mod:`pressure_drop`), eq. 1 (:mod:`flow`), the quasi-static contraction
 curve (:mod:`contraction`), the measured band (:mod:`band`), the Co searches
@@ -29,14 +30,13 @@ from host.models.discharge import (
     lsq_search,
     paper_search,
 )
-from host.models.interface import CalibrateOptions, ModelFit, Progress
+from host.models.interface import Progress
 from host.models.launch import launch_height_m
 from host.models.polyfit import PolyFit
 from host.models.pressure_drop import AreaDropModel, DropFit, fit_area_model, fit_drops
 from host.models.sofd import SofdMap, sofd_map
 from host.models.static_fit import fit_static
 
-MODEL_ID = "paper"
 MAX_CACHED_CURVES = 512
 
 
@@ -83,18 +83,11 @@ class PaperModel:
         return float(self.static(self.rig.supply_pressure_pa) - self.static(0.0))
 
     def orifice_curve(self, radius_m: float) -> QuasiStaticCurve:
-        """Co = 1 curve of an orifice meter: its own drop line if it was measured."""
+        """Co = 1 curve of an orifice meter (:func:`orifice_unit_curve`), cached."""
         key = ("orifice", radius_m)
         if key not in self._curves:
-            line = next(
-                (f.line for f in self.orifice_drops if f.setting == radius_m),
-                None,
-            )
-            area = float(np.pi * radius_m**2)
-            if line is None:
-                line = self.area_model.line(area)
-            self._curves[key] = unit_curve(
-                self.static, line, area, self.rig.bore_area_m2, self.rig.supply_pressure_pa
+            self._curves[key] = orifice_unit_curve(
+                self.rig, self.static, self.orifice_drops, self.area_model, radius_m
             )
         return self._curves[key]
 
@@ -161,6 +154,25 @@ class PaperModel:
         return np.abs(ratio**2 * v1**2 * self.sofd_co(angle) / G_M_PER_S2) * self.co_sd()
 
 
+def orifice_unit_curve(
+    rig: Rig,
+    static: PolyFit,
+    orifice_drops: list[DropFit],
+    area_model: AreaDropModel,
+    radius_m: float,
+) -> QuasiStaticCurve:
+    """Co = 1 curve of an orifice meter: its own drop line if it was measured.
+
+    It needs only the static and drop-test fits, so the Co searches run on it
+    before the model they complete exists.
+    """
+    line = next((f.line for f in orifice_drops if f.setting == radius_m), None)
+    area = float(np.pi * radius_m**2)
+    if line is None:
+        line = area_model.line(area)
+    return unit_curve(static, line, area, rig.bore_area_m2, rig.supply_pressure_pa)
+
+
 def _orifice_trials(dataset: Dataset) -> dict[float, list]:
     radii = dataset.contraction.settings("orifice")
     if not radii:
@@ -190,6 +202,12 @@ def build(dataset: Dataset, co_fit: str, progress: Progress) -> PaperModel:
     )
     trials = _orifice_trials(dataset)
     bands = {r: measured_band(ts, rig.frame_rate_hz) for r, ts in trials.items()}
+    curves = {
+        ("orifice", r): orifice_unit_curve(rig, static, orifice_drops, area_model, r) for r in bands
+    }
+    co_paper = {r: paper_search(curves[("orifice", r)], band) for r, band in bands.items()}
+    co_lsq = {r: lsq_search(curves[("orifice", r)], band) for r, band in bands.items()}
+    radii = np.array(sorted(bands))
     model = PaperModel(
         rig=rig,
         static=static,
@@ -198,19 +216,13 @@ def build(dataset: Dataset, co_fit: str, progress: Progress) -> PaperModel:
         sofd_drops=sofd_drops,
         sofd=sofd_map(sofd_drops, area_model),
         bands=bands,
-        co_paper={},
-        co_lsq={},
-        co_fit_paper=None,  # type: ignore[arg-type]
-        co_fit_lsq=None,  # type: ignore[arg-type]
+        co_paper=co_paper,
+        co_lsq=co_lsq,
+        co_fit_paper=fit_co_vs_radius(radii, np.array([co_paper[r].co for r in radii])),
+        co_fit_lsq=fit_co_vs_radius(radii, np.array([co_lsq[r].co for r in radii])),
         co_fit=co_fit,
+        _curves=curves,
     )
-    for r, band in bands.items():
-        curve = model.orifice_curve(r)
-        model.co_paper[r] = paper_search(curve, band)
-        model.co_lsq[r] = lsq_search(curve, band)
-    radii = model.radii_m
-    model.co_fit_paper = fit_co_vs_radius(radii, np.array([model.co_paper[r].co for r in radii]))
-    model.co_fit_lsq = fit_co_vs_radius(radii, np.array([model.co_lsq[r].co for r in radii]))
     progress(
         f"discharge coefficients: {len(radii)} orifice meters, Co(radius) degree "
         f"{model.co_fit_paper.degree} (paper search and least squares)"
@@ -223,19 +235,3 @@ def build(dataset: Dataset, co_fit: str, progress: Progress) -> PaperModel:
         )
     )
     return model
-
-
-def fit(dataset: Dataset, options: CalibrateOptions, progress: Progress) -> ModelFit:
-    """The registry entry of ``--model paper`` (see :mod:`host.models.interface`)."""
-    model = build(dataset, options.co_fit, progress)
-    from host.models.paper_params import parameters, statistics
-
-    return ModelFit(
-        model=MODEL_ID,
-        parameters=parameters(model),
-        statistics=statistics(model),
-        height_m=model.height_m,
-        contraction_m=model.contraction_m,
-        height_sd_m=model.height_sd_m,
-        details={"paper_model": model},
-    )
