@@ -1,24 +1,23 @@
-"""Read and validate the parts of ``calibration.json`` that codegen relies on.
+"""Validate the parts of ``calibration.json`` that codegen relies on.
 
-Everything the user can get wrong becomes an :class:`~host.errors.InputError`
-naming the key, before any file is written, so a bad calibration can never
-produce a half-plausible table.
+The file is read by :func:`host.calibrate.document.read` (the format's one
+reader); here everything the table is made from is checked. Everything the
+user can get wrong becomes an :class:`~host.errors.InputError` naming the key,
+before any file is written, so a bad calibration can never produce a
+half-plausible table.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from host.calibrate.document import read
 from host.errors import InputError
 
-SCHEMA = "ipam-calibration"
-SCHEMA_VERSION = 1
 _STAMP_TEXT = re.compile(r"^[A-Za-z0-9_.+-]{1,24}$")
 """Strings stamped into C source must be short and need no escaping."""
 _MAX_MAGNITUDE = 1e6
@@ -61,24 +60,15 @@ def servo_range_mask(cal: Calibration) -> Any:
 
 def calibration_load(path: str | Path) -> Calibration:
     """Read ``path`` and validate it; the sha256 stamp is of the file's bytes."""
-    path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise InputError(f"cannot read calibration: {exc.strerror}", file=path) from None
-    try:
-        doc = json.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"not valid JSON: {exc}", file=path) from None
-    except ValueError as exc:  # e.g. an integer of more than 4300 digits
-        raise InputError(f"not valid JSON: {exc}", file=path) from None
-    except RecursionError:
-        raise InputError("not valid JSON: nested too deeply", file=path) from None
-    return calibration_parse(doc, sha256=hashlib.sha256(raw).hexdigest(), file=path)
+    file = read(path)
+    return calibration_parse(file.document, sha256=file.sha256, file=file.path)
 
 
 def calibration_parse(doc: Any, *, sha256: str, file: str | Path | None = None) -> Calibration:
-    """Validate a decoded calibration document; ``sha256`` is the file's digest."""
+    """Validate a calibration document :func:`~host.calibrate.document.read` accepted.
+
+    ``sha256`` is the file's digest.
+    """
 
     def fail(key: str, message: str) -> InputError:
         return InputError(message, file=file, column=key)
@@ -116,10 +106,6 @@ def calibration_parse(doc: Any, *, sha256: str, file: str | Path | None = None) 
             raise fail(key, f"expected a list of numbers, got {type(value).__name__}")
         return tuple(number(v, f"{key}[{i}]") for i, v in enumerate(value))
 
-    if get(doc, "schema", "") != SCHEMA:
-        raise fail("schema", f"expected {SCHEMA!r}")
-    if get(doc, "schema_version", "") != SCHEMA_VERSION:
-        raise fail("schema_version", f"expected {SCHEMA_VERSION}")
     rig = get(doc, "rig", "")
     curve = get(doc, "height_curve", "")
     dataset = get(doc, "dataset", "")

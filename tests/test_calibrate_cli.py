@@ -167,3 +167,26 @@ def test_help_says_what_it_reads_and_writes(capsys) -> None:
         main(["calibrate", "--help"])
     out = capsys.readouterr().out
     assert "Reads" in out and "Writes" in out and "calibration.json" in out
+
+
+def test_one_reader_reads_what_the_writer_wrote(dataset: Path, tmp_path: Path) -> None:
+    """calibration.json's reader takes back what its writer wrote (with the sha256 of the
+    bytes), and names the file and the key when the schema or its version is not ours."""
+    import hashlib
+
+    from host.calibrate.document import SCHEMA_VERSION, read
+
+    path = tmp_path / "c.json"
+    assert _run(str(dataset), "-o", str(path)) == 0
+    got = read(path)
+    assert got.document == json.loads(path.read_text())
+    assert got.sha256 == hashlib.sha256(path.read_bytes()).hexdigest()
+    for change, key in (({"schema": "other"}, "schema"),
+                        ({"schema_version": SCHEMA_VERSION + 1}, "schema_version")):  # fmt: skip
+        bad = tmp_path / f"{key}.json"
+        bad.write_text(json.dumps({**got.document, **change}))
+        with pytest.raises(InputError) as exc:
+            read(bad)
+        assert exc.value.column == key and f"{key}.json" in str(exc.value.file)
+    with pytest.raises(InputError, match="cannot read calibration"):
+        read(tmp_path / "missing.json")

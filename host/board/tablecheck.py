@@ -38,13 +38,13 @@ def check_dataset(calibration: Path, dataset: Path, force: bool) -> str | None:
     files only), the same hash ``host calibrate`` records. Returns a warning
     when ``force`` overrides a mismatch.
     """
+    from host.calibrate.document import read
     from host.dataset import dataset_sha256
     from host.errors import InputError
-    from host.report.inputs import read_calibration
 
     if not dataset.is_dir():
         raise InputError("expected a dataset directory", file=dataset)
-    section = read_calibration(calibration)["dataset"]
+    section = read(calibration).document.get("dataset")
     recorded = section.get("sha256") if isinstance(section, dict) else None
     if not isinstance(recorded, str):
         raise InputError("expected a string", file=calibration, column="dataset.sha256")

@@ -1,22 +1,31 @@
-"""calibration.json: the document ``host calibrate`` writes (docs/CALIBRATION.md).
+"""calibration.json (docs/CALIBRATION.md): its one writer and its one reader.
 
-Deterministic by construction: keys sorted, no timestamps, floats rounded to
-12 significant digits (far below any measurement's resolution, and it hides
-last-bit noise from library versions), NaN written as null. The same dataset
-and options give a byte-identical file.
+Written by ``host calibrate``; read by ``host codegen`` (through
+:mod:`codegen.calibration`, which validates the fields the table is made from),
+``host report`` and the board's custody checks. Deterministic by construction:
+keys sorted, no timestamps, floats rounded to 12 significant digits (far below
+any measurement's resolution, and it hides last-bit noise from library
+versions), NaN written as null. The same dataset and options give a
+byte-identical file.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
-from typing import Any
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 import host
-from host.dataset import Dataset
-from host.models.interface import CalibrateOptions, ModelFit
+from host.errors import InputError
+
+if TYPE_CHECKING:
+    from host.dataset import Dataset
+    from host.models.interface import CalibrateOptions, ModelFit
 
 SCHEMA = "ipam-calibration"
 SCHEMA_VERSION = 1
@@ -132,3 +141,51 @@ def _clean(value: Any) -> Any:
 def dumps(document: dict[str, Any]) -> str:
     """Serialise deterministically: sorted keys, 2-space indent, trailing newline."""
     return json.dumps(_clean(document), sort_keys=True, indent=2, allow_nan=False) + "\n"
+
+
+def write(path: str | Path, document: dict[str, Any]) -> None:
+    """Write ``document`` to ``path`` atomically, serialised by :func:`dumps`."""
+    from host.atomic import write_text
+
+    write_text(Path(path), dumps(document))
+
+
+@dataclass(frozen=True)
+class CalibrationFile:
+    """A calibration.json as read: the decoded document and the sha256 of its bytes."""
+
+    path: Path
+    document: dict[str, Any]
+    sha256: str
+
+
+def read(path: str | Path) -> CalibrationFile:
+    """Read and decode ``path``; InputError unless it is a calibration of this schema.
+
+    Only the schema and its version are checked here; each reader checks the
+    fields it uses (``codegen.calibration.calibration_parse`` all of the table's).
+    """
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"cannot read calibration: {exc.strerror}", file=path) from None
+    try:
+        doc = json.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise InputError(f"not valid JSON: {exc}", file=path) from None
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+        raise InputError(f"not valid JSON: {exc}", file=path) from None
+    except RecursionError:
+        raise InputError("not valid JSON: nested too deeply", file=path) from None
+    if not isinstance(doc, dict) or doc.get("schema") != SCHEMA:
+        raise InputError(
+            f"not a calibration document (expected schema {SCHEMA!r})", file=path, column="schema"
+        )
+    if doc.get("schema_version") != SCHEMA_VERSION:
+        raise InputError(
+            f"unsupported schema_version {doc.get('schema_version')!r}; expected {SCHEMA_VERSION}",
+            file=path,
+            column="schema_version",
+        )
+    return CalibrationFile(path, doc, hashlib.sha256(raw).hexdigest())

@@ -43,8 +43,7 @@ def _progress(message: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from host.atomic import write_text
-    from host.calibrate.document import build_document, dumps
+    from host.calibrate.document import build_document, write
     from host.calibrate.table import format_table
     from host.dataset import load_dataset
     from host.models.interface import CalibrateOptions, fit_model
@@ -60,8 +59,7 @@ def run(args: argparse.Namespace) -> int:
     fit = fit_model(dataset, options, _progress)
     _progress("predicting launch heights on a 1-degree grid")
     document = build_document(dataset, options, fit)
-    text = dumps(document)
-    write_text(output, text)
+    write(output, document)
     _progress(f"wrote {output}")
     sys.stdout.write(format_table(document["launch_table"]))
     return 0

@@ -46,6 +46,7 @@ def _step(title: str) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run and print the chain; 0 when the bench cleared the obstacle."""
+    from host.calibrate.document import read
     from host.calibrate.table import format_table
     from host.hil.closed_loop import apply_settings, parse_settings
     from host.hil.sil import build_chain, describe_flight, fly, jump_on_sim
@@ -59,9 +60,7 @@ def run(args: argparse.Namespace) -> int:
         scratch = args.keep or Path(tmp)
         _step(f"1. calibrate {args.dataset} ({args.model} model)")
         chain = build_chain(scratch, args.dataset, None, args.model, progress=_progress)
-        import json
-
-        document = json.loads(chain.calibration.read_text())
+        document = read(chain.calibration).document
         print(format_table(document["launch_table"]), end="")
         _step("2. table generated into a scratch folder")
         g = chain.generated

@@ -55,12 +55,12 @@ def run(args: argparse.Namespace) -> int:
     from host.models.interface import fit_model
     from host.models.paper.model import build
     from host.report import page, plots
-    from host.report.inputs import check_matches, options_of, read_calibration
+    from host.report.inputs import check_matches, options_of, read_for_report
 
     out = Path(args.output)
     if out.exists() and not out.is_dir():
         raise InputError("output exists and is not a directory", file=out)
-    doc = read_calibration(args.calibration)
+    doc = read_for_report(args.calibration)
     dataset = load_dataset(args.dataset)
     check_matches(doc, dataset, args.calibration)
     options = options_of(doc, args.calibration)

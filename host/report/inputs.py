@@ -1,4 +1,4 @@
-"""Read calibration.json for the report and check it belongs to the dataset.
+"""What the report needs of calibration.json, and that it belongs to the dataset.
 
 The report does not trust stored numbers to redraw curves: it re-runs the
 calibration's model with the calibration's options on the dataset (the fit is
@@ -8,36 +8,26 @@ sense on the same data, so the dataset's sha256 must match the calibration's.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
-from host.calibrate.document import SCHEMA, SCHEMA_VERSION
+from host.calibrate.document import read
 from host.dataset import Dataset
 from host.errors import InputError
 from host.models.interface import CalibrateOptions
 
+REPORT_KEYS = ("model", "co_fit", "dataset", "launch_table", "height_curve")
+"""The calibration's keys the report reads."""
 
-def read_calibration(path: str | Path) -> dict[str, Any]:
-    """Parse and minimally validate a calibration document."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError("calibration file does not exist", file=path)
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"not valid JSON ({exc})", file=path) from exc
-    if not isinstance(doc, dict) or doc.get("schema") != SCHEMA:
-        raise InputError(f"not a calibration document (expected schema {SCHEMA!r})", file=path)
-    if doc.get("schema_version") != SCHEMA_VERSION:
-        raise InputError(
-            f"unsupported schema_version {doc.get('schema_version')!r}; expected {SCHEMA_VERSION}",
-            file=path,
-        )
-    for key in ("model", "co_fit", "dataset", "launch_table", "height_curve"):
-        if key not in doc:
-            raise InputError(f"missing key {key!r}", file=path)
-    return doc
+
+def read_for_report(path: str | Path) -> dict[str, Any]:
+    """The calibration document (:func:`host.calibrate.document.read`), with the keys
+    the report reads."""
+    file = read(path)
+    for key in REPORT_KEYS:
+        if key not in file.document:
+            raise InputError(f"missing key {key!r}", file=file.path)
+    return file.document
 
 
 def check_matches(doc: dict[str, Any], dataset: Dataset, path: str | Path) -> None:
