@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 import sys
 import time
 from collections.abc import Callable, Mapping
@@ -17,6 +16,7 @@ from host.bench import protocol
 from host.bench.rig import PRESETS, TABLE1_MM, RigPreset, rig_toml
 from host.dataset import writer
 from host.errors import InputError
+from host.jsonclean import clean
 
 TRUTH_VERSION = 1
 
@@ -83,20 +83,8 @@ def simulate_session(
     return Session(rig, eff, seed, static, orifice, sofd, contraction, launch, dyn)
 
 
-def _clean(value: object) -> object:
-    """JSON-ready with fixed float formatting (10 significant digits)."""
-    if isinstance(value, dict):
-        return {str(k): _clean(v) for k, v in value.items()}
-    if isinstance(value, list | tuple | np.ndarray):
-        return [_clean(v) for v in value]
-    if isinstance(value, bool | np.bool_):
-        return bool(value)
-    if isinstance(value, int | np.integer):
-        return int(value)
-    if isinstance(value, float | np.floating):
-        v = float(value)
-        return None if not math.isfinite(v) else float(f"{v:.10g}")
-    return value
+TRUTH_DIGITS = 10
+"""truth.json's floats: significant digits (fixed formatting, so a seed gives fixed bytes)."""
 
 
 def truth(session: Session) -> dict:
@@ -120,7 +108,7 @@ def truth(session: Session) -> dict:
         "primed_extension_mm": [float(session.dynamic.x0_m[j]) * 1e3 for j in real],
         "height_mm": [float(h[j]) * 1e3 if runs.kind[j] == "launch" else None for j in real],
     }
-    return _clean(
+    return clean(
         {
             "truth_version": TRUTH_VERSION,
             "preset": session.rig.as_dict(),
@@ -129,7 +117,8 @@ def truth(session: Session) -> dict:
             "seed": session.seed,
             "nominal_heights_mm": session.nominal_heights_mm(),
             "runs": per_run,
-        }
+        },
+        TRUTH_DIGITS,
     )
 
 

@@ -22,6 +22,7 @@ import numpy as np
 
 import host
 from host.errors import InputError
+from host.jsonclean import clean
 
 if TYPE_CHECKING:
     from host.dataset import Dataset
@@ -116,31 +117,10 @@ def build_document(dataset: Dataset, options: CalibrateOptions, fit: ModelFit) -
     }
 
 
-def _clean(value: Any) -> Any:
-    """Plain, rounded JSON values: numpy scalars/arrays to Python, NaN/inf to None."""
-    if isinstance(value, dict):
-        return {str(k): _clean(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_clean(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return [_clean(v) for v in value.tolist()]
-    if isinstance(value, bool | np.bool_):
-        return bool(value)
-    if isinstance(value, int | np.integer):
-        return int(value)
-    if isinstance(value, float | np.floating):
-        v = float(value)
-        if not math.isfinite(v):
-            return None
-        if v == 0.0:
-            return 0.0
-        return float(f"{v:.{SIGNIFICANT_DIGITS}g}")
-    return value
-
-
 def dumps(document: dict[str, Any]) -> str:
     """Serialise deterministically: sorted keys, 2-space indent, trailing newline."""
-    return json.dumps(_clean(document), sort_keys=True, indent=2, allow_nan=False) + "\n"
+    plain = clean(document, SIGNIFICANT_DIGITS)
+    return json.dumps(plain, sort_keys=True, indent=2, allow_nan=False) + "\n"
 
 
 def write(path: str | Path, document: dict[str, Any]) -> None:

@@ -23,6 +23,7 @@ from host.diagnose.selection import (
     magnitude,
     ranking,
 )
+from host.jsonclean import clean
 from host.models.causes import CATALOGUE, EXTENSIONS, INHERENT
 from host.models.dynamic.fitting import FitResult, fit_multistart
 from host.models.dynamic.model import DynamicModel
@@ -44,25 +45,6 @@ class Diagnosis:
     base: FitResult
     selection: SelectionResult
     extras: dict[str, Any] = field(default_factory=dict)
-
-
-def _finite(v: Any) -> Any:
-    if isinstance(v, float) and not np.isfinite(v):
-        return None
-    return v
-
-
-def _clean(obj: Any) -> Any:
-    """Plain JSON: numpy scalars to Python, NaN/inf to None."""
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float):
-        return _finite(obj)
-    return obj
 
 
 def _paper_fit(dataset: Dataset, say: Callable[[str], None]) -> tuple[ModelFit | None, str | None]:
@@ -396,7 +378,7 @@ def diagnose(
         "paper_model_error": paper_error,
         "wall_time_s": time.perf_counter() - t0,
     }
-    return Diagnosis(_clean(doc), dataset, paper, base, sel)
+    return Diagnosis(clean(doc), dataset, paper, base, sel)
 
 
 def _attribution_text(att: dict[str, Any], base: FitResult) -> str:
