@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 HELP = "fit a model (default: the paper's) to a bench dataset and write calibration.json"
 DESCRIPTION = """\
@@ -43,23 +42,11 @@ def _progress(message: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from host.calibrate.document import build_document, write
+    from host.calibrate.run import calibrate
     from host.calibrate.table import format_table
-    from host.dataset import load_dataset
-    from host.models.interface import CalibrateOptions, fit_model
+    from host.models.interface import CalibrateOptions
 
     options = CalibrateOptions(model=args.model, co_fit=args.co_fit)
-    output = Path(args.output)
-    if output.is_dir():
-        from host.errors import InputError
-
-        raise InputError("output is a directory; expected a file path", file=output)
-    _progress(f"loading {args.dataset}")
-    dataset = load_dataset(args.dataset)
-    fit = fit_model(dataset, options, _progress)
-    _progress("predicting launch heights on a 1-degree grid")
-    document = build_document(dataset, options, fit)
-    write(output, document)
-    _progress(f"wrote {output}")
+    document = calibrate(args.dataset, args.output, options, _progress)
     sys.stdout.write(format_table(document["launch_table"]))
     return 0

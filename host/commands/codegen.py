@@ -3,15 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import difflib
 from pathlib import Path
 
-from codegen.calibration import calibration_load
-from codegen.render import Generated, render_tables
-from codegen.table import TOLERANCE_MM, TableError
-from host import __version__
-from host.atomic import write_text
-from host.errors import InputError
+from codegen.generate import generate, stale_files, summary, write_files
+from codegen.table import TOLERANCE_MM
 
 HELP = "generate the firmware's apex -> servo angle lookup table from a calibration"
 DESCRIPTION = """\
@@ -48,58 +43,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Generate (or check) the table files; 0 ok, 1 check failed."""
-    cal = calibration_load(args.calibration)
-    try:
-        gen = render_tables(cal, args.margin_mm, args.points, __version__)
-    except TableError as exc:
-        raise InputError(str(exc), file=args.calibration) from None
+    gen = generate(args.calibration, args.margin_mm, args.points)
     if args.check:
-        return _check(gen, args.output)
-    for rel, text in gen.files.items():
-        write_text(args.output / rel, text)
-        print(f"wrote {args.output / rel}")
-    _summarise(gen)
-    return 0
-
-
-def _summarise(gen: Generated) -> None:
-    built = gen.built
-    t = built.table
-    print(
-        f"table: {len(t.apex)} points, apex {t.apex[0] / 10:.1f}..{t.apex[-1] / 10:.1f} mm, "
-        f"angle {t.angle[0] / 10:.1f}..{t.angle[-1] / 10:.1f} deg, CRC32 {gen.crc32:08x}"
-    )
-    print(
-        f"worst interpolation error {built.worst_interp_mm:.3f} mm at apex "
-        f"{built.worst_interp_at_tenths / 10:.1f} mm; beyond one 0.1 deg step "
-        f"{built.worst_excess_mm:.3f} mm; end-to-end incl. resolution {built.worst_total_mm:.3f} mm"
-    )
-    print(
-        f"margin {gen.margin_tenths / 10:.1f} mm ({gen.margin_source}); clearable obstacles "
-        f"{gen.min_obstacle_tenths / 10:.1f}..{gen.max_obstacle_tenths / 10:.1f} mm"
-    )
-
-
-def _check(gen: Generated, out: Path) -> int:
-    stale = []
-    for rel, text in gen.files.items():
-        path = out / rel
-        try:
-            current = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError):
-            stale.append(f"{path}: missing or unreadable")
-            continue
-        if current != text:
-            diff = list(
-                difflib.unified_diff(current.splitlines(), text.splitlines(), lineterm="", n=0)
-            )
-            changed = sum(1 for d in diff if d[:1] in "+-" and d[:3] not in ("+++", "---"))
-            stale.append(f"{path}: {changed} line(s) differ, e.g.")
-            stale += [f"    {d}" for d in diff[2:8]]
-    if stale:
-        print("generated table is out of date with the calibration:")
-        print("\n".join(stale))
-        print("regenerate with: python -m host codegen <calibration> -o <firmware dir>")
-        return 1
-    print(f"{out}: generated table matches the calibration (CRC32 {gen.crc32:08x})")
+        stale = stale_files(gen, args.output)
+        if stale:
+            print("generated table is out of date with the calibration:")
+            print("\n".join(stale))
+            print("regenerate with: python -m host codegen <calibration> -o <firmware dir>")
+            return 1
+        print(f"{args.output}: generated table matches the calibration (CRC32 {gen.crc32:08x})")
+        return 0
+    for path in write_files(gen, args.output):
+        print(f"wrote {path}")
+    print("\n".join(summary(gen)))
     return 0

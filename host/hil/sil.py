@@ -129,38 +129,21 @@ class Chain:
 
 
 def calibrate(dataset: Path, out: Path, model: str, progress: Progress) -> Path:
-    """``host calibrate`` through its Python API; returns the calibration.json path."""
-    from host.atomic import write_text
-    from host.calibrate.document import build_document, dumps
-    from host.dataset import load_dataset
-    from host.models.interface import CalibrateOptions, fit_model
+    """``host calibrate``'s step (:func:`host.calibrate.run.calibrate`); returns ``out``."""
+    from host.calibrate.run import calibrate as calibrate_dataset
+    from host.models.interface import CalibrateOptions
 
-    options = CalibrateOptions(model=model)
-    data = load_dataset(dataset)
-    fit = fit_model(data, options, progress)
-    document = build_document(data, options, fit)
-    write_text(out, dumps(document))
+    calibrate_dataset(dataset, out, CalibrateOptions(model=model), progress)
     return out
 
 
 def generate_table(calibration: Path, table_dir: Path) -> list[str]:
-    """``host codegen`` through its Python API into ``table_dir``; returns summary lines."""
-    from codegen.calibration import calibration_load
-    from codegen.render import render_tables
-    from host import __version__
-    from host.atomic import write_text
+    """``host codegen``'s step (:mod:`codegen.generate`) into ``table_dir``; its summary."""
+    from codegen.generate import generate, summary, write_files
 
-    cal = calibration_load(calibration)
-    gen = render_tables(cal, "auto", None, __version__)
-    for rel, text in gen.files.items():
-        write_text(table_dir / rel, text)
-    t = gen.built.table
-    return [
-        f"table: {len(t.apex)} points, apex {t.apex[0] / 10:.1f}..{t.apex[-1] / 10:.1f} mm, "
-        f"CRC32 {gen.crc32:08x}, worst interpolation error {gen.built.worst_interp_mm:.3f} mm",
-        f"margin {gen.margin_tenths / 10:.1f} mm ({gen.margin_source}); clearable obstacles "
-        f"{gen.min_obstacle_tenths / 10:.1f}..{gen.max_obstacle_tenths / 10:.1f} mm",
-    ]
+    gen = generate(calibration)
+    write_files(gen, table_dir)
+    return summary(gen)
 
 
 def build_chain(
