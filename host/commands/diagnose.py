@@ -46,23 +46,25 @@ def run(args: argparse.Namespace) -> int:
             print(msg, file=sys.stderr, flush=True)
 
     if args.table1:
-        from host.diagnose.table1 import run_table1
+        from host.atomic import write_text
+        from host.diagnose.table1 import format_text, table1, to_json
 
-        return run_table1(args, say)
+        result = table1(
+            Path(args.table) if args.table else None,
+            Path(args.dataset) if args.dataset else None,
+            say,
+        )
+        text = to_json(result)
+        if args.output:
+            write_text(Path(args.output), text)
+        sys.stdout.write(text if args.json else format_text(result))
+        return 0
     if not args.dataset:
         raise InputError("a DATASET directory is required (or --table1)", column="DATASET")
-    from host.atomic import directory
-    from host.dataset import load_dataset
     from host.diagnose import report
-    from host.diagnose.run import diagnose
+    from host.diagnose.run import diagnose_dataset
 
-    say(f"diagnose: loading {args.dataset}")
-    dataset = load_dataset(args.dataset)
-    diag = diagnose(dataset, progress=say)
-    out = Path(args.output) if args.output else Path(args.dataset) / "diagnosis"
-    with directory(out) as staging:
-        report.write(diag, staging)
-    say(f"diagnose: wrote {out}/report.md, diagnosis.json")
+    diag = diagnose_dataset(args.dataset, args.output, progress=say)
     if args.json:
         sys.stdout.write(report.to_json(diag))
     else:

@@ -1,5 +1,6 @@
 """Where a model is wrong: contraction residuals by setting and phase, launches by
-angle, and (for the paper model) peak contraction speeds by orifice meter.
+angle, and (for the paper model) peak contraction speeds by orifice meter; the
+diagnosis's ``where_wrong`` and ``attribution`` sections.
 
 Phases are read off the *measured* trajectory, so every model is judged on
 the same frames:
@@ -14,12 +15,16 @@ the same frames:
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from typing import Any
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from host.dataset import Dataset, Trial
+
+if TYPE_CHECKING:
+    from host.models.dynamic.fitting import FitResult
+    from host.models.interface import ModelFit
 
 PHASES = ("onset", "main_stroke", "past_rest", "rebound")
 ONSET_FRACTION = 0.10
@@ -183,3 +188,101 @@ def error_pattern(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "over_predicts_low": bool(lo is not None and lo > 0),
         "under_predicts_high": bool(hi is not None and hi < 0),
     }
+
+
+def rmse_mm(dataset: Dataset, curves: list[np.ndarray]) -> float:
+    """RMSE (mm) of contraction curves against every tracked frame (NaN frames aside)."""
+    err = np.concatenate(
+        [c - t.displacement_m for c, t in zip(curves, dataset.contraction.trials, strict=True)]
+    )
+    err = err[np.isfinite(err)]
+    return float(np.sqrt(np.mean(err**2)) * 1e3) if err.size else float("nan")
+
+
+def where_wrong(
+    dataset: Dataset,
+    paper: ModelFit | None,
+    paper_curves: list[np.ndarray] | None,
+    paper_heights_m: np.ndarray | None,
+    fits: Mapping[str, FitResult],
+) -> dict[str, Any]:
+    """The ``where_wrong`` section: each model's contraction and launch breakdown.
+
+    ``paper_curves``/``paper_heights_m`` are the paper model's predictions at the
+    dataset's trials and launches; ``fits`` the dynamic fits by label.
+    """
+    launch = dataset.launch
+    wrong: dict[str, Any] = {}
+    if paper is not None and paper_curves is not None:
+        rows = contraction_table(dataset, paper_curves)
+        wrong["paper"] = {
+            "contraction": rows,
+            "contraction_by_phase": phase_summary(rows),
+        }
+        quasi_static = paper.details.get("paper_model")
+        if quasi_static is not None:
+            wrong["paper"]["peak_speed"] = peak_speed_table(
+                dataset, quasi_static.orifice_peak_speed_m_s
+            )
+        if launch is not None and paper_heights_m is not None:
+            lt = launch_table(dataset, paper_heights_m)
+            wrong["paper"]["launch"] = lt
+            wrong["paper"]["launch_pattern"] = error_pattern(lt)
+    for label, res in fits.items():
+        rows = contraction_table(dataset, res.prediction.contraction_m)
+        wrong[label] = {"contraction": rows, "contraction_by_phase": phase_summary(rows)}
+        if launch is not None:
+            lt = launch_table(dataset, res.prediction.height_m)
+            wrong[label]["launch"] = lt
+            wrong[label]["launch_pattern"] = error_pattern(lt)
+    return wrong
+
+
+def attribution(wrong: dict[str, Any], base: FitResult) -> dict[str, Any]:
+    """The ``attribution`` section: the paper model's error pattern against the
+    dynamic model's inherent dynamics (empty without the paper's launch pattern)."""
+    if "paper" not in wrong or "launch_pattern" not in wrong["paper"]:
+        return {}
+    pp = wrong["paper"]["launch_pattern"]
+    dp = wrong["dynamic"]["launch_pattern"]
+    att: dict[str, Any] = {
+        "paper_over_predicts_low_openings": pp["over_predicts_low"],
+        "paper_under_predicts_high_openings": pp["under_predicts_high"],
+        "paper_low_mean_error_percent": pp["low_openings_mean_error_percent"],
+        "paper_high_mean_error_percent": pp["high_openings_mean_error_percent"],
+        "dynamic_low_mean_error_percent": dp["low_openings_mean_error_percent"],
+        "dynamic_high_mean_error_percent": dp["high_openings_mean_error_percent"],
+        "attributed_to": [
+            n
+            for n, flag in (
+                ("air_spring", pp["over_predicts_low"]),
+                ("overshoot", pp["under_predicts_high"]),
+            )
+            if flag
+        ],
+    }
+    att["statement"] = _attribution_text(att, base)
+    return att
+
+
+def _attribution_text(att: dict[str, Any], base: FitResult) -> str:
+    parts = []
+    if att["paper_over_predicts_low_openings"]:
+        parts.append(
+            f"the paper model over-predicts low openings by "
+            f"{att['paper_low_mean_error_percent']:+.1f} % on average; the dynamic model's "
+            f"trapped-air spring (dead volume {base.value('dead_volume_m3') * 1e6:.1f} cm3, "
+            f"polytropic index {base.value('polytropic_index'):.2f}) brings it to "
+            f"{att['dynamic_low_mean_error_percent']:+.1f} %"
+        )
+    if att["paper_under_predicts_high_openings"]:
+        parts.append(
+            f"the paper model under-predicts high openings by "
+            f"{att['paper_high_mean_error_percent']:+.1f} %; the dynamic model's overshoot past "
+            f"rest length (buckled stiffness {base.value('buckle_n_per_m'):.0f} N/m, fold limit "
+            f"{base.value('fold_limit_m') * 1e3:.1f} mm) brings it to "
+            f"{att['dynamic_high_mean_error_percent']:+.1f} %"
+        )
+    if not parts:
+        return "the paper model does not show the paper's error pattern on this dataset"
+    return "; ".join(parts)

@@ -7,17 +7,25 @@ height, as in the paper's Table I. The contraction RMSE is leave-one-trial-out
 in the same way. The paper model never fits launch heights (its launch
 prediction is built from the static, drop and contraction tests), so its
 launch error is held out by construction; its contraction curves are its own
-quasi-static predictions.
+quasi-static predictions. :func:`gain_report` is the diagnosis's ``gain`` section.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
+from host.dataset import Dataset
+from host.diagnose.breakdown import rmse_mm
 from host.diagnose.crossval import held_out_residuals, residual_groups
 from host.models.dynamic.fitting import FitResult
+
+GAIN_METHOD = (
+    "launch: leave-one-angle-out, mean height per angle; contraction: "
+    "leave-one-trial-out RMSE; both by one Newton step from the full fit"
+)
 
 
 def _launch_groups(result: FitResult) -> np.ndarray:
@@ -79,3 +87,43 @@ def launch_errors(
         "mean_abs_percent": float(np.mean(errs)) if errs else None,
         "max_abs_percent": float(np.max(errs)) if errs else None,
     }
+
+
+def gain_report(
+    dataset: Dataset,
+    paper_curves: list[np.ndarray] | None,
+    paper_heights_m: np.ndarray | None,
+    paper_error: str | None,
+    fits: Mapping[str, FitResult],
+) -> dict[str, Any]:
+    """The ``gain`` section: the paper model's errors (held out by construction), then
+    each dynamic fit's held-out and in-sample errors.
+
+    ``paper_curves``/``paper_heights_m`` are None when the paper model failed
+    (``paper_error`` says why).
+    """
+    launch = dataset.launch
+    gain: dict[str, Any] = {}
+    if paper_curves is not None:
+        entry: dict[str, Any] = {"contraction_rmse_mm": rmse_mm(dataset, paper_curves)}
+        if launch is not None and paper_heights_m is not None:
+            entry["launch"] = launch_errors(launch.height_m, launch.angle_deg, paper_heights_m)
+        entry["note"] = "launches never enter the paper model's fit: its launch error is held out"
+        gain["paper"] = entry
+    else:
+        gain["paper"] = {"error": paper_error}
+    for label, res in fits.items():
+        entry = {
+            "contraction_rmse_mm": held_out_contraction_rmse_m(res) * 1e3,
+            "contraction_rmse_mm_in_sample": rmse_mm(dataset, res.prediction.contraction_m),
+        }
+        if launch is not None:
+            entry["launch"] = launch_errors(
+                launch.height_m, launch.angle_deg, held_out_heights_m(res)
+            )
+            entry["launch_in_sample"] = launch_errors(
+                launch.height_m, launch.angle_deg, res.prediction.height_m
+            )
+        gain[label] = entry
+    gain["method"] = GAIN_METHOD
+    return gain

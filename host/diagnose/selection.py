@@ -9,12 +9,16 @@ uses the effective sample size of the base fit, fixed for all comparisons, so
 that no candidate gains by changing its own noise estimate. p-values are not
 used: residuals in time are autocorrelated and a p-value would count every
 frame as independent evidence.
+
+The diagnosis's ``selection`` section is built here (:func:`selection_report`),
+its ``causes`` section beside it (:mod:`host.diagnose.causes`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -319,3 +323,28 @@ def magnitude(result: FitResult, name: str) -> tuple[float, float | None, float 
     if ci is None:
         return v, None, None
     return v, p.reported(ci[0]), p.reported(ci[1])
+
+
+SELECTION_RULE = (
+    "accept a cause only if it lowers the held-out error (leave-one-trial-out; "
+    "blocked by sequence for drifts) AND the BIC (effective sample size); "
+    "forward, best BIC first"
+)
+
+
+def selection_report(sel: SelectionResult) -> dict[str, Any]:
+    """The ``selection`` section: the rule, every round's candidates, the sample size."""
+    return {
+        "rule": SELECTION_RULE,
+        "rounds": [
+            {
+                "round": t.round,
+                "name": t.name,
+                "delta_bic": t.d_bic,
+                "held_out_error_removed_percent": 100 * t.cv_gain,
+                "passes": t.passes,
+            }
+            for t in sel.trials
+        ],
+        "effective_sample_size": sel.base.n_eff,
+    }

@@ -21,7 +21,6 @@ paper's). Each row is predicted by a fit to the other five.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 from collections.abc import Callable
@@ -168,35 +167,41 @@ def leave_one_out(
     }
 
 
-def run_table1(args: argparse.Namespace, say: Callable[[str], None]) -> int:
-    table_path = Path(getattr(args, "table", None) or DEFAULT_TABLE)
-    standin = Path(args.dataset) if args.dataset else DEFAULT_STANDIN
-    result = leave_one_out(read_table1(table_path), standin, say)
-    text = json.dumps(result, indent=2) + "\n"
-    if args.output:
-        from host.atomic import write_text
+def table1(
+    table: Path | None = None,
+    standin: Path | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """``host diagnose --table1``: the leave-one-out on the Table I CSV ``table``
+    (default: the project's copy), characterised on ``standin`` (default data/reference)."""
+    say = progress or (lambda _m: None)
+    return leave_one_out(read_table1(table or DEFAULT_TABLE), standin or DEFAULT_STANDIN, say)
 
-        write_text(Path(args.output), text)
-    if args.json:
-        print(text, end="")
-    else:
-        print("% open  measured mm    LOO dynamic mm  error %   paper mm  error %")
-        for r in result["rows"]:
-            print(
-                f"{r['percent_open']:6g}  {r['measured_mm']:6.1f} +- {r['measured_sd_mm']:4.1f}"
-                f"  {r['predicted_mm']:10.1f}  {r['error_percent']:+7.1f}  "
-                f"{r['paper_model_mm']:8.1f}  {r['paper_error_percent']:+7.1f}"
-            )
-        d = result["dynamic_loo"]
-        dp = result["dynamic_loo_paper_definition"]
-        pm = result["paper_vs_measured"]
-        print(
-            f"dynamic (leave-one-out): mean |%| {d['mean_abs_percent']:.1f}, max "
-            f"{d['max_abs_percent']:.1f} (vs measured); {dp['mean_abs_percent']:.1f} / "
-            f"{dp['max_abs_percent']:.1f} in the paper's definition (vs model)"
+
+def to_json(result: dict[str, Any]) -> str:
+    """The result as the JSON document ``-o`` writes and ``--json`` prints."""
+    return json.dumps(result, indent=2) + "\n"
+
+
+def format_text(result: dict[str, Any]) -> str:
+    """The result as the table ``host diagnose --table1`` prints."""
+    lines = ["% open  measured mm    LOO dynamic mm  error %   paper mm  error %"]
+    for r in result["rows"]:
+        lines.append(
+            f"{r['percent_open']:6g}  {r['measured_mm']:6.1f} +- {r['measured_sd_mm']:4.1f}"
+            f"  {r['predicted_mm']:10.1f}  {r['error_percent']:+7.1f}  "
+            f"{r['paper_model_mm']:8.1f}  {r['paper_error_percent']:+7.1f}"
         )
-        print(
-            f"paper model: 15.4 / 28.4 in its own definition; {pm['mean_abs_percent']:.1f} / "
-            f"{pm['max_abs_percent']:.1f} vs measured"
-        )
-    return 0
+    d = result["dynamic_loo"]
+    dp = result["dynamic_loo_paper_definition"]
+    pm = result["paper_vs_measured"]
+    lines.append(
+        f"dynamic (leave-one-out): mean |%| {d['mean_abs_percent']:.1f}, max "
+        f"{d['max_abs_percent']:.1f} (vs measured); {dp['mean_abs_percent']:.1f} / "
+        f"{dp['max_abs_percent']:.1f} in the paper's definition (vs model)"
+    )
+    lines.append(
+        f"paper model: 15.4 / 28.4 in its own definition; {pm['mean_abs_percent']:.1f} / "
+        f"{pm['max_abs_percent']:.1f} vs measured"
+    )
+    return "\n".join(lines) + "\n"

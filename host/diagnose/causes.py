@@ -1,0 +1,167 @@
+"""The diagnosis's ``causes`` section: every candidate cause with its evidence.
+
+Ranked as :func:`host.diagnose.selection.ranking` orders the selection's trials
+(accepted first), then the candidates the screen left out. Each entry names the
+cause, its magnitude and 95 % interval, what it explains and the residual
+signature expected of it, and the evidence: round, dBIC, held-out error removed,
+and for an accepted cause where it removes error (:func:`_signature`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from host.dataset import Dataset
+from host.diagnose import breakdown
+from host.diagnose.parameters import confounded_rows, param_entry
+from host.diagnose.selection import SelectionResult, magnitude, ranking
+from host.models.causes import CATALOGUE
+from host.models.dynamic.fitting import FitResult
+from host.models.dynamic.profile import profile_ci95
+
+
+def causes_report(
+    sel: SelectionResult, dataset: Dataset, progress: Callable[[str], None] | None = None
+) -> list[dict[str, Any]]:
+    """The ``causes`` section: every candidate ranked (:func:`ranking`), then the ones
+    the screen left out.
+
+    An accepted cause's interval is its profile (:func:`profile_ci95`): along the
+    discharge / trapped-air valley the covariance's quadratic picture fails.
+    """
+    say = progress or (lambda _m: None)
+    base = sel.base
+    causes = []
+    for rank, tr in enumerate(ranking(sel), start=1):
+        cause = CATALOGUE[tr.name]
+        v, lo, hi = magnitude(tr.result, tr.name)
+        accepted = tr.name in sel.accepted
+        interval: dict[str, Any] = {"ci95_method": "covariance"}
+        if accepted:
+            say(f"diagnose: profile interval of {tr.name}")
+            mp = cause.magnitude_param
+            prof = profile_ci95(tr.result, mp.name)
+            interval = {
+                "ci95_method": "profile",
+                "ci95_covariance": [lo, hi] if lo is not None else None,
+                "profile_open_ends": list(prof.open_ends),
+                "profile_points": [[mp.reported(x), d] for x, d in prof.points],
+                "profile_lower_cost_at": (
+                    None if prof.lower_cost_at is None else mp.reported(prof.lower_cost_at)
+                ),
+            }
+            lo, hi = mp.reported(prof.ci95[0]), mp.reported(prof.ci95[1])
+        causes.append(
+            {
+                "rank": rank,
+                "name": tr.name,
+                "accepted": accepted,
+                "magnitude": v,
+                "unit": cause.magnitude_param.unit,
+                "ci95": [lo, hi] if lo is not None else None,
+                "parameters": [
+                    # the magnitude's entry carries the same interval as the cause
+                    {**entry, "ci95": [lo, hi] if lo is not None else None}
+                    if entry["name"] == cause.magnitude_param.name
+                    else entry
+                    for entry in (param_entry(tr.result, p.name) for p in cause.params)
+                ],
+                "acts_on": cause.acts_on,
+                "explanation": cause.explanation,
+                "signature_expected": cause.signature,
+                "evidence": {
+                    "round": tr.round,
+                    "delta_bic": tr.d_bic,
+                    "held_out_error_removed_percent": 100.0 * tr.cv_gain,
+                    "cv_scheme": tr.scheme,
+                    "contraction_rmse_mm": breakdown.rmse_mm(
+                        dataset, tr.result.prediction.contraction_m
+                    ),
+                    "signature_seen": _signature(base, tr.result) if accepted else [],
+                    **interval,
+                },
+                "confounded": [
+                    c
+                    for c in confounded_rows(tr.result)
+                    if any(c[k] in {p.name for p in cause.params} for k in ("a", "b"))
+                ],
+            }
+        )
+    fitted = {c["name"] for c in causes}
+    for name, sc in sel.scores.get(1, {}).items():
+        if name in fitted:
+            continue
+        cause = CATALOGUE[name]
+        causes.append(
+            {
+                "rank": len(causes) + 1,
+                "name": name,
+                "accepted": False,
+                "magnitude": None,
+                "unit": cause.magnitude_param.unit,
+                "ci95": None,
+                "parameters": [],
+                "acts_on": cause.acts_on,
+                "explanation": cause.explanation,
+                "signature_expected": cause.signature,
+                "evidence": {
+                    "round": 1,
+                    "screen_score": sc,
+                    "delta_bic": None,
+                    "held_out_error_removed_percent": None,
+                    "note": "screened out: too small a linearised score to be refitted",
+                },
+                "confounded": [],
+            }
+        )
+    for c in causes:
+        c["evidence"].setdefault(
+            "screen_score", sel.scores.get(c["evidence"]["round"], {}).get(c["name"])
+        )
+    return causes
+
+
+def _signature(base: FitResult, extended: FitResult) -> list[dict[str, Any]]:
+    """Where the accepted cause removes error: the groups with the largest SSE drop."""
+    ds = base.model.rigging.dataset
+    out = []
+    b = breakdown.contraction_table(ds, base.prediction.contraction_m)
+    e = breakdown.contraction_table(ds, extended.prediction.contraction_m)
+    for rb, re_ in zip(b, e, strict=True):
+        d = rb["frames"] * (rb["rmse_mm"] ** 2 - re_["rmse_mm"] ** 2)
+        out.append(
+            {
+                "data": "contraction",
+                "group": f"{rb['valve']} {rb['setting']:g} {rb['setting_unit']} {rb['phase']}",
+                "rmse_mm_before": rb["rmse_mm"],
+                "rmse_mm_after": re_["rmse_mm"],
+                "sse_drop_mm2": d,
+            }
+        )
+    if ds.launch is not None:
+        launch = ds.launch
+        pos = base.model.runs.block_pos[base.model.runs.is_launch]
+        for a in launch.angles():
+            k = launch.angle_deg == a
+            rb = base.prediction.height_m[k] - launch.height_m[k]
+            re_ = extended.prediction.height_m[k] - launch.height_m[k]
+            slope_b = float(np.polyfit(pos[k], rb, 1)[0]) if k.sum() > 2 else 0.0
+            slope_e = float(np.polyfit(pos[k], re_, 1)[0]) if k.sum() > 2 else 0.0
+            out.append(
+                {
+                    "data": "launch",
+                    "group": f"launch {a:g} deg",
+                    "rmse_mm_before": float(np.sqrt(np.mean(rb**2)) * 1e3),
+                    "rmse_mm_after": float(np.sqrt(np.mean(re_**2)) * 1e3),
+                    "mean_error_mm_before": float(rb.mean() * 1e3),
+                    "mean_error_mm_after": float(re_.mean() * 1e3),
+                    "trend_with_block_position_mm_per_run_before": slope_b * 1e3,
+                    "trend_with_block_position_mm_per_run_after": slope_e * 1e3,
+                    "sse_drop_mm2": float(np.sum(rb**2) - np.sum(re_**2)) * 1e6,
+                }
+            )
+    out.sort(key=lambda r: -r["sse_drop_mm2"])
+    return out[:5]
