@@ -223,6 +223,28 @@ def test_closed_exhaust_holds_the_primed_state(skeleton: Path) -> None:
     assert x[0] == pytest.approx(static + TRUE["primed_offset_m"], abs=1e-6)
 
 
+@pytest.mark.parametrize("x0", [np.nan, 1e308, -1e308, 1e30])
+def test_kernel_survives_a_diverging_run(skeleton: Path, x0: float) -> None:
+    """A primed state of NaN or a huge extension (damaged data, a wild trial step) ends
+    the run as not ok; it used to index the elastic table out of bounds (segfault)."""
+    from host.models.dynamic import integrate
+
+    model = DynamicModel(rigging(load_dataset(skeleton)))
+    values = dict(zip(model.names, _theta(model), strict=True))
+    glob = model._globals(values, {"polytropic_index": 1.2, "dead_volume_m3": 20e-6}, False)
+    runs = integrate.run_matrix(2)
+    c = integrate.col
+    for j, x in enumerate((0.03, x0)):
+        runs[j, c("x0_m")] = x
+        runs[j, c("p0_abs_pa")] = 350e3
+        runs[j, c("area_m2")] = 5e-6
+        runs[j, c("mass_attached_kg")] = runs[j, c("mass_free_kg")] = 0.03
+        runs[j, c("rho_ref_kg_m3")] = 4.0
+        runs[j, c("stiffness_scale")] = 1.0
+    res = integrate.simulate(glob, runs, 0.05, 5e-4, 1)
+    assert not res.ok
+
+
 def test_plugin_returns_json_ready_modelfit(self_data: Path) -> None:
     from host.calibrate.api import CalibrateOptions
     from host.models.dynamic import fit as plugin_fit

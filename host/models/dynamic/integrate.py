@@ -205,6 +205,8 @@ def simulate(
         ]
     )
     force = np.ascontiguousarray(glob.elastic_force_n, dtype=float)
+    if force.size < 2:
+        raise ValueError("the elastic table needs at least two points")
     x_out = np.zeros((n_out, n_runs))
     ev = np.zeros((n_runs, 4))
     dp = ctypes.POINTER(ctypes.c_double)

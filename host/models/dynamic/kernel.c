@@ -40,8 +40,12 @@ static double f_elastic(const Glob *g, double x, double kscale) {
     double u = (x - g->ex_min) / g->ex_step;
     double contact = x < g->x_fold ? g->k_contact * (x - g->x_fold) : 0.0;
     if (u < 0) return kscale * (g->ex_force[0] + g->k_buckle * (x - g->ex_min)) + contact;
-    int i = (int)u;
-    if (i >= g->ex_n - 1) i = g->ex_n - 2;
+    /* beyond the last segment the table is extrapolated. The comparison comes before
+     * the cast: a diverging step hands in a huge or NaN x, and (int) of those is
+     * undefined (it read far outside the table); NaN takes the last segment and
+     * propagates to the caller's finiteness check. ex_n >= 2 (integrate.py). */
+    int last = g->ex_n - 2;
+    int i = (u < (double)last) ? (int)u : last;
     double w = u - i;
     return kscale * (g->ex_force[i] * (1 - w) + g->ex_force[i + 1] * w) + contact;
 }

@@ -25,11 +25,13 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
+from pathlib import Path
 
 import numpy as np
 
 from host.constants import CRITICAL_PRESSURE_RATIO, GAMMA_AIR, P_ATM_PA
 from host.dataset import Dataset, DropData
+from host.errors import InputError
 from host.models.dynamic.gate_areas import command_scatter
 from host.models.static_fit import fit_static
 
@@ -336,10 +338,30 @@ class Rigging:
         return np.where(r > rat[-1], above, np.where(r < rat[0], below, inside))
 
 
+def _unmeasured(ratios: AreaRatios, file: str, label: str, unit: str, scale: float) -> None:
+    """InputError for a device whose drop test gives no area (no usable point)."""
+    bad = np.flatnonzero(~(np.isfinite(ratios.ratio) & (ratios.ratio > 0)))
+    if bad.size:
+        setting = ratios.setting[bad[0]] * scale
+        raise InputError(
+            f"{label} {setting:g} {unit}: no drop point with 0 < drop_kpa < supply_kpa, "
+            "so its flow area cannot be measured (are the two columns swapped?)",
+            file=file,
+        )
+
+
 def rigging(dataset: Dataset) -> Rigging:
-    return Rigging(
-        dataset=dataset,
-        elastic=elastic_law(dataset),
-        orifice=area_ratios(dataset.orifice_drop),
-        sofd=area_ratios(dataset.sofd_drop),
-    )
+    """The characterisation the dynamic model needs; InputError (naming the file) when a
+    drop test cannot give an area: the model would have nothing to vent through."""
+    base = Path(dataset.path)
+    orifice = area_ratios(dataset.orifice_drop)
+    sofd = area_ratios(dataset.sofd_drop)
+    _unmeasured(orifice, base / "orifice_drop.csv", "orifice meter", "mm", 1e3)
+    _unmeasured(sofd, base / "sofd_drop.csv", "SOFD angle", "deg", 1.0)
+    if resolved_meters(orifice)[0].size == 0:
+        raise InputError(
+            "no orifice meter's drop test resolves its area (each ratio must grow with "
+            "the radius)",
+            file=base / "orifice_drop.csv",
+        )
+    return Rigging(dataset=dataset, elastic=elastic_law(dataset), orifice=orifice, sofd=sofd)
