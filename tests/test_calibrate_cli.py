@@ -18,6 +18,11 @@ def _run(*argv: str) -> int:
     return main(["calibrate", *argv])
 
 
+def _run_paper(*argv: str) -> int:
+    """The paper model: what the schema tests below inspect (it is not the default)."""
+    return main(["calibrate", *argv, "--model", "paper"])
+
+
 @pytest.fixture
 def dataset(tmp_path: Path) -> Path:
     return build_dataset(tmp_path / "ds")
@@ -25,7 +30,7 @@ def dataset(tmp_path: Path) -> Path:
 
 def test_writes_schema_fields(dataset: Path, tmp_path: Path, capsys) -> None:
     out = tmp_path / "cal.json"
-    assert _run(str(dataset), "-o", str(out)) == 0
+    assert _run_paper(str(dataset), "-o", str(out)) == 0
     captured = capsys.readouterr()
     assert "% open" in captured.out and "error %" in captured.out
     assert "calibrate: static fit" in captured.err
@@ -60,19 +65,40 @@ def test_writes_schema_fields(dataset: Path, tmp_path: Path, capsys) -> None:
     assert row["measured_mean_mm"] == pytest.approx(50 + 0.55 * 64 + 2)
     assert row["measured_sd_mm"] == pytest.approx(1.0)
     pred, meas = row["predicted_mm"], row["measured_mean_mm"]
-    assert row["error_percent"] == pytest.approx((pred - meas) / pred * 100)
+    assert row["error_percent"] == pytest.approx((pred - meas) / meas * 100)
     curve = doc["height_curve"]
     assert curve["angle_deg"] == [float(a) for a in range(161)]
     assert len(curve["height_mm"]) == 161 and len(curve["height_sd_mm"]) == 161
     assert all(s >= 0 for s in curve["height_sd_mm"])
     # The curve passes through the table's predictions at the measured angles.
     assert curve["height_mm"][64] == pytest.approx(pred, rel=1e-9)
+    # this tiny rig's eq. 3 is negative everywhere: recorded raw, predicted as no flight
+    raw = curve["height_raw_mm"]
+    assert len(raw) == 161 and min(raw) < 0
+    assert curve["height_mm"] == [max(r, 0.0) for r in raw]
+    assert "note: eq. 3 is negative" in captured.out and "0..160 deg" in captured.out
+
+
+def test_default_model_is_dynamic(dataset: Path, tmp_path: Path, capsys) -> None:
+    """Without --model the model that predicts launches best is fitted, and --help says so."""
+    out = tmp_path / "cal.json"
+    assert _run(str(dataset), "-o", str(out)) == 0
+    doc = json.loads(out.read_text())
+    assert doc["model"] == "dynamic"
+    assert all(h >= 0 for h in doc["height_curve"]["height_mm"])
+    raw = doc["height_curve"]["height_raw_mm"]
+    assert raw is None or doc["height_curve"]["height_mm"] == [max(r, 0.0) for r in raw]
+    capsys.readouterr()
+    with pytest.raises(SystemExit):
+        main(["calibrate", "--help"])
+    assert "default: dynamic" in capsys.readouterr().out
+    assert CalibrateOptions().model == "dynamic"
 
 
 def test_byte_identical_on_rerun(dataset: Path, tmp_path: Path) -> None:
     a, b = tmp_path / "a.json", tmp_path / "b.json"
-    assert _run(str(dataset), "-o", str(a)) == 0
-    assert _run(str(dataset), "-o", str(b)) == 0
+    assert _run_paper(str(dataset), "-o", str(a)) == 0
+    assert _run_paper(str(dataset), "-o", str(b)) == 0
     assert a.read_bytes() == b.read_bytes()
     text = a.read_text()
     assert text.endswith("\n") and "NaN" not in text
@@ -80,7 +106,7 @@ def test_byte_identical_on_rerun(dataset: Path, tmp_path: Path) -> None:
 
 def test_lsq_option(dataset: Path, tmp_path: Path) -> None:
     out = tmp_path / "lsq.json"
-    assert _run(str(dataset), "-o", str(out), "--co-fit", "lsq") == 0
+    assert _run_paper(str(dataset), "-o", str(out), "--co-fit", "lsq") == 0
     doc = json.loads(out.read_text())
     assert doc["co_fit"] == "lsq"
     assert doc["statistics"]["co_fit_used"] == "lsq"
@@ -89,7 +115,7 @@ def test_lsq_option(dataset: Path, tmp_path: Path) -> None:
 def test_without_launch_rows_for_sofd_angles(tmp_path: Path) -> None:
     ds = build_dataset(tmp_path / "nl", launch=False)
     out = tmp_path / "cal.json"
-    assert _run(str(ds), "-o", str(out)) == 0
+    assert _run_paper(str(ds), "-o", str(out)) == 0
     table = json.loads(out.read_text())["launch_table"]
     assert [r["angle_deg"] for r in table] == [0.0, 32.0, 64.0, 96.0, 128.0, 160.0]
     assert all(r["measured_mean_mm"] is None and r["error_percent"] is None for r in table)
@@ -111,7 +137,7 @@ def test_unfittable_static_keeps_existing_output(dataset: Path, tmp_path: Path, 
     lines = (dataset / "static.csv").read_text().splitlines()
     keep = [lines[0]] + [ln for ln in lines[1:] if ln.split(",")[1] in ("0", "100")]
     (dataset / "static.csv").write_text("\n".join(keep) + "\n")
-    assert _run(str(dataset), "-o", str(out)) == 2
+    assert _run_paper(str(dataset), "-o", str(out)) == 2
     err = capsys.readouterr().err
     assert "static.csv" in err and "at least 3 distinct pressures" in err
     assert out.read_text() == "previous\n"
@@ -123,7 +149,7 @@ def test_orifice_meter_without_high_pressure_points(dataset: Path, tmp_path: Pat
         ln for ln in lines[1:] if not (ln.startswith("0.85,") and float(ln.split(",")[2]) >= 50)
     ]
     (dataset / "orifice_drop.csv").write_text("\n".join(keep) + "\n")
-    assert _run(str(dataset), "-o", str(tmp_path / "c.json")) == 2
+    assert _run_paper(str(dataset), "-o", str(tmp_path / "c.json")) == 2
     err = capsys.readouterr().err
     assert "orifice_drop.csv" in err and "0.85 mm" in err and "50 kPa" in err
 
@@ -132,7 +158,7 @@ def test_no_orifice_contractions(dataset: Path, tmp_path: Path, capsys) -> None:
     lines = (dataset / "contraction.csv").read_text().splitlines()
     keep = [lines[0]] + [ln for ln in lines[1:] if not ln.startswith("orifice,")]
     (dataset / "contraction.csv").write_text("\n".join(keep) + "\n")
-    assert _run(str(dataset), "-o", str(tmp_path / "c.json")) == 2
+    assert _run_paper(str(dataset), "-o", str(tmp_path / "c.json")) == 2
     assert "contraction.csv" in capsys.readouterr().err
 
 

@@ -29,7 +29,9 @@ def calibrations(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     out = {}
     for co_fit in ("paper", "lsq"):
         path = tmp / f"{co_fit}.json"
-        assert main(["calibrate", str(REFERENCE), "-o", str(path), "--co-fit", co_fit]) == 0
+        argv = ["calibrate", str(REFERENCE), "-o", str(path), "--model", "paper"]
+        argv += ["--co-fit", co_fit]
+        assert main(argv) == 0
         out[co_fit] = path
     return out
 
@@ -59,7 +61,7 @@ def test_reference_calibration_is_deterministic(
     calibrations: dict[str, Path], tmp_path: Path
 ) -> None:
     again = tmp_path / "again.json"
-    assert main(["calibrate", str(REFERENCE), "-o", str(again)]) == 0
+    assert main(["calibrate", str(REFERENCE), "-o", str(again), "--model", "paper"]) == 0
     assert again.read_bytes() == calibrations["paper"].read_bytes()
 
 

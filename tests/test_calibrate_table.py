@@ -1,9 +1,10 @@
-"""The Table I layout and the paper's % error definition."""
+"""The Table I layout, the project's % error convention and the paper's, labelled."""
 
 from __future__ import annotations
 
 import pytest
 
+from host.calibrate.document import error_percent, paper_error_percent
 from host.calibrate.table import format_table, markdown_table
 
 # The source paper's Table I: % open, measured mean, sd, model, error % as printed.
@@ -26,21 +27,30 @@ def _rows() -> list[dict]:
             "measured_mean_mm": mean,
             "measured_sd_mm": sd,
             "predicted_mm": model,
-            "error_percent": (model - mean) / model * 100,
+            "error_percent": error_percent(model, mean),
         }
         for pct, mean, sd, model, _ in PAPER_TABLE_I
     ]
 
 
-def test_error_definition_reproduces_the_paper() -> None:
-    """(model - measured) / model matches every printed error but the 80 % row's.
-
-    There the paper prints -1.416 where its own numbers give -1.146: a digit
+def test_paper_error_definition_reproduces_table_i() -> None:
+    """The paper's (model - measured) / model matches every printed error but the 80 %
+    row's. There the paper prints -1.416 where its own numbers give -1.146: a digit
     transposition (relative to the measurement it would be -1.134, no closer).
     """
-    for row, (pct, *_, printed) in zip(_rows(), PAPER_TABLE_I, strict=True):
+    for pct, mean, _sd, model, printed in PAPER_TABLE_I:
         expected = -1.146 if pct == 80 else printed
-        assert row["error_percent"] == pytest.approx(expected, abs=2e-3)
+        assert paper_error_percent(model, mean) == pytest.approx(expected, abs=2e-3)
+
+
+def test_project_error_is_relative_to_the_measurement() -> None:
+    """(model - measured) / measured: an under-prediction is negative whatever the
+    model's sign, where the paper's convention gives +281 % for one."""
+    assert error_percent(88.868, 114.150) == pytest.approx(-22.148, abs=1e-3)
+    assert error_percent(-28.0, 50.7) == pytest.approx(-155.23, abs=1e-2)
+    assert paper_error_percent(-28.0, 50.7) == pytest.approx(281.07, abs=1e-2)
+    assert error_percent(0.0, 50.7) == pytest.approx(-100.0)
+    assert error_percent(10.0, 0.0) is None  # no flight measured: no relative error
 
 
 def test_text_table_layout() -> None:
@@ -60,7 +70,7 @@ def test_text_table_layout() -> None:
         "%",
     ]
     assert set(lines[1]) <= {"-", " "}
-    assert "114.2 +- 4.0" in lines[4] and "88.9" in lines[4] and "-28.4" in lines[4]
+    assert "114.2 +- 4.0" in lines[4] and "88.9" in lines[4] and "-22.1" in lines[4]
     assert len({len(line) for line in lines}) == 1  # columns aligned
 
 

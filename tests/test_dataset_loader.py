@@ -222,9 +222,10 @@ def test_gauge_noise_tolerance_from_rig_toml(ds: Path) -> None:
     replace_line(ds / "static.csv", 2, "1,-0.23,0.001")
     rewrite(ds / "rig.toml", lambda s: s + "[sensors]\npressure_noise_kpa = 0.1\n")
     expect_error(ds, "static.csv:2", "column 'pressure_kpa'", "-0.1 kPa", "pressure_noise_kpa")
-    rewrite(ds / "rig.toml", lambda s: s.replace("pressure_noise_kpa = 0.1", "pressure_noise_kpa = 5"))
+    key = "pressure_noise_kpa"
+    rewrite(ds / "rig.toml", lambda s: s.replace(f"{key} = 0.1", f"{key} = 5"))
     assert load_dataset(ds).rig.pressure_noise_pa == pytest.approx(5e3)
-    rewrite(ds / "rig.toml", lambda s: s.replace("pressure_noise_kpa = 5", "pressure_noise_kpa = -1"))
+    rewrite(ds / "rig.toml", lambda s: s.replace(f"{key} = 5", f"{key} = -1"))
     expect_error(ds, "rig.toml", "[sensors] pressure_noise_kpa", ">= 0")
 
 

@@ -216,8 +216,10 @@ def calibrations(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, 
     new = base / "higher.json"
     new.write_text(json.dumps(doc, indent=1))
     fitted = base / "fitted.json"
+    # the paper model: what is tested is the writers' atomicity, and every kill point
+    # of the report re-fits the calibration's model (the paper model's fit is fast)
     proc = subprocess.run(
-        [sys.executable, "-m", "host", "calibrate", str(ds), "-o", str(fitted)],
+        [sys.executable, "-m", "host", "calibrate", str(ds), "-o", str(fitted), "--model", "paper"],
         cwd=ROOT,
         capture_output=True,
         text=True,
@@ -257,7 +259,7 @@ def test_calibrate_every_kill_point(tmp_path: Path, calibrations: tuple[Path, ..
 
     cfg = {
         "mode": "cli",
-        "argv": ["calibrate", str(ds), "-o", str(target)],
+        "argv": ["calibrate", str(ds), "-o", str(target), "--model", "paper"],
         "watch": str(tmp_path / "out"),
     }
     enumerate_kills(cfg, reset, check)

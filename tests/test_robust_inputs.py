@@ -39,6 +39,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from dataset_builder import build_dataset
+from host.calibrate.api import DEFAULT_MODEL
 from host.cli import main
 from host.dataset import load_dataset
 from host.errors import InputError
@@ -284,6 +285,11 @@ def column_swap(draw: st.DrawFn) -> Damage:
     file = draw(st.sampled_from(sorted(CSV_COLUMNS)))
     names = [n for n, _ in CSV_COLUMNS[file]]
     a, b = draw(st.lists(st.sampled_from(names), min_size=2, max_size=2, unique=True))
+    return swap_damage(file, a, b)
+
+
+def swap_damage(file: str, a: str, b: str) -> Damage:
+    """The header names ``a`` and ``b`` of ``file`` swapped."""
 
     def apply(ds: Path) -> None:
         lines = (ds / file).read_text().split("\n")
@@ -365,16 +371,17 @@ def snapshot(directory: Path) -> dict[str, bytes]:
     }
 
 
-@given(ANY_DAMAGE)
-@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-def test_calibrate_rejects_damage_with_one_named_line(damage: Damage) -> None:
+def calibrate_rejects(damage: Damage, model: str) -> None:
+    """``host calibrate --model MODEL`` on damaged data: success, or exit 2 with one line
+    naming the damaged file, and the previous output untouched."""
     with fresh_dataset() as ds:
         damage.apply(ds)
         out_dir = ds.parent / "out"
         out_dir.mkdir()
         old = b'{"previous": "calibration, must survive"}\n'
         (out_dir / "calibration.json").write_bytes(old)
-        status, _, stderr = run_cli(["calibrate", str(ds), "-o", str(out_dir / "calibration.json")])
+        target = str(out_dir / "calibration.json")
+        status, _, stderr = run_cli(["calibrate", str(ds), "-o", target, "--model", model])
         if status == 0:
             assert not damage.must_fail, f"{damage.describe}: calibrate succeeded"
             return
@@ -389,6 +396,34 @@ def test_calibrate_rejects_damage_with_one_named_line(damage: Damage) -> None:
         if damage.column is not None:
             assert f"column '{damage.column}'" in errors[0], (damage.describe, errors[0])
         assert snapshot(out_dir) == {"calibration.json": old}, "nothing may be written"
+
+
+@given(ANY_DAMAGE)
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_calibrate_rejects_damage_with_one_named_line(damage: Damage) -> None:
+    calibrate_rejects(damage, "paper")
+
+
+@pytest.mark.slow
+@given(ANY_DAMAGE)
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_default_model_rejects_damage_with_one_named_line(damage: Damage) -> None:
+    """The default model (dynamic) fits what the loader lets through: it must fail as
+    cleanly (40 examples: each that loads costs a fit of a few seconds)."""
+    calibrate_rejects(damage, DEFAULT_MODEL)
+
+
+@pytest.mark.parametrize("file", ["orifice_drop.csv", "sofd_drop.csv"])
+def test_swapped_drop_columns_are_named_by_the_dynamic_model(file: str) -> None:
+    """Found by the property test above: a drop file with supply and drop swapped loads
+    (both are pressures) but gives no area; the dynamic model crashed in SciPy."""
+    with fresh_dataset() as ds:
+        swap_damage(file, "supply_kpa", "drop_kpa").apply(ds)
+        status, _, stderr = run_cli(["calibrate", str(ds), "-o", str(ds.parent / "c.json")])
+        assert status == 2, stderr
+        (line,) = error_lines("calibrate", stderr)
+        assert file in line and "0 < drop_kpa < supply_kpa" in line
+        assert not (ds.parent / "c.json").exists()
 
 
 def test_calibrate_does_not_create_output_on_bad_input(tmp_path: Path) -> None:

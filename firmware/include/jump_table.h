@@ -1,6 +1,6 @@
 /*
  * GENERATED FILE - DO NOT EDIT.
- * Written by `host codegen` (host 0.1.0) from calibration sha256 7aa458d9ea7c...
+ * Written by `host codegen` (host 0.1.0) from calibration sha256 99e20ee068f3...
  * (model dynamic, dataset paper-rig, calibrated by host 0.1.0).
  * Regenerate it with `python -m host codegen`.
  * Interpolation error of the table: at most 0.494 mm (docs/CODEGEN.md).
@@ -18,7 +18,7 @@
 #define JUMP_TABLE_CRC32 0x336d81a6UL
 
 /* Stamps: chain of custody and the rig the table is valid for (0.1 units). */
-#define JUMP_TABLE_CAL_SHA256 "7aa458d9ea7c"
+#define JUMP_TABLE_CAL_SHA256 "99e20ee068f3"
 #define JUMP_TABLE_MODEL "dynamic"
 #define JUMP_TABLE_HOST_VERSION "0.1.0"
 #define JUMP_TABLE_MARGIN_TENTHS 160u /* 2 x measured launch sd up to 126.6 deg, the table's top angle */

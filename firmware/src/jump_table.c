@@ -1,6 +1,6 @@
 /*
  * GENERATED FILE - DO NOT EDIT.
- * Written by `host codegen` (host 0.1.0) from calibration sha256 7aa458d9ea7c...
+ * Written by `host codegen` (host 0.1.0) from calibration sha256 99e20ee068f3...
  * Table CRC32 336d81a6 over the bytes described in docs/CODEGEN.md.
  */
 #include "jump_table.h"

@@ -42,6 +42,12 @@ Progress = Callable[[str], None]
 CO_FITS = ("paper", "lsq")
 """Discharge-coefficient search methods: the paper's band-count search, or least squares."""
 
+DEFAULT_MODEL = "dynamic"
+"""What ``host calibrate`` fits without ``--model``: the model that predicts launches
+best. The paper model predicts from the characterisation alone, and on bench data
+its heights run tens of mm off (docs/DIAGNOSE.md, Known limits), so a table made
+from it clears only part of the obstacles a user expects."""
+
 
 @dataclass(frozen=True)
 class CalibrateOptions:
@@ -51,7 +57,7 @@ class CalibrateOptions:
     fit both (the paper model does) still report both in their parameters.
     """
 
-    model: str = "paper"
+    model: str = DEFAULT_MODEL
     co_fit: str = "paper"
 
     def __post_init__(self) -> None:
@@ -78,10 +84,15 @@ ContractionFn = Callable[[str, float, np.ndarray], np.ndarray]
 class ModelFit:
     """The result of fitting one model to one dataset.
 
-    ``height_sd_m`` is the model's own uncertainty of ``height_m`` (1 sd, m), or
-    None when the model cannot say. ``details`` is free-form, model-specific
-    material for plots and diagnostics (fit objects, intermediate curves); it is
-    never written to calibration.json.
+    ``height_m`` is the physical flight height: 0 where the payload never
+    clears the plate ("no flight"), never negative. ``height_raw_m``, when the
+    model has one, is its height formula before that floor (the paper's eq. 3
+    goes negative when the plate's speed cannot lift the payload off it);
+    calibration.json records it for the record (``height_curve.height_raw_mm``),
+    nothing predicts from it. ``height_sd_m`` is the model's own uncertainty of
+    ``height_m`` (1 sd, m), or None when the model cannot say. ``details`` is
+    free-form, model-specific material for plots and diagnostics (fit objects,
+    intermediate curves); it is never written to calibration.json.
     """
 
     model: str
@@ -91,6 +102,33 @@ class ModelFit:
     contraction_m: ContractionFn
     height_sd_m: HeightFn | None = None
     details: dict[str, Any] = field(default_factory=dict)
+    height_raw_m: HeightFn | None = None
+
+
+def no_flight(raw_height_m: np.ndarray) -> np.ndarray:
+    """The physical height of a raw height formula: a payload whose apex stays below
+    the plate's final position is caught by the plate (0 mm, no flight)."""
+    return np.maximum(np.asarray(raw_height_m, float), 0.0)
+
+
+def negative_spans(angle_deg: np.ndarray, raw_height_m: np.ndarray) -> list[tuple[float, float]]:
+    """(first, last) angle of each run of grid angles where the raw formula is below 0."""
+    spans: list[tuple[float, float]] = []
+    start = None
+    angles = np.asarray(angle_deg, float)
+    below = np.asarray(raw_height_m, float) < 0.0
+    for i, neg in enumerate(below):
+        if neg and start is None:
+            start = float(angles[i])
+        if start is not None and (not neg or i == below.size - 1):
+            spans.append((start, float(angles[i] if neg else angles[i - 1])))
+            start = None
+    return spans
+
+
+def spans_text(spans: list[tuple[float, float]]) -> str:
+    """``0..37, 150..160 deg`` for :func:`negative_spans`."""
+    return ", ".join(f"{a:g}" if a == b else f"{a:g}..{b:g}" for a, b in spans) + " deg"
 
 
 FitFn = Callable[[Dataset, CalibrateOptions, Progress], ModelFit]

@@ -31,12 +31,28 @@ def height_grid_deg(dataset: Dataset) -> np.ndarray:
     return lo + GRID_STEP_DEG * np.arange(count)
 
 
+def error_percent(model: float, measured: float) -> float | None:
+    """(model - measured) / measured x 100: the project's error convention."""
+    return (model - measured) / measured * 100.0 if measured > 0 else None
+
+
+def paper_error_percent(model: float, measured: float) -> float | None:
+    """(model - measured) / model x 100: the source paper's Table I convention.
+
+    Only for reproducing Table I (docs/TABLE1.md); everywhere else errors are
+    relative to the measurement (:func:`error_percent`).
+    """
+    return (model - measured) / model * 100.0 if model != 0 else None
+
+
 def launch_table(dataset: Dataset, fit: ModelFit) -> list[dict[str, Any]]:
     """One row per launch setting: measured mean +- sd, prediction, % error (Table I).
 
-    ``error_percent`` follows the paper's Table I: (predicted - measured) /
-    predicted x 100, i.e. relative to the *model* (that reproduces the paper's
-    numbers, e.g. -28.4 % at 40 % open). Without launch.csv the rows are the
+    ``error_percent`` is (predicted - measured) / measured x 100: relative to the
+    measurement, so its sign always says over- (+) or under-prediction (-). The
+    paper's Table I divides by the model instead (:func:`paper_error_percent`,
+    used only where Table I is reproduced), which flips the sign when the model
+    is negative and grows without bound as it nears 0. Without launch.csv the rows are the
     measured SOFD contraction angles (or, lacking those, the SOFD drop angles)
     with the measured fields null; a launch.csv without rows counts as absent.
     """
@@ -65,7 +81,7 @@ def launch_table(dataset: Dataset, fit: ModelFit) -> list[dict[str, Any]]:
             row["n"] = int(h.size)
             row["measured_mean_mm"] = mean
             row["measured_sd_mm"] = float(np.std(h, ddof=1)) if h.size > 1 else None
-            row["error_percent"] = (pred_mm - mean) / pred_mm * 100.0 if pred_mm != 0 else None
+            row["error_percent"] = error_percent(pred_mm, mean)
         rows.append(row)
     return rows
 
@@ -76,6 +92,9 @@ def build_document(dataset: Dataset, options: CalibrateOptions, fit: ModelFit) -
     grid = height_grid_deg(dataset)
     height = fit.height_m(grid) * 1e3
     sd = fit.height_sd_m(grid) * 1e3 if fit.height_sd_m is not None else None
+    raw = fit.height_raw_m(grid) * 1e3 if fit.height_raw_m is not None else None
+    if raw is not None and not np.any(raw < 0):
+        raw = None  # the formula never went below zero: it is height_mm itself
     return {
         "schema": SCHEMA,
         "schema_version": SCHEMA_VERSION,
@@ -103,6 +122,7 @@ def build_document(dataset: Dataset, options: CalibrateOptions, fit: ModelFit) -
             "angle_deg": [float(a) for a in grid],
             "height_mm": [float(h) for h in height],
             "height_sd_mm": None if sd is None else [float(s) for s in sd],
+            "height_raw_mm": None if raw is None else [float(r) for r in raw],
         },
     }
 

@@ -8,6 +8,10 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
+from host.calibrate.api import negative_spans, spans_text
+
 HEADER = ("% open", "angle deg", "n", "measured mm", "model mm", "error %")
 
 
@@ -34,8 +38,23 @@ def table_rows(launch_table: list[dict[str, Any]]) -> list[tuple[str, ...]]:
     return rows
 
 
+def no_flight_note(document: dict[str, Any]) -> str | None:
+    """One line saying where the model's height formula went negative (no flight)."""
+    curve = document["height_curve"]
+    raw = curve.get("height_raw_mm")
+    if raw is None:
+        return None
+    spans = negative_spans(np.asarray(curve["angle_deg"]), np.asarray(raw))
+    formula = "eq. 3" if document.get("model") == "paper" else "the model's height formula"
+    return (
+        f"note: {formula} is negative (the payload never leaves the plate) at "
+        f"{spans_text(spans)}; predicted as 0 mm (no flight), raw values in "
+        "height_curve.height_raw_mm"
+    )
+
+
 def format_table(launch_table: list[dict[str, Any]]) -> str:
-    """Plain-text, column-aligned Table I (error % = (model - measured) / model)."""
+    """Plain-text, column-aligned Table I (error % = (model - measured) / measured)."""
     rows = [HEADER, *table_rows(launch_table)]
     widths = [max(len(row[i]) for row in rows) for i in range(len(HEADER))]
     lines = ["  ".join(cell.rjust(w) for cell, w in zip(row, widths, strict=True)) for row in rows]

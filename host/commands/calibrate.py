@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-HELP = "fit a model (default: the paper's) to a bench dataset and write calibration.json"
+HELP = "fit a model (default: dynamic) to a bench dataset and write calibration.json"
 DESCRIPTION = """\
 Fit a model of the rig to a bench dataset and write calibration.json.
 
@@ -17,24 +17,37 @@ Writes OUTPUT (calibration.json, docs/CALIBRATION.md), atomically and only
 Prints progress (one line per stage) on stderr and the paper's Table I layout
 (each launch setting's measured mean +- sd, model height, % error) on stdout.
 
---model paper   the source paper's quasi-static model (docs/PAPER_MODEL.md)
---co-fit paper  Co by the paper's two-pass band-count search (default)
---co-fit lsq    Co by least squares; both are reported, this picks which one
-                drives the predictions.
+--model dynamic our coupled pneumatic-mechanical model, fitted to the
+                contractions and the launches (the default: it predicts the
+                launches best; docs/DYNAMIC_MODEL.md)
+--model paper   the source paper's quasi-static model (docs/PAPER_MODEL.md);
+                it predicts from the characterisation alone, and where eq. 3
+                goes negative (no flight) the prediction is 0 mm
+--co-fit paper  (paper model) Co by the paper's two-pass band-count search (default)
+--co-fit lsq    (paper model) Co by least squares; both are reported, this picks
+                which one drives the predictions.
 Exit status 2 on bad input (message names the file and what is wrong).
 """
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from host.calibrate.api import CO_FITS, MODELS
+    from host.calibrate.api import CO_FITS, DEFAULT_MODEL, MODELS
 
     parser.add_argument("dataset", metavar="DATASET", help="bench dataset directory")
     parser.add_argument(
         "-o", "--output", required=True, metavar="OUTPUT", help="calibration.json to write"
     )
-    parser.add_argument("--model", default="paper", choices=sorted(MODELS), help="model id")
     parser.add_argument(
-        "--co-fit", default="paper", choices=CO_FITS, help="discharge-coefficient fit"
+        "--model",
+        default=DEFAULT_MODEL,
+        choices=sorted(MODELS),
+        help=f"model to fit (default: {DEFAULT_MODEL})",
+    )
+    parser.add_argument(
+        "--co-fit",
+        default="paper",
+        choices=CO_FITS,
+        help="paper model: discharge-coefficient fit (default: paper)",
     )
 
 
@@ -46,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
     from host.atomic import write_text
     from host.calibrate.api import CalibrateOptions, fit_model
     from host.calibrate.document import build_document, dumps
-    from host.calibrate.table import format_table
+    from host.calibrate.table import format_table, no_flight_note
     from host.dataset import load_dataset
 
     options = CalibrateOptions(model=args.model, co_fit=args.co_fit)
@@ -64,4 +77,7 @@ def run(args: argparse.Namespace) -> int:
     write_text(output, text)
     _progress(f"wrote {output}")
     sys.stdout.write(format_table(document["launch_table"]))
+    note = no_flight_note(document)
+    if note:
+        print(note)
     return 0

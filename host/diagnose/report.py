@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from host.calibrate.api import spans_text
 from host.diagnose.breakdown import PHASES
 from host.diagnose.run import Diagnosis
 
@@ -279,6 +280,14 @@ def markdown(diag: Diagnosis, figures: list[str]) -> str:
                 f"| {ph} | {v['frames']} | {v['mean_error_mm']:+.2f} | {v['rmse_mm']:.2f} |"
             )
         lines.append("")
+        negative = d["where_wrong"]["paper"].get("eq3_negative_deg")
+        if negative:
+            lines += [
+                "The paper model's eq. 3 is negative (the payload never leaves the plate) at "
+                + spans_text([tuple(sp) for sp in negative])
+                + "; its launches there are predicted as 0 mm (no flight).",
+                "",
+            ]
         speeds = d["where_wrong"]["paper"].get("peak_speed", [])
         if speeds:
             lines += [

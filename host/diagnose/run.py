@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from host.calibrate.api import CalibrateOptions, ModelFit, get_fit_function
+from host.calibrate.api import CalibrateOptions, ModelFit, get_fit_function, negative_spans
 from host.dataset import Dataset
 from host.diagnose import breakdown
 from host.diagnose.gain import (
@@ -179,6 +179,11 @@ def diagnose(
             wrong["paper"]["peak_speed"] = breakdown.peak_speed_table(
                 dataset, quasi_static.orifice_peak_speed_m_s
             )
+        if paper.height_raw_m is not None:
+            grid = np.arange(dataset.rig.servo_min_deg, dataset.rig.servo_max_deg + 0.5, 1.0)
+            spans = negative_spans(grid, np.asarray(paper.height_raw_m(grid), float))
+            # eq. 3 below zero is "no flight": predicted 0 mm, where it happens is recorded
+            wrong["paper"]["eq3_negative_deg"] = [list(sp) for sp in spans]
         if launch is not None:
             ph = np.asarray(paper.height_m(launch.angle_deg), float)
             lt = breakdown.launch_table(dataset, ph)

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import least_squares
 
+from host.calibrate.document import error_percent, paper_error_percent
 from host.dataset import load_dataset
 from host.errors import InputError
 from host.models.dynamic.fitting import fit
@@ -117,10 +118,12 @@ def leave_one_out(
                 "measured_mm": float(mean[i] * 1e3),
                 "measured_sd_mm": float(sd[i] * 1e3),
                 "predicted_mm": pred * 1e3,
-                "error_percent": 100.0 * (pred - mean[i]) / mean[i],
-                "error_percent_paper_definition": 100.0 * (pred - mean[i]) / pred,
+                "error_percent": error_percent(pred, float(mean[i])),
+                "error_percent_paper_definition": paper_error_percent(pred, float(mean[i])),
                 "paper_model_mm": float(table["paper_model_m"][i] * 1e3),
-                "paper_error_percent": 100.0 * (table["paper_model_m"][i] - mean[i]) / mean[i],
+                "paper_error_percent": error_percent(
+                    float(table["paper_model_m"][i]), float(mean[i])
+                ),
                 "paper_error_percent_paper_definition": float(table["paper_error_percent"][i]),
                 "fitted": {"plate_mass_g": float(z[0] * 1e3), "cd_scale": float(z[1])},
             }

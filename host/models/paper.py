@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from host.calibrate.api import CalibrateOptions, ModelFit, Progress
+from host.calibrate.api import CalibrateOptions, ModelFit, Progress, no_flight
 from host.constants import G_M_PER_S2
 from host.dataset import Dataset, Rig
 from host.errors import InputError
@@ -139,10 +139,15 @@ class PaperModel:
             return self.sofd_curve(setting).at(float(self.sofd_co(setting)), time_s)
         raise ValueError(f"unknown valve {valve!r}")
 
-    def height_m(self, angle_deg: np.ndarray) -> np.ndarray:
+    def height_eq3_m(self, angle_deg: np.ndarray) -> np.ndarray:
+        """Eq. 3 as published: negative where the plate cannot lift the payload off."""
         angle = np.atleast_1d(np.asarray(angle_deg, float))
         v_max = self.sofd_co(angle) * self.sofd_v1(angle)
         return launch_height_m(v_max, self.stroke_m(), self.rig.plate_travel_per_stroke)
+
+    def height_m(self, angle_deg: np.ndarray) -> np.ndarray:
+        """The physical launch height: eq. 3, and 0 (no flight) where eq. 3 is negative."""
+        return no_flight(self.height_eq3_m(angle_deg))
 
     def co_sd(self) -> float:
         """1-sd uncertainty of Co(radius): see docs/PAPER_MODEL.md ("height_sd")."""
@@ -238,4 +243,5 @@ def fit(dataset: Dataset, options: CalibrateOptions, progress: Progress) -> Mode
         contraction_m=model.contraction_m,
         height_sd_m=model.height_sd_m,
         details={"paper_model": model},
+        height_raw_m=model.height_eq3_m,
     )

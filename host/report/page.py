@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from host.calibrate.api import ModelFit
-from host.calibrate.table import markdown_table
+from host.calibrate.table import markdown_table, no_flight_note
 from host.dataset import Dataset
 from host.models.band import setting_band
 from host.models.paper import PaperModel
@@ -18,6 +18,15 @@ def _figure(name: str | None, caption: str) -> str:
         return ""
     alt = name.rsplit(".", 1)[0].replace("_", " ")
     return f"![{alt}]({name})\n\n*{caption}*\n\n"
+
+
+def _no_flight_paragraph(doc: dict[str, Any]) -> str:
+    """Where the model's height formula went below zero, shown as 0 mm (no flight)."""
+    note = no_flight_note(doc)
+    if note is None:
+        return ""
+    text = note.removeprefix("note: ")
+    return text[:1].upper() + text[1:] + ".\n\n"
 
 
 def render(
@@ -40,9 +49,10 @@ def render(
         f"{rig.payload_mass_kg * 1e3:g} g, linkage ratio {rig.plate_travel_per_stroke:g}, "
         f"bore area {rig.bore_area_m2 * 1e6:.2f} mm²\n\n",
         "## Launch height: measured vs model (paper's Table I layout)\n\n",
-        "Error % = (model - measured) / model x 100, the paper's definition.\n\n",
+        "Error % = (model - measured) / measured x 100 (negative: the model is low).\n\n",
         markdown_table(doc["launch_table"]),
         "\n",
+        _no_flight_paragraph(doc),
         _figure(
             figures.get("launch_height"),
             "Launch height vs servo angle: measured mean ± sd (blue), each launch (grey), "

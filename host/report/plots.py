@@ -327,6 +327,17 @@ def heights(dataset: Dataset, doc: dict[str, Any], directory: Path) -> str:
         label=f"model ({doc['model']}"
         + (f", Co fit {doc['co_fit']})" if doc["model"] == "paper" else ")"),
     )
+    if curve.get("height_raw_mm") is not None:
+        formula = "eq. 3" if doc["model"] == "paper" else "height formula"
+        ax.plot(
+            a,
+            np.array(curve["height_raw_mm"], float),
+            ":",
+            color="crimson",
+            lw=1.2,
+            label=f"{formula} as computed (< 0: no flight, shown as 0)",
+        )
+        ax.axhline(0.0, color="0.3", lw=0.6)
     if curve.get("height_sd_mm") is not None:
         sd = np.array(curve["height_sd_mm"], float)
         ax.fill_between(
@@ -370,7 +381,7 @@ def heights(dataset: Dataset, doc: dict[str, Any], directory: Path) -> str:
                 )
     ax.set_xlabel("servo angle [deg]")
     ax.set_ylabel("launch height [mm]")
-    ax.set_title("Launch height vs servo angle (labels: model error, paper's Table I definition)")
+    ax.set_title("Launch height vs servo angle (labels: model error vs measured)")
     rig = dataset.rig
     if rig.deg_per_percent_open:
         sec = ax.secondary_xaxis(

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from host.calibrate.api import CalibrateOptions, ModelFit, Progress
+from host.calibrate.api import CalibrateOptions, ModelFit, Progress, no_flight
 from host.dataset import Dataset
 from host.models.causes import INHERENT
 from host.models.dynamic.fitting import FitResult
@@ -89,9 +89,14 @@ def model_fit(result: FitResult, wall_s: float) -> ModelFit:
     model = result.model
     theta = result.theta.copy()
 
-    def height_m(angle_deg: np.ndarray) -> np.ndarray:
+    def raw_height_m(angle_deg: np.ndarray) -> np.ndarray:
         a = np.asarray(angle_deg, float)
         return model.height_at(theta, a.ravel()).reshape(a.shape)
+
+    def height_m(angle_deg: np.ndarray) -> np.ndarray:
+        # the fit itself uses the raw value (smooth in the parameters, so the
+        # optimiser sees a slope below zero too); a prediction is physical
+        return no_flight(raw_height_m(angle_deg))
 
     def contraction_m(valve: str, setting: float, time_s: np.ndarray) -> np.ndarray:
         return model.contraction_at(theta, valve, float(setting), np.asarray(time_s, float))
@@ -104,6 +109,7 @@ def model_fit(result: FitResult, wall_s: float) -> ModelFit:
         contraction_m=contraction_m,
         height_sd_m=None,
         details={"fit": result},
+        height_raw_m=raw_height_m,
     )
 
 
