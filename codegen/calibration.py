@@ -43,6 +43,19 @@ class Calibration:
     curve_height_sd_mm: tuple[float, ...] | None
     launch_sd_mm: tuple[tuple[float, float], ...]
     """(commanded angle deg, measured launch sd mm) of the rows with a measurement."""
+    launch_rows: tuple[LaunchRow, ...] = ()
+    """The launch_table rows with a measured mean and a prediction."""
+
+
+@dataclass(frozen=True)
+class LaunchRow:
+    """One launch_table row: what the calibration predicted where launches were measured."""
+
+    angle_deg: float
+    measured_mean_mm: float
+    measured_sd_mm: float | None
+    predicted_mm: float
+    percent_open: float | None = None
 
 
 def servo_range_deg(cal: Calibration) -> tuple[int, int]:
@@ -141,16 +154,31 @@ def calibration_parse(doc: Any, *, sha256: str, file: str | Path | None = None) 
     if not isinstance(rows, list):
         raise fail("launch_table", "expected a list of rows")
     launch_sd = []
+    launch_rows = []
     for i, row in enumerate(rows):
-        sd = get(row, "measured_sd_mm", f"launch_table[{i}].")
+        where = f"launch_table[{i}]."
+        sd = get(row, "measured_sd_mm", where)
+        sd_value = None
         if sd is not None:
-            value = number(sd, f"launch_table[{i}].measured_sd_mm")
-            if value < 0:
-                raise fail(f"launch_table[{i}].measured_sd_mm", "expected sd >= 0")
-            angle = number(
-                get(row, "angle_deg", f"launch_table[{i}]."), f"launch_table[{i}].angle_deg"
-            )
-            launch_sd.append((angle, value))
+            sd_value = number(sd, f"{where}measured_sd_mm")
+            if sd_value < 0:
+                raise fail(f"{where}measured_sd_mm", "expected sd >= 0")
+        if sd is not None or row.get("measured_mean_mm") is not None:
+            angle = number(get(row, "angle_deg", where), f"{where}angle_deg")
+            if sd_value is not None:
+                launch_sd.append((angle, sd_value))
+            mean, pred = row.get("measured_mean_mm"), row.get("predicted_mm")
+            if mean is not None and pred is not None:
+                opening = row.get("percent_open")
+                launch_rows.append(
+                    LaunchRow(
+                        angle,
+                        number(mean, f"{where}measured_mean_mm"),
+                        sd_value,
+                        number(pred, f"{where}predicted_mm"),
+                        None if opening is None else number(opening, f"{where}percent_open"),
+                    )
+                )
     return Calibration(
         sha256=sha256,
         model=text(get(doc, "model", ""), "model"),
@@ -166,6 +194,7 @@ def calibration_parse(doc: Any, *, sha256: str, file: str | Path | None = None) 
         curve_height_mm=heights,
         curve_height_sd_mm=sds,
         launch_sd_mm=tuple(launch_sd),
+        launch_rows=tuple(launch_rows),
     )
 
 

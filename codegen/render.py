@@ -17,7 +17,8 @@ import numpy as np
 from codegen.calibration import Calibration, servo_range_deg, servo_range_mask
 from codegen.lookup import SLOPE_SHIFT, table_crc32
 from codegen.margin import margin_choose
-from codegen.table import BuiltTable, table_build
+from codegen.plausibility import curve_problem
+from codegen.table import BuiltTable, TableError, table_build
 from host.errors import InputError
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
@@ -75,13 +76,25 @@ def clearance_top_deg(
     return best_deg
 
 
+class CurveError(TableError):
+    """The calibration's curve is not a physical launch height where the table uses it
+    (:func:`codegen.plausibility.curve_problem`); ``force`` builds it anyway."""
+
+
 def render_tables(
-    cal: Calibration, margin: str, points: int | None, host_version: str
+    cal: Calibration,
+    margin: str,
+    points: int | None,
+    host_version: str,
+    *,
+    force: bool = False,
 ) -> Generated:
     """Build the table for ``cal`` and render both files.
 
     ``margin`` is ``"auto"`` or a number of mm (``--margin-mm``); the auto rule
-    depends on the angles the built table commands, so it is applied here.
+    depends on the angles the built table commands, so it is applied here. A
+    curve that is not physical over the table's span raises :class:`CurveError`
+    unless ``force``.
     """
     # whole degrees, as the servo-limit settings hold them: every table angle is within
     servo_min, servo_max = servo_range_deg(cal)
@@ -90,6 +103,11 @@ def render_tables(
     grid_deg, grid_mm = angles[inside], np.asarray(cal.curve_height_mm)[inside]
     top = clearance_top_deg(cal, margin, grid_deg, grid_mm)
     keep = grid_deg <= top + 1e-9
+    # the table commands the smallest angle reaching each apex: never beyond the peak
+    used = np.arange(grid_deg.size) <= int(np.argmax(np.where(keep, grid_mm, -np.inf)))
+    problem = curve_problem(cal, grid_deg[used], grid_mm[used])
+    if problem is not None and not force:
+        raise CurveError(problem)
     built = table_build(grid_deg[keep], grid_mm[keep], points)
     table = built.table
     margin_t, source = margin_choose(cal, margin, table.angle[-1] / 10)

@@ -260,3 +260,66 @@ def test_fractional_servo_limits_keep_every_table_angle_inside_whole_degrees(tmp
     assert define(header, "JUMP_TABLE_SERVO_MAX_DEG") == "120u"
     angles = arrays(source)["jump_table_angle"]
     assert angles[0] >= 10 and angles[-1] <= 1200
+
+
+# ---- guards: a curve that is not a launch height, a calibration that misses its launches
+
+
+def _curve(doc: dict, heights: list[float]) -> dict:
+    doc["height_curve"]["height_mm"] = heights
+    doc["height_curve"]["height_sd_mm"] = None
+    return doc
+
+
+def test_negative_heights_are_refused_unless_forced(tmp_path, capsys):
+    """A model's raw formula below zero is not a height: exit 2, one line, nothing written."""
+    doc = calibration()
+    heights = [h - 40.0 for h in doc["height_curve"]["height_mm"]]  # 0 deg at -10 mm
+    cal = write(tmp_path, _curve(doc, heights))
+    out = tmp_path / "fw"
+    margin = ["--margin-mm", "10"]
+    assert main(["codegen", str(cal), "-o", str(out), *margin]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    assert "negative predicted height (-10.0 mm at 0 deg)" in err[0]
+    assert "calibration.json" in err[0] and "--force" in err[0]
+    assert not out.exists()
+    assert main(["codegen", str(cal), "-o", str(out), *margin, "--force"]) == 0
+    assert (out / "include" / "jump_table.h").is_file()
+
+
+def test_a_curve_that_falls_inside_the_table_span_is_refused(tmp_path, capsys):
+    """Opening the gate further may not throw clearly lower before the curve's top."""
+    doc = calibration()
+    heights = list(doc["height_curve"]["height_mm"])
+    for i in range(40, 60):  # a 12 mm dip between 40 and 60 deg, well below the top at 128
+        heights[i] = heights[39] - 12.0 * math.sin(math.pi * (i - 39) / 21)
+    cal = write(tmp_path, _curve(doc, heights))
+    argv = ["codegen", str(cal), "-o", str(tmp_path / "fw"), "--margin-mm", "10"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "falls from" in err and "at 39 deg" in err and "more than the launch scatter" in err
+    assert main([*argv, "--force"]) == 0
+
+
+def test_a_dip_within_the_launch_scatter_is_accepted(tmp_path):
+    """data/reference's curve dips 1.9 mm from 0 to 16 deg (end-stop leak of the closed
+    gate) against a launch sd of 5.6-6.9 mm: not a reason to refuse its table."""
+    doc = json.loads(REFERENCE.read_text())
+    h = doc["height_curve"]["height_mm"]
+    assert max(h[:20]) - min(h[:20]) > 1.5  # the dip is there
+    assert main(["codegen", str(REFERENCE), "-o", str(tmp_path / "fw")]) == 0
+
+
+def test_a_calibration_that_misses_its_launches_warns_naming_the_worst(tmp_path, capsys):
+    doc = json.loads(REFERENCE.read_text())
+    rows = doc["launch_table"]
+    rows[1]["measured_mean_mm"] = rows[1]["predicted_mm"] + 3 * rows[1]["measured_sd_mm"]
+    rows[3]["measured_mean_mm"] = rows[3]["predicted_mm"] - 1.5 * rows[3]["measured_sd_mm"]
+    cal = write(tmp_path, doc)
+    assert main(["codegen", str(cal), "-o", str(tmp_path / "fw")]) == 0
+    err = capsys.readouterr().err
+    assert "WARNING" in err and "worst at 32 deg (20 % open)" in err and "3.0 sd" in err
+    capsys.readouterr()
+    assert main(["codegen", str(REFERENCE), "-o", str(tmp_path / "fw2")]) == 0
+    assert "WARNING" not in capsys.readouterr().err  # the shipped calibration fits its launches

@@ -92,7 +92,8 @@ def scratch_table(tmp_path: Path, offset_mm: float = 0.0, **rig) -> Path:
     doc = json.loads(PROVISIONAL.read_text())
     doc["rig"].update(rig)
     heights = doc["height_curve"]["height_mm"]
-    doc["height_curve"]["height_mm"] = [h * 0.5 + offset_mm for h in heights]
+    # a physical curve: where the offset takes it below zero it is 0 (no flight)
+    doc["height_curve"]["height_mm"] = [max(h * 0.5 + offset_mm, 0.0) for h in heights]
     cal = tmp_path / "calibration.json"
     cal.write_text(json.dumps(doc))
     out = tmp_path / "fw"
@@ -109,7 +110,7 @@ def test_firmware_builds_against_a_scratch_table(tmp_path):
     assert sim.command("GET servo_max_deg") == ["OK GET servo_max_deg 150"]
 
 
-def test_a_curve_starting_below_zero_gives_a_zero_minimum(tmp_path):
+def test_a_curve_starting_at_no_flight_gives_a_zero_minimum(tmp_path):
     sim = FirmwareSim(table_dir=scratch_table(tmp_path, offset_mm=-30.0))
     sim.read_lines()
     assert " MIN 0.0 " in sim.command("INFO?")[0]

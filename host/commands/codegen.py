@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import argparse
 import difflib
+import sys
 from pathlib import Path
 
 from codegen.calibration import calibration_load
-from codegen.render import Generated, render_tables
+from codegen.plausibility import launch_misfit
+from codegen.render import CurveError, Generated, render_tables
 from codegen.table import TOLERANCE_MM, TableError
 from host import __version__
 from host.atomic import write_text
@@ -21,6 +23,11 @@ from its predicted height curve and renders codegen/templates into
 (written atomically, only after everything validated). With --check nothing is
 written: exit 1 and a diff summary when the files differ from what the
 calibration generates. See docs/CODEGEN.md.
+
+A calibration whose heights are not physical where the table uses them
+(negative, or falling as the gate opens) is refused (exit 2) unless --force.
+A calibration that misses its own measured launches by more than their sd is
+built with a loud warning on stderr naming the worst setting.
 """
 
 
@@ -44,15 +51,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--check", action="store_true", help="compare with the files on disk; write nothing"
     )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="build a table even from a curve that is not a physical launch height",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """Generate (or check) the table files; 0 ok, 1 check failed."""
     cal = calibration_load(args.calibration)
     try:
-        gen = render_tables(cal, args.margin_mm, args.points, __version__)
+        gen = render_tables(cal, args.margin_mm, args.points, __version__, force=args.force)
+    except CurveError as exc:
+        raise InputError(
+            f"{exc}; refit it (host calibrate) or pass --force", file=args.calibration
+        ) from None
     except TableError as exc:
         raise InputError(str(exc), file=args.calibration) from None
+    warning = launch_misfit(cal)
+    if warning:
+        print(f"host codegen: {warning}", file=sys.stderr)
     if args.check:
         return _check(gen, args.output)
     for rel, text in gen.files.items():
