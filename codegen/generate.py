@@ -9,28 +9,47 @@ on disk, :func:`summary` the lines ``host codegen`` prints.
 from __future__ import annotations
 
 import difflib
+from collections.abc import Callable
 from pathlib import Path
 
 import host
 from codegen.calibration import calibration_load
-from codegen.render import Generated, render_tables
+from codegen.plausibility import launch_misfit
+from codegen.render import CurveError, Generated, render_tables
 from codegen.table import TableError
 from host.atomic import write_text
 from host.errors import InputError
 
 
-def generate(calibration: str | Path, margin: str = "auto", points: int | None = None) -> Generated:
+def generate(
+    calibration: str | Path,
+    margin: str = "auto",
+    points: int | None = None,
+    *,
+    force: bool = False,
+    warn: Callable[[str], None] | None = None,
+) -> Generated:
     """Read and validate ``calibration`` and render the table files for it.
 
     ``margin`` is ``"auto"`` or a clearance in mm; ``points`` caps the table's
     points (None: the fewest within the tolerance). A calibration no table can
-    be built from is an InputError naming the file.
+    be built from, or whose curve is not a physical launch height where the
+    table commands it (unless ``force``), is an InputError naming the file.
+    ``warn`` hears when the calibration misses its own measured launches.
     """
     cal = calibration_load(calibration)
     try:
-        return render_tables(cal, margin, points, host.__version__)
+        gen = render_tables(cal, margin, points, host.__version__, force=force)
+    except CurveError as exc:
+        raise InputError(
+            f"{exc}; refit it (host calibrate) or pass --force", file=Path(calibration)
+        ) from None
     except TableError as exc:
         raise InputError(str(exc), file=Path(calibration)) from None
+    warning = launch_misfit(cal)
+    if warning and warn is not None:
+        warn(warning)
+    return gen
 
 
 def write_files(gen: Generated, firmware_dir: str | Path) -> list[Path]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from codegen.generate import generate, stale_files, summary, write_files
@@ -16,6 +17,11 @@ from its predicted height curve and renders codegen/templates into
 (written atomically, only after everything validated). With --check nothing is
 written: exit 1 and a diff summary when the files differ from what the
 calibration generates. See docs/CODEGEN.md.
+
+A calibration whose heights are not physical where the table uses them
+(negative, or falling as the gate opens) is refused (exit 2) unless --force.
+A calibration that misses its own measured launches by more than their sd is
+built with a loud warning on stderr naming the worst setting.
 """
 
 
@@ -39,11 +45,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--check", action="store_true", help="compare with the files on disk; write nothing"
     )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="build a table even from a curve that is not a physical launch height",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """Generate (or check) the table files; 0 ok, 1 check failed."""
-    gen = generate(args.calibration, args.margin_mm, args.points)
+
+    def warn(message: str) -> None:
+        print(f"host codegen: {message}", file=sys.stderr)
+
+    gen = generate(args.calibration, args.margin_mm, args.points, force=args.force, warn=warn)
     if args.check:
         stale = stale_files(gen, args.output)
         if stale:

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from host.dataset import Dataset, Trial
+from host.models.interface import negative_spans
 
 if TYPE_CHECKING:
     from host.models.dynamic.fitting import FitResult
@@ -224,6 +225,11 @@ def where_wrong(
             wrong["paper"]["peak_speed"] = peak_speed_table(
                 dataset, quasi_static.orifice_peak_speed_m_s
             )
+        if paper.height_raw_m is not None:
+            grid = np.arange(dataset.rig.servo_min_deg, dataset.rig.servo_max_deg + 0.5, 1.0)
+            spans = negative_spans(grid, np.asarray(paper.height_raw_m(grid), float))
+            # eq. 3 below zero is "no flight": predicted 0 mm, where it happens is recorded
+            wrong["paper"]["eq3_negative_deg"] = [list(sp) for sp in spans]
         if launch is not None and paper_heights_m is not None:
             lt = launch_table(dataset, paper_heights_m)
             wrong["paper"]["launch"] = lt

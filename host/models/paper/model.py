@@ -30,7 +30,7 @@ from host.models.discharge import (
     lsq_search,
     paper_search,
 )
-from host.models.interface import Progress
+from host.models.interface import Progress, no_flight
 from host.models.launch import launch_height_m
 from host.models.polyfit import PolyFit
 from host.models.pressure_drop import AreaDropModel, DropFit, fit_area_model, fit_drops
@@ -132,10 +132,15 @@ class PaperModel:
             return self.sofd_curve(setting).at(float(self.sofd_co(setting)), time_s)
         raise ValueError(f"unknown valve {valve!r}")
 
-    def height_m(self, angle_deg: np.ndarray) -> np.ndarray:
+    def height_eq3_m(self, angle_deg: np.ndarray) -> np.ndarray:
+        """Eq. 3 as published: negative where the plate cannot lift the payload off."""
         angle = np.atleast_1d(np.asarray(angle_deg, float))
         v_max = self.sofd_co(angle) * self.sofd_v1(angle)
         return launch_height_m(v_max, self.stroke_m(), self.rig.plate_travel_per_stroke)
+
+    def height_m(self, angle_deg: np.ndarray) -> np.ndarray:
+        """The physical launch height: eq. 3, and 0 (no flight) where eq. 3 is negative."""
+        return no_flight(self.height_eq3_m(angle_deg))
 
     def co_sd(self) -> float:
         """1-sd uncertainty of Co(radius): see docs/PAPER_MODEL.md ("height_sd")."""

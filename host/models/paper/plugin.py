@@ -147,4 +147,5 @@ def fit(dataset: Dataset, options: CalibrateOptions, progress: Progress) -> Mode
         contraction_m=model.contraction_m,
         height_sd_m=model.height_sd_m,
         details={"paper_model": model},
+        height_raw_m=model.height_eq3_m,
     )
