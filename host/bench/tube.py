@@ -1,4 +1,4 @@
-"""The tube's elastic force and the guide friction.
+"""The tube's elastic force and its static extension.
 
 Extension (x > 0): the fibre wrap stops the tube from bulging, so the wall is
 stretched axially with its circumference held (pure-shear kinematics:
@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from host.bench.rig import Guide, Tube
+from host.bench.rig import Tube
 
 
 def elastic_force_n(
@@ -40,21 +40,6 @@ def elastic_force_n(
     limit = tube.fold_limit_m if fold_limit_m is None else fold_limit_m
     contact = tube.fold_contact_n_per_m * np.minimum(x - limit, 0.0)
     return stiffness_scale * (gent + folded) + contact
-
-
-def fold_damping_n(
-    tube: Tube, x_m: np.ndarray, v_m_s: np.ndarray, fold_limit_m: np.ndarray | float
-) -> np.ndarray:
-    """Energy lost in the folded stack (latex hysteresis, layers rubbing) on contact."""
-    return np.where(np.asarray(x_m) < fold_limit_m, tube.fold_damping_n_s_per_m * v_m_s, 0.0)
-
-
-def friction_n(
-    guide: Guide, v_m_s: np.ndarray, viscous: np.ndarray | float, coulomb: np.ndarray | float
-) -> np.ndarray:
-    """Guide-rod friction opposing the velocity: viscous plus (smoothed) Coulomb."""
-    v = np.asarray(v_m_s, dtype=float)
-    return viscous * v + coulomb * np.tanh(v / guide.coulomb_smoothing_m_per_s)
 
 
 def static_extension_m(

@@ -134,9 +134,6 @@ class ContractionData:
 
     trials: tuple[Trial, ...]
 
-    def for_valve(self, valve: str) -> list[Trial]:
-        return [t for t in self.trials if t.valve == valve]
-
     def settings(self, valve: str) -> list[float]:
         """Distinct settings of one valve kind, ascending."""
         return sorted({t.setting for t in self.trials if t.valve == valve})

@@ -46,12 +46,6 @@ def phase_labels(trial: Trial) -> np.ndarray:
     return labels
 
 
-def _setting_label(trial: Trial) -> str:
-    if trial.valve == "orifice":
-        return f"orifice {trial.setting * 1e3:.3f} mm"
-    return f"sofd {trial.setting:g} deg"
-
-
 def contraction_table(
     dataset: Dataset, curves: Sequence[np.ndarray] | Callable[[Trial], np.ndarray]
 ) -> list[dict[str, Any]]:
