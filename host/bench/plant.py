@@ -29,7 +29,7 @@ import numpy as np
 from host.bench import dynamics, flow, noise, protocol, tube
 from host.bench import effects as fx
 from host.bench.rig import PRESETS, RigPreset
-from host.constants import G_M_PER_S2, P_ATM_PA
+from host.constants import P_ATM_PA
 from host.errors import InputError
 
 VALVE_STATES = ("SUPPLY", "EXHAUST")
@@ -115,10 +115,12 @@ def simulate_launch(
     sc, cat, gd, ch, tb, sofd = (rig.scatter, rig.catapult, rig.guide, rig.chamber,
                                  rig.tube, rig.sofd)  # fmt: skip
     r = cat.travel_ratio
-    g = G_M_PER_S2
 
-    rack_offset, leak_scale, coulomb = 0.0, 1.0, gd.coulomb_n
-    tilt, fold, supply = 2.0 / 3.0 * sc.tilt_friction, tb.fold_limit_m, rig.supply.pressure_pa
+    # without a seed, the scatter-free launch of the protocol (every source at its mean)
+    nominal = protocol.nominal_run(rig, cmds[-1][2])
+    rack_offset, leak_scale = 0.0, float(nominal["leak_scale"])
+    coulomb, tilt = float(nominal["coulomb_n"]), float(nominal["tilt_friction"])
+    fold, supply = float(nominal["fold_limit_m"]), float(nominal["supply_pa"])
     if seed is not None:
         rng = noise.stream(seed, "plant")
         rack_offset = rng.uniform(-1, 1) * sc.rack_deg * math.sqrt(3)
@@ -130,23 +132,10 @@ def simulate_launch(
         supply = supply + rng.normal(0, sc.supply_pa)
 
     one = np.ones(1)
-    m_att = gd.moving_mass_kg + r * r * (cat.plate_kg + cat.payload_kg)
-    load_att = (gd.moving_mass_kg + r * (cat.plate_kg + cat.payload_kg)) * g
-    params = dynamics.RunParams(
-        mass_attached_kg=m_att * one,
-        mass_free_kg=(gd.moving_mass_kg + r * r * cat.plate_kg) * one,
-        load_attached_n=load_att * one,
-        load_free_n=(gd.moving_mass_kg + r * cat.plate_kg) * g * one,
-        payload_kg=cat.payload_kg * one,
-        viscous_n_s_per_m=(gd.viscous_n_s_per_m + r * r * cat.plate_viscous_n_s_per_m) * one,
-        coulomb_n=coulomb * one,
-        stiffness_scale=one,
-        supply_abs_pa=(supply + P_ATM_PA) * one,
-        fold_limit_m=fold * one,
-        tilt_friction=tilt * one,
-        travel_ratio=r,
+    params = protocol.run_params(
+        rig, np.ones(1, bool), coulomb * one, supply * one, one, fold * one, tilt * one
     )
-    x_rest = tube.static_extension_m(tb, np.array([load_att]))
+    x_rest = tube.static_extension_m(tb, params.load_attached_n)
     state0 = dynamics.initial_state(rig, np.zeros(1), x_rest)
 
     dt = 1.0 / (rig.noise.frame_rate_hz * protocol.STEPS_PER_FRAME)

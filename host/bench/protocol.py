@@ -216,6 +216,48 @@ def nominal_run(rig: RigPreset, angle_deg: float) -> dict[str, float | int | str
     }
 
 
+def run_params(
+    rig: RigPreset,
+    launch: np.ndarray,
+    coulomb_n: np.ndarray,
+    supply_pa: np.ndarray,
+    stiffness_scale: np.ndarray,
+    fold_limit_m: np.ndarray,
+    tilt_friction: np.ndarray,
+) -> dynamics.RunParams:
+    """Each run's masses, loads and friction (arrays over runs; ``launch`` bool per run).
+
+    A launch carries the plate and the payload through the linkage, and the
+    actuator stands vertical, so the end cap, plate and payload weigh on it; the
+    contraction runs lie horizontal on the guide rods. The plate's guide adds
+    its viscous friction to a launch's.
+    """
+    cat, gd = rig.catapult, rig.guide
+    r = cat.travel_ratio
+    g = G_M_PER_S2
+    m_att = np.where(
+        launch, gd.moving_mass_kg + r * r * (cat.plate_kg + cat.payload_kg), gd.moving_mass_kg
+    )
+    m_free = np.where(launch, gd.moving_mass_kg + r * r * cat.plate_kg, gd.moving_mass_kg)
+    load_att = np.where(launch, (gd.moving_mass_kg + r * (cat.plate_kg + cat.payload_kg)) * g, 0)
+    load_free = np.where(launch, (gd.moving_mass_kg + r * cat.plate_kg) * g, 0)
+    viscous = gd.viscous_n_s_per_m + np.where(launch, r * r * cat.plate_viscous_n_s_per_m, 0)
+    return dynamics.RunParams(
+        mass_attached_kg=m_att,
+        mass_free_kg=m_free,
+        load_attached_n=load_att,
+        load_free_n=load_free,
+        payload_kg=np.where(launch, cat.payload_kg, 0.0),
+        viscous_n_s_per_m=viscous,
+        coulomb_n=coulomb_n,
+        stiffness_scale=stiffness_scale,
+        supply_abs_pa=supply_pa + P_ATM_PA,
+        fold_limit_m=fold_limit_m,
+        tilt_friction=tilt_friction,
+        travel_ratio=r,
+    )
+
+
 @dataclass
 class DynamicResult:
     """All runs of the session: launch outcomes and the contraction traces."""
@@ -240,36 +282,16 @@ def run_dynamic(rig: RigPreset, runs: Runs, effects: dict[str, float]) -> Dynami
     sofd_like = kind != "orifice"
     seq = np.asarray(runs.sequence, dtype=float)
     n_seq = max(int(seq.max()), 1)
-    cat, gd, ch, tb = rig.catapult, rig.guide, rig.chamber, rig.tube
-    r = cat.travel_ratio
-    g = G_M_PER_S2
+    ch, tb = rig.chamber, rig.tube
 
     stiffness = 1.0 - np.where(nominal, 0.0, effects["softening"] / 100.0 * seq / n_seq)
-    m_att = np.where(
-        launch, gd.moving_mass_kg + r * r * (cat.plate_kg + cat.payload_kg), gd.moving_mass_kg
-    )
-    m_free = np.where(launch, gd.moving_mass_kg + r * r * cat.plate_kg, gd.moving_mass_kg)
-    # Launch rig: the actuator stands vertical, so the end cap, plate and payload
-    # weigh on it; the contraction runs lie horizontal on the guide rods.
-    load_att = np.where(launch, (gd.moving_mass_kg + r * (cat.plate_kg + cat.payload_kg)) * g, 0)
-    load_free = np.where(launch, (gd.moving_mass_kg + r * cat.plate_kg) * g, 0)
-    viscous = gd.viscous_n_s_per_m + np.where(launch, r * r * cat.plate_viscous_n_s_per_m, 0)
     coulomb = np.asarray(runs.coulomb_n)
     supply = np.asarray(runs.supply_pa)
-    params = dynamics.RunParams(
-        mass_attached_kg=m_att,
-        mass_free_kg=m_free,
-        load_attached_n=load_att,
-        load_free_n=load_free,
-        payload_kg=np.where(launch, cat.payload_kg, 0.0),
-        viscous_n_s_per_m=viscous,
-        coulomb_n=coulomb,
-        stiffness_scale=stiffness,
-        supply_abs_pa=supply + P_ATM_PA,
-        fold_limit_m=np.asarray(runs.fold_limit_m),
-        tilt_friction=np.asarray(runs.tilt_friction),
-        travel_ratio=r,
-    )
+    params = run_params(
+        rig, launch, coulomb, supply, stiffness, np.asarray(runs.fold_limit_m),
+        np.asarray(runs.tilt_friction),
+    )  # fmt: skip
+    load_att = params.load_attached_n
     force = np.maximum(supply * tb.bore_area_m2 + load_att - coulomb, 0.0)
     x0 = tube.static_extension_m(tb, force, stiffness) + np.asarray(runs.prestretch_m)
     state0 = dynamics.initial_state(rig, supply, x0)
