@@ -1,7 +1,7 @@
 """The bench is the world, the models are our understanding: they must not mix.
 
 host.bench may import only host.constants, host.atomic, host.errors,
-host.dataset (for the writer) and numpy/scipy. Checked two ways: by importing it
+host.dataset (for the writer), host.jsonclean (truth.json) and numpy/scipy. Checked two ways: by importing it
 in a fresh interpreter, and by scanning every import statement in its source.
 """
 
@@ -16,7 +16,14 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT / "host" / "bench"
 FORBIDDEN = ("host.models", "host.calibrate", "host.diagnose", "host.sim", "host.hil")
-ALLOWED_HOST = ("host.bench", "host.constants", "host.atomic", "host.errors", "host.dataset")
+ALLOWED_HOST = (
+    "host.bench",
+    "host.constants",
+    "host.atomic",
+    "host.errors",
+    "host.dataset",
+    "host.jsonclean",
+)
 ALLOWED_THIRD_PARTY = ("numpy", "scipy")
 
 
