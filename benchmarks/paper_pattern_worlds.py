@@ -41,7 +41,7 @@ import numpy as np
 
 from host.bench import generate, get_preset
 from host.bench.plant import nominal_height_mm
-from host.bench.rig import TABLE1_MM, RigPreset
+from host.bench.preset import TABLE1_MM, RigPreset
 from host.bench.tube import static_extension_m
 from host.constants import P_ATM_PA
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from host.bench import effects, generate, get_preset, protocol
+from host.bench import effects, generate, get_preset, procedure
 from host.dataset import load_dataset
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -127,10 +127,10 @@ def _launches_only(seed: int) -> tuple[np.ndarray, np.ndarray]:
     """The session's launches (same draws as a full session), without the contractions."""
     rig = get_preset("paper")
     fx = effects.validate({})
-    runs = protocol.build_runs(rig, fx, seed, None)
+    runs = procedure.session_runs(rig, fx, seed, None)
     keep = [j for j, k in enumerate(runs.kind) if k == "launch"]
-    sub = protocol.Runs(**{f: [getattr(runs, f)[j] for j in keep] for f in vars(runs)})
-    dyn = protocol.run_dynamic(rig, sub, fx)
+    sub = procedure.SessionRuns(**{f: [getattr(runs, f)[j] for j in keep] for f in vars(runs)})
+    dyn = procedure.run_dynamic(rig, sub, fx)
     return np.asarray(sub.setting), dyn.height_m * 1e3
 
 
@@ -212,7 +212,7 @@ def test_project_table1_is_the_shared_one():
 
 
 def test_embedded_table1_is_the_shared_one():
-    from host.bench.rig import TABLE1_MM
+    from host.bench.preset import TABLE1_MM
 
     shared = {round(angle / 1.6, 6): v for angle, v in _table1().items()}
     assert sorted(shared) == sorted(TABLE1_MM)

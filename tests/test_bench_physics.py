@@ -7,9 +7,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from host.bench import dynamics, flow, plant, protocol, tube
+from host.bench import dynamics, flow, plant, procedure, tube
 from host.bench.effects import validate
-from host.bench.rig import RigPreset
+from host.bench.preset import RigPreset
 from host.constants import P_ATM_PA, R_AIR_J_PER_KG_K, T_AMBIENT_K
 
 RIG = RigPreset()
@@ -147,9 +147,9 @@ def test_a_long_prime_launches_as_a_settled_charge():
 
 
 def test_mass_is_conserved_through_an_exhaust():
-    runs = protocol.Runs()
-    runs.add(**protocol.nominal_run(RIG, 64.0))
-    dyn = protocol.run_dynamic(RIG, runs, validate({}))
+    runs = procedure.SessionRuns()
+    runs.add(**procedure.nominal_run(RIG, 64.0))
+    dyn = procedure.run_dynamic(RIG, runs, validate({}))
     res = dyn.launch
     m = res.mass_kg[:, 0]
     assert m[-1] == pytest.approx(m[0] - res.vented_kg[0] + res.filled_kg[0], rel=1e-6)
@@ -163,12 +163,12 @@ def test_mass_is_conserved_through_an_exhaust():
 @pytest.fixture(scope="module")
 def nominal_contractions():
     """One scatter-free contraction per SOFD setting and the smallest/largest orifice."""
-    runs = protocol.Runs()
+    runs = procedure.SessionRuns()
     for angle in (0.0, 32.0, 160.0):
-        run = protocol.nominal_run(RIG, angle)
+        run = procedure.nominal_run(RIG, angle)
         run["kind"] = "sofd"
         runs.add(**run)
-    dyn = protocol.run_dynamic(RIG, runs, validate({}))
+    dyn = procedure.run_dynamic(RIG, runs, validate({}))
     return dyn.contraction
 
 

@@ -19,7 +19,7 @@ payload leaves when N reaches zero. Its separation velocity and position are
 recorded, then the plate carries on alone until it stops (its final position).
 
 Integration: classic fixed-step RK4, vectorised over runs with numpy, so the
-whole protocol (~120 runs) costs one loop of a few thousand steps.
+whole procedure (~120 runs) costs one loop of a few thousand steps.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from host.bench import flow, tube
-from host.bench.rig import RigPreset
+from host.bench.preset import RigPreset
 from host.constants import G_M_PER_S2, P_ATM_PA, R_AIR_J_PER_KG_K, T_AMBIENT_K
 
 Areas = Callable[[float, np.ndarray], tuple[np.ndarray | None, np.ndarray]]

@@ -3,7 +3,7 @@
 Every effect is off (magnitude 0) unless asked for. Each has a unit, a realistic
 range (what a real rig of this kind plausibly shows) and a hard limit (what the
 bench accepts), and a signature: where in the data it shows. The physics of each
-lives in :mod:`host.bench.protocol` / :mod:`host.bench.dynamics`; this module is
+lives in :mod:`host.bench.procedure` / :mod:`host.bench.dynamics`; this module is
 the documentation and the validation.
 
 Effects that the characterisation itself captures (a leak that shows equally in

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from host.bench.rig import OrificeMeters, Sofd, Supply
+from host.bench.preset import OrificeMeters, Sofd, Supply
 from host.constants import (
     CRITICAL_PRESSURE_RATIO,
     GAMMA_AIR,

@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from host.bench import effects as fx
-from host.bench import protocol
-from host.bench.rig import PRESETS, TABLE1_MM, RigPreset, rig_toml
+from host.bench import procedure
+from host.bench.preset import PRESETS, TABLE1_MM, RigPreset, rig_toml
 from host.dataset import writer
 from host.errors import InputError
 from host.jsonclean import clean
@@ -31,7 +31,7 @@ class Session:
     sofd_drop: dict[str, np.ndarray]
     contraction: dict[str, np.ndarray]
     launch: dict[str, np.ndarray]
-    dynamic: protocol.DynamicResult
+    dynamic: procedure.DynamicResult
 
     def nominal_heights_mm(self) -> dict[str, float]:
         runs = self.dynamic.runs
@@ -64,22 +64,22 @@ def simulate_session(
     trials: int | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> Session:
-    """Run every experiment of the protocol; nothing is written."""
+    """Run every experiment of the procedure; nothing is written."""
     rig = _resolve(preset)
     eff = fx.validate(effects or {})
     if trials is not None and not 1 <= int(trials) <= 50:
         raise InputError(f"--trials {trials}: expected 1..50")
     say = progress or (lambda _msg: None)
     say("static and drop tests")
-    static = protocol.static_table(rig, seed)
-    orifice = protocol.orifice_drop_table(rig, seed)
-    sofd = protocol.sofd_drop_table(rig, seed)
-    runs = protocol.build_runs(rig, eff, seed, trials)
+    static = procedure.static_table(rig, seed)
+    orifice = procedure.orifice_drop_table(rig, seed)
+    sofd = procedure.sofd_drop_table(rig, seed)
+    runs = procedure.session_runs(rig, eff, seed, trials)
     say(f"integrating {len(runs)} contraction and launch runs")
-    dyn = protocol.run_dynamic(rig, runs, eff)
+    dyn = procedure.run_dynamic(rig, runs, eff)
     say("tracking and writing")
-    contraction = protocol.contraction_table(rig, dyn, seed)
-    launch = protocol.launch_table(rig, dyn, seed)
+    contraction = procedure.contraction_table(rig, dyn, seed)
+    launch = procedure.launch_table(rig, dyn, seed)
     return Session(rig, eff, seed, static, orifice, sofd, contraction, launch, dyn)
 
 

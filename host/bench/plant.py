@@ -2,20 +2,20 @@
 
 The firmware only switches the 3/2 valve and sets the SOFD servo. Here those
 commands drive the same physics as the dataset's launches, with two things the
-protocol does not need: priming is simulated (the regulated supply fills the tube
+procedure does not need: priming is simulated (the regulated supply fills the tube
 through the fill path's restriction, so an early exhaust launches from a partly
 primed tube), and the servo moves at the SG90's finite speed, so an exhaust
 commanded before the servo arrives vents through the angle it has reached.
 
 ``simulate_launch`` returns the payload's flight height above the plate's final
 position (the dataset's ``height_mm`` convention), its separation time and the
-traces. ``nominal_height_mm`` is the scatter-free launch height of the protocol
+traces. ``nominal_height_mm`` is the scatter-free launch height of the procedure
 (the primed state at the static equilibrium), the value truth.json lists.
 
 Effects honoured here: ``valve_delay``, ``exhaust_restriction`` and
 ``blast_leak`` (they act within one launch). The session effects (``rack_drift``,
 ``supply_droop``, ``softening``, ``payload_prestretch``) depend on a run's place
-in a session and are only simulated by the dataset protocol.
+in a session and are only simulated by the dataset procedure.
 """
 
 from __future__ import annotations
@@ -26,9 +26,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from host.bench import dynamics, flow, noise, protocol, tube
+from host.bench import dynamics, flow, noise, procedure, tube
 from host.bench import effects as fx
-from host.bench.rig import PRESETS, RigPreset
+from host.bench.preset import PRESETS, RigPreset
 from host.constants import P_ATM_PA
 from host.errors import InputError
 
@@ -116,8 +116,8 @@ def simulate_launch(
                                  rig.tube, rig.sofd)  # fmt: skip
     r = cat.travel_ratio
 
-    # without a seed, the scatter-free launch of the protocol (every source at its mean)
-    nominal = protocol.nominal_run(rig, cmds[-1][2])
+    # without a seed, the scatter-free launch of the procedure (every source at its mean)
+    nominal = procedure.nominal_run(rig, cmds[-1][2])
     rack_offset, leak_scale = 0.0, float(nominal["leak_scale"])
     coulomb, tilt = float(nominal["coulomb_n"]), float(nominal["tilt_friction"])
     fold, supply = float(nominal["fold_limit_m"]), float(nominal["supply_pa"])
@@ -132,13 +132,13 @@ def simulate_launch(
         supply = supply + rng.normal(0, sc.supply_pa)
 
     one = np.ones(1)
-    params = protocol.run_params(
+    params = procedure.run_params(
         rig, np.ones(1, bool), coulomb * one, supply * one, one, fold * one, tilt * one
     )
     x_rest = tube.static_extension_m(tb, params.load_attached_n)
     state0 = dynamics.initial_state(rig, np.zeros(1), x_rest)
 
-    dt = 1.0 / (rig.noise.frame_rate_hz * protocol.STEPS_PER_FRAME)
+    dt = 1.0 / (rig.noise.frame_rate_hz * procedure.STEPS_PER_FRAME)
     t_end = cmds[-1][0] + duration_after_s + eff["valve_delay"] * 1e-3
     t_grid = np.arange(round(t_end / dt) + 1) * dt
     servo = servo_trace_deg(rig, cmds, t_grid, cmds[0][2]) + rack_offset
@@ -212,9 +212,9 @@ def nominal_height_mm(angle_deg: float | Sequence[float], preset: str | RigPrese
     sofd = rig.sofd
     if np.any((angles < sofd.servo_min_deg) | (angles > sofd.servo_max_deg)):
         raise InputError(f"servo angle outside {sofd.servo_min_deg:g}..{sofd.servo_max_deg:g} deg")
-    runs = protocol.Runs()
+    runs = procedure.SessionRuns()
     for angle in angles:
-        runs.add(**protocol.nominal_run(rig, float(angle)))
-    dyn = protocol.run_dynamic(rig, runs, fx.validate({}))
+        runs.add(**procedure.nominal_run(rig, float(angle)))
+    dyn = procedure.run_dynamic(rig, runs, fx.validate({}))
     heights = dyn.height_m * 1e3
     return float(heights[0]) if np.ndim(angle_deg) == 0 else heights

@@ -145,8 +145,8 @@ class Noise:
 
 
 @dataclass(frozen=True)
-class Protocol:
-    """What the bench measures (the paper's experimental protocol)."""
+class Procedure:
+    """What the bench measures and how often (the paper's experimental procedure)."""
 
     static_pressures_pa: tuple[float, ...] = tuple(25e3 * i for i in range(13))
     static_trials: int = 3
@@ -175,7 +175,7 @@ class RigPreset:
     catapult: Catapult = field(default_factory=Catapult)
     scatter: Scatter = field(default_factory=Scatter)
     noise: Noise = field(default_factory=Noise)
-    protocol: Protocol = field(default_factory=Protocol)
+    procedure: Procedure = field(default_factory=Procedure)
 
     def as_dict(self) -> dict:
         """Every parameter, for truth.json."""

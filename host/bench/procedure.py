@@ -1,4 +1,4 @@
-"""The paper's experimental protocol, run on the virtual rig.
+"""The paper's measurement procedure, run on the virtual rig.
 
 Order of a session (the ``sequence`` numbering counts only the dynamic runs):
 static characterisation and the steady drop tests first (they are not in the
@@ -6,7 +6,7 @@ sequence), then the tracked contractions (orifice meters, then the SOFD
 settings), then the launches. Each setting is a block of consecutive trials.
 
 Trial-to-trial scatter is physical and drawn per run (see
-:class:`host.bench.rig.Scatter`): the servo's deadband leaves the rack a little
+:class:`host.bench.preset.Scatter`): the servo's deadband leaves the rack a little
 off its commanded position, the gate seats a little differently (leak area; much
 more so when the rack is driven onto its end stop at 0 deg), the regulator
 settles anywhere in its hysteresis band, guide friction varies, the payload is
@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from host.bench import dynamics, flow, noise, tube
-from host.bench.rig import RigPreset
+from host.bench.preset import RigPreset
 from host.constants import G_M_PER_S2, P_ATM_PA
 
 STEPS_PER_FRAME = 2
@@ -39,7 +39,7 @@ def sofd_angles_deg(rig: RigPreset, percents: tuple[float, ...]) -> np.ndarray:
 
 
 @dataclass
-class Runs:
+class SessionRuns:
     """Dynamic runs, one entry per run, as parallel lists (then arrays)."""
 
     kind: list[str] = field(default_factory=list)  # orifice | sofd | launch | nominal
@@ -72,9 +72,9 @@ def static_table(rig: RigPreset, seed: int) -> dict[str, np.ndarray]:
     has its full stiffness.
     """
     rng = noise.stream(seed, "static")
-    proto = rig.protocol
-    p_set = np.tile(np.asarray(proto.static_pressures_pa), proto.static_trials)
-    trials = np.repeat(np.arange(1, proto.static_trials + 1), len(proto.static_pressures_pa))
+    proc = rig.procedure
+    p_set = np.tile(np.asarray(proc.static_pressures_pa), proc.static_trials)
+    trials = np.repeat(np.arange(1, proc.static_trials + 1), len(proc.static_pressures_pa))
     p_true = np.where(p_set > 0, p_set + rng.normal(0, rig.scatter.supply_pa / 3, p_set.shape), 0)
     force = np.maximum(p_true * rig.tube.bore_area_m2 - rig.guide.coulomb_n, 0.0)
     x = tube.static_extension_m(rig.tube, force)
@@ -86,7 +86,7 @@ def _drop_rows(
     rig: RigPreset, rng: np.random.Generator, areas_m2: np.ndarray, n_trials: int
 ) -> dict[str, np.ndarray]:
     """Steady pressure drop at each supply pressure for each device area column."""
-    supplies = np.asarray(rig.protocol.drop_supplies_pa)
+    supplies = np.asarray(rig.procedure.drop_supplies_pa)
     n_dev = areas_m2.shape[0]
     s_true = supplies[None, None, :] + rng.normal(
         0, rig.scatter.supply_pa, (n_dev, n_trials, supplies.size)
@@ -107,7 +107,7 @@ def _drop_rows(
 def orifice_drop_table(rig: RigPreset, seed: int) -> dict[str, np.ndarray]:
     rng = noise.stream(seed, "orifice_drop")
     radii = np.asarray(rig.orifice.radii_m)
-    n = rig.protocol.drop_trials
+    n = rig.procedure.drop_trials
     area = flow.orifice_effective_area_m2(rig.orifice, radii)[:, None] * np.ones((1, n))
     rows = _drop_rows(rig, rng, area, n)
     shape = tuple(rows.pop("shape"))
@@ -116,8 +116,8 @@ def orifice_drop_table(rig: RigPreset, seed: int) -> dict[str, np.ndarray]:
 
 
 def sofd_drop_angles_deg(rig: RigPreset) -> np.ndarray:
-    proto = rig.protocol
-    percents = sorted(set(proto.sofd_percent) | set(proto.sofd_drop_extra_percent))
+    proc = rig.procedure
+    percents = sorted(set(proc.sofd_percent) | set(proc.sofd_drop_extra_percent))
     return sofd_angles_deg(rig, tuple(percents))
 
 
@@ -125,7 +125,7 @@ def sofd_drop_table(rig: RigPreset, seed: int) -> dict[str, np.ndarray]:
     """The SOFD at each angle: the servo is re-commanded for every trial."""
     rng = noise.stream(seed, "sofd_drop")
     angles = sofd_drop_angles_deg(rig)
-    n = rig.protocol.drop_trials
+    n = rig.procedure.drop_trials
     true = angles[:, None] + rng.normal(0, rig.scatter.rack_deg, (angles.size, n))
     leak = np.maximum(1.0 + rng.normal(0, rig.scatter.leak_area_rel, true.shape), 0.2)
     area = flow.sofd_effective_area_m2(rig.sofd, true, leak)
@@ -135,14 +135,16 @@ def sofd_drop_table(rig: RigPreset, seed: int) -> dict[str, np.ndarray]:
     return rows
 
 
-def build_runs(rig: RigPreset, effects: dict[str, float], seed: int, trials: int | None) -> Runs:
+def session_runs(
+    rig: RigPreset, effects: dict[str, float], seed: int, trials: int | None
+) -> SessionRuns:
     """Every dynamic run of the session with its physical scatter and effects."""
     rng = noise.stream(seed, "runs")
     sc = rig.scatter
-    proto = rig.protocol
-    n_con = trials or proto.contraction_trials
-    n_launch = trials or proto.launch_trials
-    runs = Runs()
+    proc = rig.procedure
+    n_con = trials or proc.contraction_trials
+    n_launch = trials or proc.launch_trials
+    runs = SessionRuns()
     seq = 0
 
     def uniform(sd: float) -> float:
@@ -179,12 +181,12 @@ def build_runs(rig: RigPreset, effects: dict[str, float], seed: int, trials: int
             runs.add(kind="orifice", setting=radius * 1e3, trial=k + 1, sequence=seq,
                      block_pos=k, angle_true_deg=math.nan, device_area_m2=area, leak_scale=1.0,
                      prestretch_m=0.0, **common(k, False))  # fmt: skip
-    for angle in sofd_angles_deg(rig, proto.sofd_percent):
+    for angle in sofd_angles_deg(rig, proc.sofd_percent):
         for k in range(n_con):
             seq += 1
             runs.add(kind="sofd", setting=float(angle), trial=k + 1, sequence=seq, block_pos=k,
                      prestretch_m=0.0, **gate(angle, 0.0), **common(k, False))  # fmt: skip
-    for angle in sofd_angles_deg(rig, proto.sofd_percent):
+    for angle in sofd_angles_deg(rig, proc.sofd_percent):
         for k in range(n_launch):
             seq += 1
             pre = uniform(sc.prestretch_m) + effects["payload_prestretch"] * 1e-3
@@ -192,7 +194,7 @@ def build_runs(rig: RigPreset, effects: dict[str, float], seed: int, trials: int
                      prestretch_m=pre, **gate(angle, effects["rack_drift"] * k),
                      **common(k, True))  # fmt: skip
     # Scatter-free, effect-free launches: the truth the diagnosis tests compare to.
-    for angle in sofd_angles_deg(rig, proto.sofd_percent):
+    for angle in sofd_angles_deg(rig, proc.sofd_percent):
         runs.add(**nominal_run(rig, float(angle)))
     return runs
 
@@ -262,7 +264,7 @@ def run_params(
 class DynamicResult:
     """All runs of the session: launch outcomes and the contraction traces."""
 
-    runs: Runs
+    runs: SessionRuns
     n_sequence: int
     x0_m: np.ndarray
     stiffness_scale: np.ndarray
@@ -273,7 +275,7 @@ class DynamicResult:
     contraction_index: np.ndarray
 
 
-def run_dynamic(rig: RigPreset, runs: Runs, effects: dict[str, float]) -> DynamicResult:
+def run_dynamic(rig: RigPreset, runs: SessionRuns, effects: dict[str, float]) -> DynamicResult:
     """Integrate every run of the session, vectorised: one batch of contractions
     (long records, for the slowest orifice) and one of launches (short)."""
     kind = np.asarray(runs.kind)
@@ -335,11 +337,11 @@ def run_dynamic(rig: RigPreset, runs: Runs, effects: dict[str, float]) -> Dynami
         t_stop = t_end + float(dl.max(initial=0.0))
         return dynamics.simulate(rig, sub, st, areas, t_stop, step, t0_s=t0), idx
 
-    launch_res, launch_idx = batch(launch, rig.protocol.launch_record_s, dt)
+    launch_res, launch_idx = batch(launch, rig.procedure.launch_record_s, dt)
     # Contractions: every run for the first part at the fine step; the few still
     # venting (the smallest orifices) carry on alone at a coarser step, which
     # their slow strokes do not need finer.
-    fast_end = rig.protocol.contraction_fast_s
+    fast_end = rig.procedure.contraction_fast_s
     con_res, con_idx = batch(~launch, fast_end, dt)
     if con_res is not None:
         busy = _busy(con_res, since_s=fast_end - 0.1)
@@ -348,7 +350,7 @@ def run_dynamic(rig: RigPreset, runs: Runs, effects: dict[str, float]) -> Dynami
             more[con_idx[busy]] = True
             st = tuple(s[busy] for s in con_res.final_state)
             tail, _ = batch(
-                more, rig.protocol.contraction_record_max_s, 2 * dt, st, float(con_res.t_s[-1])
+                more, rig.procedure.contraction_record_max_s, 2 * dt, st, float(con_res.t_s[-1])
             )
             con_res = _extend(con_res, tail, busy)
     height = np.full(len(runs), np.nan)

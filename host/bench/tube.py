@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from host.bench.rig import Tube
+from host.bench.preset import Tube
 
 
 def elastic_force_n(
