@@ -228,11 +228,13 @@ def test_closed_exhaust_holds_the_primed_state(skeleton: Path) -> None:
 def test_kernel_survives_a_diverging_run(skeleton: Path, x0: float) -> None:
     """A primed state of NaN or a huge extension (damaged data, a wild trial step) ends
     the run as not ok; it used to index the elastic table out of bounds (segfault)."""
+    from host.models.causes.base import SharedInputs
     from host.models.dynamic import integrate
 
     model = DynamicModel(rigging(load_dataset(skeleton)))
     values = dict(zip(model.names, _theta(model), strict=True))
-    glob = model._globals(values, {"polytropic_index": 1.2, "dead_volume_m3": 20e-6}, False)
+    shared = SharedInputs(polytropic_index=1.2, dead_volume_m3=20e-6)
+    glob = model._globals(values, shared, False)
     runs = integrate.run_matrix(2)
     c = integrate.col
     for j, x in enumerate((0.03, x0)):
