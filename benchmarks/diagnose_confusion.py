@@ -30,9 +30,9 @@ from host.bench import generate, get_preset
 from host.bench.effects import EFFECTS
 from host.dataset import load_dataset
 from host.diagnose.selection import forward_select
+from host.models.dynamic.characterisation import characterise
 from host.models.dynamic.fitting import fit
 from host.models.dynamic.model import DynamicModel
-from host.models.dynamic.rigging import rigging
 
 
 def noisy(level: str):
@@ -71,7 +71,7 @@ def _named(task: tuple[str, str, int, float, int | None]) -> str:
             seed=seed,
             trials=trials,
         )
-        base = fit(DynamicModel(rigging(load_dataset(out))))
+        base = fit(DynamicModel(characterise(load_dataset(out))))
         sel = forward_select(base, max_causes=1)
     named = sel.accepted[0] if sel.accepted else "none"
     print(f"{level} {effect} {mag:.3g} seed {seed}: {named}", file=sys.stderr, flush=True)

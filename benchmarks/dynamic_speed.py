@@ -18,10 +18,10 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from host.dataset import load_dataset
+from host.models.dynamic.characterisation import characterise
 from host.models.dynamic.fitting import fit
 from host.models.dynamic.integrate import _library
 from host.models.dynamic.model import DynamicModel
-from host.models.dynamic.rigging import rigging
 
 
 def clock() -> tuple[float, float]:
@@ -44,7 +44,7 @@ def main() -> int:
         w0, c0 = clock()
         ds = load_dataset(args.dataset)
         w1, _ = clock()
-        rg = rigging(ds)
+        rg = characterise(ds)
         model = DynamicModel(rg)
         w2, _ = clock()
         res = fit(model)

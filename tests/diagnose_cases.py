@@ -112,14 +112,14 @@ def null_accepted(seed: int, workdir: Path) -> list[str]:
     from host.bench import generate
     from host.dataset import load_dataset
     from host.diagnose.selection import forward_select
+    from host.models.dynamic.characterisation import characterise
     from host.models.dynamic.fitting import fit_multistart
     from host.models.dynamic.model import DynamicModel
-    from host.models.dynamic.rigging import rigging
 
     out = workdir / f"null{seed}"
     generate(out, preset="paper", effects={}, seed=seed, trials=4)
     # forward_select would refit a single-start base from the same starts anyway
-    base = fit_multistart(DynamicModel(rigging(load_dataset(out))))
+    base = fit_multistart(DynamicModel(characterise(load_dataset(out))))
     return forward_select(base, max_causes=1).accepted
 
 

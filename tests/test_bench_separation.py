@@ -1,8 +1,9 @@
 """The bench is the world, the models are our understanding: they must not mix.
 
 host.bench may import only host.constants, host.atomic, host.errors,
-host.dataset (for the writer), host.jsonclean (truth.json) and numpy/scipy. Checked two ways: by importing it
-in a fresh interpreter, and by scanning every import statement in its source.
+host.dataset (for the writer), host.jsonclean (truth.json) and numpy/scipy.
+Checked two ways: by importing it in a fresh interpreter, and by scanning every
+import statement in its source.
 """
 
 from __future__ import annotations

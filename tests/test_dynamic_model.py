@@ -12,10 +12,10 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from host.dataset import load_dataset
+from host.models.dynamic.characterisation import characterise
 from host.models.dynamic.fitting import fit
 from host.models.dynamic.model import DynamicModel
 from host.models.dynamic.profile import PROFILE_CHI2_95, profile_ci95
-from host.models.dynamic.rigging import rigging
 
 TRUE = {
     "cd_small": 0.70,
@@ -80,7 +80,7 @@ def _self_simulated(
         rig_lines.insert(at, f"plate_mass_g = {TRUE['plate_mass_kg'] * 1e3:g}")
     (dest / "rig.toml").write_text("\n".join(rig_lines) + "\n")
     ds = load_dataset(dest)
-    model = DynamicModel(rigging(ds))
+    model = DynamicModel(characterise(ds))
     model = model.with_causes((*model.causes, *causes))
     theta = _theta(model, **override)
     pred = model.predict(theta)
@@ -118,7 +118,7 @@ def test_recovers_its_own_parameters(self_data: Path) -> None:
     the confounded Cd / dead volume / polytropic index through what they predict.
     """
     ds = load_dataset(self_data)
-    res = fit(DynamicModel(rigging(ds)))
+    res = fit(DynamicModel(characterise(ds)))
     for name in ("moving_mass_kg", "viscous_n_s_per_m", "plate_mass_kg"):
         assert res.value(name) == pytest.approx(TRUE[name], rel=0.10), name
     # the dead volume trades against Cd and the polytropic index (|r| ~ 0.95): 20 %
@@ -143,7 +143,7 @@ def test_recovers_its_own_parameters(self_data: Path) -> None:
 
 
 def test_a_pinned_parameter_stays_where_it_is_pinned(self_data: Path) -> None:
-    model = DynamicModel(rigging(load_dataset(self_data)))
+    model = DynamicModel(characterise(load_dataset(self_data)))
     pinned = model.pinned_at("moving_mass_kg", 0.031)
     lo, hi = pinned.bounds()
     i = model.names.index("moving_mass_kg")
@@ -159,7 +159,7 @@ def test_profile_interval_reaches_the_threshold_at_its_ends(self_data: Path) -> 
     there raises the objective by about chi2(1, 95 %) in units of the fit's
     residual variance; for a well-identified parameter the interval is close to
     the covariance one."""
-    res = fit(DynamicModel(rigging(load_dataset(self_data))))
+    res = fit(DynamicModel(characterise(load_dataset(self_data))))
     name = "moving_mass_kg"
     prof = profile_ci95(res, name)
     lo, hi = prof.ci95
@@ -179,8 +179,8 @@ def test_profile_interval_reaches_the_threshold_at_its_ends(self_data: Path) -> 
 
 def test_fit_is_deterministic(self_data: Path) -> None:
     ds = load_dataset(self_data)
-    a = fit(DynamicModel(rigging(ds)))
-    b = fit(DynamicModel(rigging(ds)))
+    a = fit(DynamicModel(characterise(ds)))
+    b = fit(DynamicModel(characterise(ds)))
     assert np.array_equal(a.theta, b.theta)
 
 
@@ -192,7 +192,7 @@ def test_step_halving_changes_little(skeleton: Path) -> None:
     import host.models.dynamic.model as m
 
     ds = load_dataset(skeleton)
-    model = DynamicModel(rigging(ds))
+    model = DynamicModel(characterise(ds))
     theta = _theta(model)
     coarse = model.predict(theta)
     dt, stride = m.DT_S, m.STRIDE
@@ -212,7 +212,7 @@ def test_step_halving_changes_little(skeleton: Path) -> None:
 
 def test_closed_exhaust_holds_the_primed_state(skeleton: Path) -> None:
     ds = load_dataset(skeleton)
-    model = DynamicModel(rigging(ds))
+    model = DynamicModel(characterise(ds))
     theta = _theta(model)
     theta[model.names.index("cd_small")] = 0.3
     t = np.linspace(0, 0.01, 20)
@@ -220,7 +220,7 @@ def test_closed_exhaust_holds_the_primed_state(skeleton: Path) -> None:
     # 10 ms through the smallest meter: the tube has barely started to move
     assert abs(x[-1] - x[0]) < 1.5e-3
     # the primed state: the static curve at the supply pressure, plus the fitted offset
-    static = rigging(ds).elastic.extension_at(ds.rig.supply_pressure_pa * ds.rig.bore_area_m2)
+    static = characterise(ds).elastic.extension_at(ds.rig.supply_pressure_pa * ds.rig.bore_area_m2)
     assert x[0] == pytest.approx(static + TRUE["primed_offset_m"], abs=1e-6)
 
 
@@ -231,7 +231,7 @@ def test_kernel_survives_a_diverging_run(skeleton: Path, x0: float) -> None:
     from host.models.causes.base import SharedInputs
     from host.models.dynamic import integrate
 
-    model = DynamicModel(rigging(load_dataset(skeleton)))
+    model = DynamicModel(characterise(load_dataset(skeleton)))
     values = dict(zip(model.names, _theta(model), strict=True))
     shared = SharedInputs(polytropic_index=1.2, dead_volume_m3=20e-6)
     glob = model._globals(values, shared, False)
@@ -279,7 +279,7 @@ def test_gate_area_corrections_are_read_from_the_runs_at_their_angle(
     from host.models.dynamic.residuals import Weights
 
     dest = _self_simulated(skeleton, tmp_path / "gate", noise_m=0.2e-3, gate_area_0deg=0.08)
-    res = fit(DynamicModel(rigging(load_dataset(dest))), weights=Weights(0.2e-3, 1e-3, 1.0))
+    res = fit(DynamicModel(characterise(load_dataset(dest))), weights=Weights(0.2e-3, 1e-3, 1.0))
     assert res.value("gate_area_0deg") == pytest.approx(0.08, abs=0.025)
     others = [res.value(n) for n in res.names if n.startswith("gate_area_") and "_0deg" not in n]
     assert max(abs(v) for v in others) < 0.03
@@ -292,7 +292,7 @@ def test_gate_area_columns_re_simulate_only_their_runs_bit_for_bit(skeleton: Pat
     and takes the rest from the base prediction; the result must equal a full run."""
     from host.models.dynamic.residuals import Selection, Weights, residual_vector
 
-    model = DynamicModel(rigging(load_dataset(skeleton)))
+    model = DynamicModel(characterise(load_dataset(skeleton)))
     theta = _theta(model)
     base = model.predict(theta)
     w = Weights(1e-3, 5e-3, 0.02)
@@ -341,7 +341,7 @@ def test_a_weighed_plate_is_held_and_its_friction_fitted(skeleton: Path, tmp_pat
     ds = load_dataset(dest)
     assert ds.rig.plate_mass_kg == pytest.approx(TRUE["plate_mass_kg"])
     assert ds.launch is not None and ds.launch.has_primed
-    model = DynamicModel(rigging(ds))
+    model = DynamicModel(characterise(ds))
     assert model.held() == {"plate_mass_kg": pytest.approx(TRUE["plate_mass_kg"])}
     res = fit(model)
     assert res.value("plate_mass_kg") == TRUE["plate_mass_kg"]
@@ -349,7 +349,7 @@ def test_a_weighed_plate_is_held_and_its_friction_fitted(skeleton: Path, tmp_pat
     assert res.value("plate_coulomb_n") == pytest.approx(1.0, rel=0.15)
     assert res.value("plate_viscous_n_s_per_m") < 0.2
     assert np.max(np.abs(res.prediction.height_m - ds.launch.height_m)) < 2e-3
-    unweighed = DynamicModel(rigging(load_dataset(_self_simulated(skeleton, tmp_path / "u"))))
+    unweighed = DynamicModel(characterise(load_dataset(_self_simulated(skeleton, tmp_path / "u"))))
     assert unweighed.held() == {"plate_viscous_n_s_per_m": 0.0, "plate_coulomb_n": 0.0}
     lo, hi = unweighed.bounds()
     for name in ("plate_viscous_n_s_per_m", "plate_coulomb_n"):
@@ -369,7 +369,7 @@ def test_tracked_primed_displacement_separates_prestretch_from_plate(
     dest = _self_simulated(skeleton, tmp_path / "ps", noise_m=0.2e-3, weighed=True,
                            causes=("payload_prestretch",), prestretch_m=0.004)  # fmt: skip
     ds = load_dataset(dest)
-    plain = DynamicModel(rigging(ds))
+    plain = DynamicModel(characterise(ds))
     model = plain.with_causes((*plain.causes, "payload_prestretch"))
     truth = model.predict(_theta(model, prestretch_m=0.004))
     assert np.max(np.abs(launch_primed_residuals(model, truth))) < 1e-6
@@ -389,7 +389,7 @@ def test_launch_only_columns_re_simulate_only_the_launches_bit_for_bit(skeleton:
     of theirs simulates the launches and must equal a full prediction exactly."""
     from host.models.dynamic.residuals import Selection, Weights, residual_vector
 
-    base_model = DynamicModel(rigging(load_dataset(skeleton)))
+    base_model = DynamicModel(characterise(load_dataset(skeleton)))
     model = base_model.with_causes((*base_model.causes, "payload_prestretch", "rack_drift"))
     theta = _theta(model, prestretch_m=0.001, rack_drift_deg=0.3)
     base = model.predict(theta)
@@ -421,7 +421,7 @@ def test_launch_only_columns_re_simulate_only_the_launches_bit_for_bit(skeleton:
 def test_monotone_means_pool_backward_steps_only(points: list[tuple[int, float]]) -> None:
     """Per-pressure means made non-decreasing: one value per level, sorted levels, the
     count-weighted mean kept, and means already in order left exactly as they were."""
-    from host.models.dynamic.rigging import monotone_means
+    from host.models.dynamic.characterisation import monotone_means
 
     p = np.array([25e3 * k for k, _ in points])
     x = np.array([v for _, v in points])
@@ -439,7 +439,7 @@ def test_elastic_law_passes_through_the_static_tests_means(skeleton: Path) -> No
     """F_el inverted at each held pressure gives that pressure's mean extension (the
     curve is the static test itself, not a fitted quadratic), and it is monotone."""
     ds = load_dataset(skeleton)
-    law = rigging(ds).elastic
+    law = characterise(ds).elastic
     a = ds.rig.bore_area_m2
     x_at = law.extension_at(law.pressure_pa * a)
     np.testing.assert_allclose(x_at, law.extension_m, atol=2e-6)
@@ -492,15 +492,15 @@ def test_primed_block_is_the_per_trial_mean_over_the_primed_frames(skeleton: Pat
     import dataclasses
     from types import SimpleNamespace
 
+    from host.models.dynamic.characterisation import PRIMED_WINDOW_S
     from host.models.dynamic.residuals import primed_residuals
-    from host.models.dynamic.rigging import PRIMED_WINDOW_S
 
     ds = load_dataset(skeleton)
     late = ds.contraction.trials[0]  # tracking starts late: the first two frames count
     late = dataclasses.replace(late, time_s=late.time_s + 0.01)
     trials = (late, *ds.contraction.trials[1:])
     ds = dataclasses.replace(ds, contraction=dataclasses.replace(ds.contraction, trials=trials))
-    model = SimpleNamespace(rigging=rigging(ds))
+    model = SimpleNamespace(characterisation=characterise(ds))
     rng = np.random.default_rng(5)
     curves = [t.displacement_m + rng.normal(0, 1e-4, t.time_s.size) for t in trials]
     got = primed_residuals(model, SimpleNamespace(contraction_m=curves))  # type: ignore[arg-type]
@@ -511,7 +511,7 @@ def test_primed_block_is_the_per_trial_mean_over_the_primed_frames(skeleton: Pat
             m = np.arange(t.time_s.size) < 2
         want.append(np.mean(c[m] - t.displacement_m[m]))
     assert np.array_equal(got, np.array(want))
-    assert model.rigging.primed_frames[1][0].sum() == 2
+    assert model.characterisation.primed_frames[1][0].sum() == 2
 
 
 def test_residual_layout_names_every_row_of_the_residual_vector(
@@ -534,7 +534,7 @@ def test_residual_layout_names_every_row_of_the_residual_vector(
     )
 
     ds = load_dataset(_self_simulated(skeleton, tmp_path / "lay", noise_m=0.2e-3, weighed=True))
-    model = DynamicModel(rigging(ds))
+    model = DynamicModel(characterise(ds))
     assert ds.launch is not None
     pred = model.predict(_theta(model, primed_offset_m=0.0005))
     w = Weights(1e-3, 5e-3, 0.02, 0.4e-3)
@@ -576,9 +576,9 @@ def test_causes_write_only_fields_the_model_reads(skeleton: Path) -> None:
     and the dynamic model's own runs table is what it reads."""
     from host.models.causes import CATALOGUE, RunInputs
 
-    model = DynamicModel(rigging(load_dataset(skeleton)))
+    model = DynamicModel(characterise(load_dataset(skeleton)))
     for name, cause in CATALOGUE.items():
-        inp = RunInputs.of(model.runs, model.rigging.dataset.rig.bore_area_m2)
+        inp = RunInputs.of(model.runs, model.characterisation.dataset.rig.bore_area_m2)
         cause.apply(inp, {p.name: p.start for p in cause.params})
         assert inp.runs is model.runs, name
     inp = RunInputs.of(model.runs, 1.0)

@@ -31,7 +31,7 @@ def _drop(per_trial: dict[float, list[float]]) -> DropData:
 
 
 def _scatter(drop: DropData) -> np.ndarray:
-    """command_scatter as rigging.area_ratios calls it: rows and point sd per setting."""
+    """command_scatter as characterisation.area_ratios calls it: rows and point sd per setting."""
     rows = [drop.select(s) for s in drop.settings()]
     point_sd = np.array([_ratio(r.supply_pa, r.drop_pa)[1] for r in rows])
     return command_scatter(rows, point_sd, _ratio)

@@ -126,7 +126,7 @@ def causes_report(
 
 def _signature(base: FitResult, extended: FitResult) -> list[dict[str, Any]]:
     """Where the accepted cause removes error: the groups with the largest SSE drop."""
-    ds = base.model.rigging.dataset
+    ds = base.model.characterisation.dataset
     out = []
     b = breakdown.contraction_table(ds, base.prediction.contraction_m)
     e = breakdown.contraction_table(ds, extended.prediction.contraction_m)

@@ -37,8 +37,8 @@ def residual_groups(result: FitResult, scheme: str, run_span: int = 2) -> np.nda
     if scheme == "sequence":
         blk = runs.block_pos // run_span
     else:
-        trial_no = [t.trial for t in result.model.rigging.dataset.contraction.trials]
-        launch = result.model.rigging.dataset.launch
+        trial_no = [t.trial for t in result.model.characterisation.dataset.contraction.trials]
+        launch = result.model.characterisation.dataset.launch
         if launch is not None:
             trial_no += list(launch.trial)
         blk = np.array(trial_no)

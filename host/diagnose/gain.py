@@ -36,7 +36,7 @@ def _launch_groups(result: FitResult) -> np.ndarray:
     the priors are never held out here.
     """
     runs = result.model.runs
-    launch = result.model.rigging.dataset.launch
+    launch = result.model.characterisation.dataset.launch
     per_run = np.full(runs.size, -1)
     if launch is not None:
         angles = np.array(launch.angles())
@@ -47,7 +47,7 @@ def _launch_groups(result: FitResult) -> np.ndarray:
 
 def held_out_heights_m(result: FitResult) -> np.ndarray:
     """Every launch's height predicted with its angle held out (m)."""
-    ds = result.model.rigging.dataset
+    ds = result.model.characterisation.dataset
     if ds.launch is None:
         return np.zeros(0)
     groups = _launch_groups(result)

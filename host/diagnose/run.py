@@ -24,9 +24,9 @@ from host.dataset import Dataset
 from host.diagnose import breakdown, causes, gain, parameters, selection
 from host.jsonclean import clean
 from host.models.causes import EXTENSIONS
+from host.models.dynamic.characterisation import characterise
 from host.models.dynamic.fitting import FitResult, fit_multistart
 from host.models.dynamic.model import DynamicModel
-from host.models.dynamic.rigging import rigging
 from host.models.interface import CalibrateOptions, ModelFit, get_fit_function
 
 SCHEMA = "ipam-diagnosis/1"
@@ -68,7 +68,7 @@ def diagnose(
     say("diagnose: fitting the paper model")
     paper, paper_error = _paper_fit(dataset, say)
     say("diagnose: fitting the dynamic model (inherent dynamics: air spring, overshoot)")
-    base = fit_multistart(DynamicModel(rigging(dataset)))
+    base = fit_multistart(DynamicModel(characterise(dataset)))
     say(f"diagnose: trying {len(candidates)} candidate causes")
     sel = selection.forward_select(base, candidates=candidates, max_causes=max_causes,
                                    progress=say)  # fmt: skip

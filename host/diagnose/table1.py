@@ -33,9 +33,9 @@ from scipy.optimize import least_squares
 from host.calibrate.document import error_percent, paper_error_percent
 from host.dataset import load_dataset
 from host.errors import InputError
+from host.models.dynamic.characterisation import characterise
 from host.models.dynamic.fitting import fit
 from host.models.dynamic.model import DynamicModel
-from host.models.dynamic.rigging import rigging
 
 DEFAULT_TABLE = Path(__file__).resolve().parents[2] / "data" / "paper" / "table1_launch_heights.csv"
 """The project's copy of the paper's Table I (data/paper/README.md)."""
@@ -100,7 +100,7 @@ def leave_one_out(
 ) -> dict[str, Any]:
     ds = load_dataset(standin)
     progress(f"table1: calibrating the dynamic model on the stand-in dataset {standin}")
-    base = fit(DynamicModel(rigging(ds)))
+    base = fit(DynamicModel(characterise(ds)))
     dpp = ds.rig.deg_per_percent_open or 1.6
     angles = ds.rig.servo_min_deg + table["percent_open"] * dpp
     t1 = Table1Model(base.model, base.theta, angles)

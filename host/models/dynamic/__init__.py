@@ -8,7 +8,7 @@ Coulomb friction; launches integrate the plate with the payload until the
 contact force vanishes. Fitted by bounded least squares on the contraction
 trajectories and launch heights, pooled over trials. See docs/DYNAMIC_MODEL.md.
 
-Modules: :mod:`rigging` (what the characterisation tests fix), :mod:`runs` (the
+Modules: :mod:`characterisation` (what the characterisation tests fix), :mod:`runs` (the
 runs to simulate, one typed table), :mod:`integrate` (the compiled RK4 kernel),
 :mod:`model` (parameters, causes composed, predictions), :mod:`residuals` (the
 residual vector, its layout and weights, the BIC), :mod:`fitting` (least squares,

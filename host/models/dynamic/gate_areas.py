@@ -51,7 +51,7 @@ def command_scatter(per_setting: list[DropData], point_sd: np.ndarray, fit_ratio
 
     ``per_setting`` holds the drop rows of each setting;
     ``fit_ratio(supply_pa, drop_pa) -> (ratio, sd_log)`` is the drop test's
-    ratio estimator (:func:`host.models.dynamic.rigging.fit_area_ratio`).
+    ratio estimator (:func:`host.models.dynamic.characterisation.fit_area_ratio`).
     """
     own = []
     for sel in per_setting:

@@ -18,8 +18,8 @@ from host.constants import G_M_PER_S2, P_ATM_PA, R_AIR_J_PER_KG_K, T_AMBIENT_K
 from host.models.causes import CATALOGUE, INHERENT, Param, RunInputs
 from host.models.causes.base import SharedInputs
 from host.models.dynamic import integrate
+from host.models.dynamic.characterisation import Characterisation
 from host.models.dynamic.gate_areas import GateAreas
-from host.models.dynamic.rigging import Rigging
 from host.models.dynamic.runs import RunTable, dataset_runs, fresh_runs
 
 DT_S = 5e-4
@@ -48,7 +48,7 @@ BASE_PARAMS: tuple[Param, ...] = (
 ``cd_small``/``cd_large`` are the orifice meters' discharge coefficients at the
 smallest radius and at the bore radius, linear in radius between; every device's
 effective area is Cd x pi r_eq^2 of its equivalent meter radius from the drop
-tests (:meth:`Rigging.equivalent_area_m2`). The 3/2 valve's own exhaust port
+tests (:meth:`Characterisation.equivalent_area_m2`). The 3/2 valve's own exhaust port
 is not a separate parameter: at the rig's openings its series effect is a few
 per cent and the linear Cd(radius) absorbs it (a separate port area was found
 inseparable from Cd and from an uncharacterised restriction). Launch-only: the
@@ -94,7 +94,7 @@ class Prediction:
 class DynamicModel:
     """The dynamic model on one dataset, with a chosen set of causes."""
 
-    rigging: Rigging
+    characterisation: Characterisation
     causes: tuple[str, ...] = INHERENT
     t_end_s: float = 0.0
     pinned: tuple[tuple[str, float], ...] = ()
@@ -104,14 +104,16 @@ class DynamicModel:
     gates: GateAreas = field(init=False)
 
     def __post_init__(self) -> None:
-        self.runs = dataset_runs(self.rigging.dataset)
+        self.runs = dataset_runs(self.characterisation.dataset)
         runs = self.runs
-        sofd = self.rigging.sofd
+        sofd = self.characterisation.sofd
         self.gates = GateAreas.of(
             runs.setting[runs.valve == "sofd"], sofd.setting, sofd.command_sd, sofd.n_trials
         )
         if self.t_end_s <= 0:
-            tmax = max(float(t.time_s.max()) for t in self.rigging.dataset.contraction.trials)
+            tmax = max(
+                float(t.time_s.max()) for t in self.characterisation.dataset.contraction.trials
+            )
             self.t_end_s = max(tmax + 0.005, 0.3)
 
     # --- parameters ----------------------------------------------------------------
@@ -134,7 +136,7 @@ class DynamicModel:
         """
         th = np.array([p.start for p in self.params])
         names = self.names
-        ds = self.rigging.dataset
+        ds = self.characterisation.dataset
         if "fold_limit_m" in names:
             fold = self.fold_from_data()
             if fold is not None:
@@ -156,7 +158,7 @@ class DynamicModel:
         and the fitted mass is an effective one that carries both (on
         data/reference it came out 95 g for a 60 g plate).
         """
-        rig = self.rigging.dataset.rig
+        rig = self.characterisation.dataset.rig
         if rig.plate_mass_kg is not None:
             out = {"plate_mass_kg": float(rig.plate_mass_kg)}
         else:
@@ -187,7 +189,10 @@ class DynamicModel:
         a few mm, tracking the bounce with damping instead.
         """
         minima = np.array(
-            [float(t.displacement_m.min()) for t in self.rigging.dataset.contraction.trials]
+            [
+                float(t.displacement_m.min())
+                for t in self.characterisation.dataset.contraction.trials
+            ]
         )
         deep = minima[minima < -0.005]
         if deep.size < 3:
@@ -222,14 +227,14 @@ class DynamicModel:
         return self.gates.prior_residuals(self.gate_deltas(theta))
 
     def with_causes(self, causes: tuple[str, ...]) -> DynamicModel:
-        return DynamicModel(self.rigging, causes, self.t_end_s)
+        return DynamicModel(self.characterisation, causes, self.t_end_s)
 
     # --- simulation ----------------------------------------------------------------
     def simulate_runs(
         self, theta: np.ndarray, runs: RunTable
     ) -> tuple[integrate.SimResult, np.ndarray, np.ndarray]:
         """Simulate distinct runs; returns (result, index of each run's column, x0)."""
-        rig = self.rigging.dataset.rig
+        rig = self.characterisation.dataset.rig
         values = dict(zip(self.names, theta, strict=True))
         inp = RunInputs.of(runs, rig.bore_area_m2)
         for name in self.causes:
@@ -251,7 +256,10 @@ class DynamicModel:
         gate = self.gates.scale(self.gate_deltas(theta), runs.setting)
         area = np.where(
             sofd,
-            self.rigging.equivalent_area_m2(self.rigging.sofd.at(angle), meter_area) * gate,
+            self.characterisation.equivalent_area_m2(
+                self.characterisation.sofd.at(angle), meter_area
+            )
+            * gate,
             meter_area(runs.setting),
         )
         inv2 = inp.inv_series_area2
@@ -265,7 +273,11 @@ class DynamicModel:
         load_att = np.where(is_l, (m_tube + ratio * (m_plate + payload_kg)) * G_M_PER_S2, 0.0)
         load_free = np.where(is_l, (m_tube + ratio * m_plate) * G_M_PER_S2, 0.0)
         force0 = (inp.p0_gauge_pa * a_bore + load_att) / inp.stiffness_scale
-        x0 = self.rigging.elastic.extension_at(force0) + inp.x0_offset_m + values["primed_offset_m"]
+        x0 = (
+            self.characterisation.elastic.extension_at(force0)
+            + inp.x0_offset_m
+            + values["primed_offset_m"]
+        )
         p0_abs = inp.p0_gauge_pa + P_ATM_PA
         mat = integrate.run_matrix(runs.size)
         c = integrate.col
@@ -296,16 +308,16 @@ class DynamicModel:
 
     def discharge(self, values: dict[str, float], radius_m: np.ndarray) -> np.ndarray:
         """Orifice discharge coefficient, linear in radius between the meters' extremes."""
-        r_lo = float(self.rigging.orifice.setting.min())
-        r_hi = self.rigging.dataset.rig.orifice_bore_radius_m
+        r_lo = float(self.characterisation.orifice.setting.min())
+        r_hi = self.characterisation.dataset.rig.orifice_bore_radius_m
         u = (np.asarray(radius_m, float) - r_lo) / max(r_hi - r_lo, 1e-9)
         return values["cd_small"] + (values["cd_large"] - values["cd_small"]) * u
 
     def _globals(
         self, values: dict[str, float], shared: SharedInputs, launch: bool
     ) -> integrate.Globals:
-        rig = self.rigging.dataset.rig
-        el = self.rigging.elastic
+        rig = self.characterisation.dataset.rig
+        el = self.characterisation.elastic
         visc = values["viscous_n_s_per_m"]
         coulomb = values["coulomb_n"]
         if launch:  # the plate's guide friction, reflected through the linkage
@@ -388,14 +400,14 @@ class DynamicModel:
             res, idx, x0 = self.simulate_runs(theta, runs)
         x0_l = np.asarray(x0, float)[nc:]
         curves = []
-        for i, trial in enumerate(self.rigging.dataset.contraction.trials):
+        for i, trial in enumerate(self.characterisation.dataset.contraction.trials):
             if idx[i] >= 0 and res is not None:
                 curves.append(np.interp(trial.time_s, res.t_s, res.x_m[:, idx[i]]))
             elif base is not None:
                 curves.append(base.contraction_m[i])
             else:
                 curves.append(np.full(trial.time_s.size, np.nan))
-        ratio = self.rigging.dataset.rig.plate_travel_per_stroke
+        ratio = self.characterisation.dataset.rig.plate_travel_per_stroke
         h_sim = res.height_m(ratio) if res is not None else np.zeros(0)
         h_all = np.append(h_sim, np.nan)
         heights = h_all[idx[nc:]] if runs.n_launch else np.zeros(0)
@@ -428,7 +440,7 @@ class DynamicModel:
     # --- predictions at arbitrary settings (the ModelFit callables) ----------------
     def height_at(self, theta: np.ndarray, angle_deg: np.ndarray) -> np.ndarray:
         """Launch height of a fresh run at each commanded angle (nominal supply, payload)."""
-        rig = self.rigging.dataset.rig
+        rig = self.characterisation.dataset.rig
         a = np.atleast_1d(np.asarray(angle_deg, float))
         runs = fresh_runs(
             "sofd", a, launch=True, p0_gauge_pa=rig.supply_pressure_pa,
@@ -440,7 +452,7 @@ class DynamicModel:
     def contraction_at(
         self, theta: np.ndarray, valve: str, setting: float, time_s: np.ndarray
     ) -> np.ndarray:
-        rig = self.rigging.dataset.rig
+        rig = self.characterisation.dataset.rig
         runs = fresh_runs(
             valve, np.array([setting]), launch=False, p0_gauge_pa=rig.supply_pressure_pa,
             payload_kg=0.0,

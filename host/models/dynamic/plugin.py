@@ -9,10 +9,10 @@ import numpy as np
 
 from host.dataset import Dataset
 from host.models.causes import INHERENT
+from host.models.dynamic.characterisation import characterise
 from host.models.dynamic.fitting import FitResult
 from host.models.dynamic.fitting import fit as fit_model
 from host.models.dynamic.model import DynamicModel
-from host.models.dynamic.rigging import rigging
 from host.models.interface import CalibrateOptions, ModelFit, Progress, no_flight
 
 MODEL_ID = "dynamic"
@@ -48,7 +48,7 @@ def parameters_json(result: FitResult) -> dict[str, Any]:
 
 def statistics_json(result: FitResult, wall_s: float) -> dict[str, Any]:
     pred = result.prediction
-    ds = result.model.rigging.dataset
+    ds = result.model.characterisation.dataset
     rc = np.concatenate(
         [pred.contraction_m[i] - t.displacement_m for i, t in enumerate(ds.contraction.trials)]
     )
@@ -124,7 +124,7 @@ def fit(
     say = progress or (lambda _msg: None)
     t0 = time.perf_counter()
     say("dynamic: characterisation (static curve, drop-test areas)")
-    rg = rigging(dataset)
+    rg = characterise(dataset)
     model = DynamicModel(rg, tuple(dict.fromkeys((*INHERENT, *causes))))
     say(
         f"dynamic: least squares on {len(dataset.contraction.trials)} contraction trials"

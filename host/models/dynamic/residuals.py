@@ -120,7 +120,7 @@ class ResidualLayout:
 
 def launch_primed_mask(model: DynamicModel) -> np.ndarray:
     """Mask over launches: those whose primed displacement was tracked."""
-    launch = model.rigging.dataset.launch
+    launch = model.characterisation.dataset.launch
     if launch is None:
         return np.zeros(0, bool)
     return np.isfinite(launch.primed_m)
@@ -131,7 +131,7 @@ def residual_layout(model: DynamicModel, sel: Selection) -> ResidualLayout:
     nc = model.runs.n_contraction
     trials = np.flatnonzero(sel.trials)
     frames = [
-        model.rigging.dataset.contraction.trials[i].displacement_m[::FRAME_STEP].size
+        model.characterisation.dataset.contraction.trials[i].displacement_m[::FRAME_STEP].size
         for i in trials
     ]
     rows = {
@@ -151,12 +151,12 @@ def residual_layout(model: DynamicModel, sel: Selection) -> ResidualLayout:
 def contraction_residuals(model: DynamicModel, pred: Prediction) -> list[np.ndarray]:
     return [
         pred.contraction_m[i] - t.displacement_m
-        for i, t in enumerate(model.rigging.dataset.contraction.trials)
+        for i, t in enumerate(model.characterisation.dataset.contraction.trials)
     ]
 
 
 def launch_residuals(model: DynamicModel, pred: Prediction) -> np.ndarray:
-    launch = model.rigging.dataset.launch
+    launch = model.characterisation.dataset.launch
     if launch is None:
         return np.zeros(0)
     return pred.height_m - launch.height_m
@@ -171,7 +171,7 @@ def primed_residuals(model: DynamicModel, pred: Prediction) -> np.ndarray:
     what carries a supply droop or a softening tube (both change the primed
     extension run by run).
     """
-    index, valid, measured = model.rigging.primed_frames
+    index, valid, measured = model.characterisation.primed_frames
     if index.shape[0] == 0:
         return np.zeros(0)
     simulated = np.array([c[i] for c, i in zip(pred.contraction_m, index, strict=True)])
@@ -189,7 +189,7 @@ def launch_primed_residuals(model: DynamicModel, pred: Prediction) -> np.ndarray
     plate stands in for a pre-stretch (the fit traded them at r = 0.987); the
     tracked primed displacement pins the extension itself.
     """
-    launch = model.rigging.dataset.launch
+    launch = model.characterisation.dataset.launch
     if launch is None or pred.launch_x0_m is None:
         return np.zeros(0)
     return pred.launch_x0_m - launch.primed_m
@@ -267,7 +267,7 @@ def estimate_weights(model: DynamicModel, pred: Prediction, sel: Selection) -> W
     sig_l = float(np.sqrt(np.mean(rl**2))) if rl.size else START_SIGMA_LAUNCH_M
     rq = launch_primed_residuals(model, pred)[sel.launches & launch_primed_mask(model)]
     sig_q = float(np.sqrt(np.mean(rq**2))) if rq.size else START_SIGMA_LAUNCH_PRIMED_M
-    launch = model.rigging.dataset.launch
+    launch = model.characterisation.dataset.launch
     angles = launch.angle_deg[sel.launches] if launch is not None else np.zeros(0)
     return Weights(
         sigma_contraction_m=max(float(np.sqrt(np.mean(allc**2))), 1e-5),

@@ -275,7 +275,7 @@ def elastic_law(dataset: Dataset) -> ElasticLaw:
 
 
 @dataclass(frozen=True)
-class Rigging:
+class Characterisation:
     """Everything fixed before the dynamic fit: rig constants, elastic law, area ratios."""
 
     dataset: Dataset
@@ -350,7 +350,7 @@ def _unmeasured(ratios: AreaRatios, file: str, label: str, unit: str, scale: flo
         )
 
 
-def rigging(dataset: Dataset) -> Rigging:
+def characterise(dataset: Dataset) -> Characterisation:
     """The characterisation the dynamic model needs; InputError (naming the file) when a
     drop test cannot give an area: the model would have nothing to vent through."""
     base = Path(dataset.path)
@@ -360,8 +360,9 @@ def rigging(dataset: Dataset) -> Rigging:
     _unmeasured(sofd, base / "sofd_drop.csv", "SOFD angle", "deg", 1.0)
     if resolved_meters(orifice)[0].size == 0:
         raise InputError(
-            "no orifice meter's drop test resolves its area (each ratio must grow with "
-            "the radius)",
+            "no orifice meter's drop test resolves its area (each ratio must grow with the radius)",
             file=base / "orifice_drop.csv",
         )
-    return Rigging(dataset=dataset, elastic=elastic_law(dataset), orifice=orifice, sofd=sofd)
+    return Characterisation(
+        dataset=dataset, elastic=elastic_law(dataset), orifice=orifice, sofd=sofd
+    )
