@@ -40,8 +40,8 @@ SCREEN_FRACTIONS = (0.005, 0.02, 0.08, 0.3)
 
 
 @dataclass
-class Trial:
-    """One candidate tried in one round."""
+class Candidate:
+    """One candidate cause tried in one round."""
 
     name: str
     round: int
@@ -82,7 +82,7 @@ class SelectionResult:
     base: FitResult
     final: FitResult
     accepted: list[str]
-    trials: list[Trial] = field(default_factory=list)
+    candidates: list[Candidate] = field(default_factory=list)
     reference_weights: Weights | None = None
     scores: dict[int, dict[str, float]] = field(default_factory=dict)
 
@@ -263,13 +263,13 @@ def forward_select(
     w_ref = base.weights
     current = base
     accepted: list[str] = []
-    tried: list[Trial] = []
+    tried: list[Candidate] = []
     screened: dict[int, dict[str, float]] = {}
     for rnd in range(1, max_causes + 1):
         remaining = [c for c in candidates if c not in accepted]
         if not remaining:
             break
-        round_trials = []
+        round_candidates = []
         bic_cur = _bic(current, w_ref)
         project = _refit_projector(current)  # one SVD per round, shared by the causes
         scores = {name: score(current, name, project) for name in remaining}
@@ -280,7 +280,7 @@ def forward_select(
         for name in order[:keep]:
             res = _candidate_fit(current, name)
             scheme = scheme_of(name)
-            t = Trial(
+            t = Candidate(
                 name=name,
                 round=rnd,
                 result=res,
@@ -294,9 +294,9 @@ def forward_select(
                 f"diagnose: round {rnd} {name}: dBIC {t.d_bic:+.1f}, held-out error "
                 f"{-100 * t.cv_gain:+.1f} %"
             )
-            round_trials.append(t)
-        tried.extend(round_trials)
-        passing = [t for t in round_trials if t.passes]
+            round_candidates.append(t)
+        tried.extend(round_candidates)
+        passing = [t for t in round_candidates if t.passes]
         if not passing:
             break
         best = min(passing, key=lambda t: t.bic)
@@ -305,12 +305,12 @@ def forward_select(
     return SelectionResult(base, current, accepted, tried, w_ref, screened)
 
 
-def ranking(sel: SelectionResult) -> list[Trial]:
+def ranking(sel: SelectionResult) -> list[Candidate]:
     """Accepted causes in acceptance order, then the rest by their first-round dBIC."""
-    first = {t.name: t for t in sel.trials if t.round == 1}
+    first = {t.name: t for t in sel.candidates if t.round == 1}
     chosen = []
     for name in sel.accepted:
-        chosen.append(next(t for t in sel.trials if t.name == name and t.passes))
+        chosen.append(next(t for t in sel.candidates if t.name == name and t.passes))
     rest = sorted((t for n, t in first.items() if n not in sel.accepted), key=lambda t: t.d_bic)
     return chosen + rest
 
@@ -344,7 +344,7 @@ def selection_report(sel: SelectionResult) -> dict[str, Any]:
                 "held_out_error_removed_percent": 100 * t.cv_gain,
                 "passes": t.passes,
             }
-            for t in sel.trials
+            for t in sel.candidates
         ],
         "effective_sample_size": sel.base.n_eff,
     }
