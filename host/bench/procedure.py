@@ -449,8 +449,8 @@ def launch_table(rig: RigPreset, dyn: DynamicResult, seed: int) -> dict[str, np.
     sel = np.asarray(dyn.runs.kind) == "launch"
     supply = np.asarray(dyn.runs.supply_pa)[sel]
     # the launch video's frames before the exhaust: the primed cap, averaged
-    # over PRIMED_FRAMES tracked frames (their own stream, so adding this column
-    # left every other number of a seed unchanged)
+    # over PRIMED_FRAMES tracked frames (their own stream, so this column shifts
+    # no other draw of a seed)
     tracker = noise.stream(seed, "launch_primed")
     primed_sd = rig.noise.marker_jitter_m / math.sqrt(PRIMED_FRAMES)
     primed = dyn.x0_m[sel] + tracker.normal(0.0, primed_sd, int(sel.sum()))

@@ -31,8 +31,8 @@ MAX_CAUSES = 3
 BIC_STRONG = 6.0
 """A cause must lower the BIC by more than 6: "strong" evidence on Kass and Raftery's
 (1995) conventional scale for 2 ln(Bayes factor). A mere decrease (the textbook
-rule) let the model's own structural residuals pass for a cause: on a null dataset
-an extra series restriction absorbed the valve's exhaust port at dBIC -1.8."""
+rule) lets the model's own structural residuals pass for a cause on data with
+none (docs/DIAGNOSE.md, section 3)."""
 SCREEN_KEEP = 3
 """Candidates fully fitted per round: the best by the linearised score (see :func:`score`)."""
 SCREEN_FRACTIONS = (0.005, 0.02, 0.08, 0.3)
@@ -116,12 +116,11 @@ def _candidate_fit(current: FitResult, name: str) -> FitResult:
 
     The warm start (cause just off, all parameters polished) cannot lose to the
     nested model. But a cause that the base parameters partly absorb has its
-    optimum in another basin: on a bench dataset with a 0.74 exhaust restriction
-    the base fit moved Cd and the polytropic index to mimic it, and from there
-    the restriction stayed at 0.01, while a staged fit started with the
-    restriction on found it at 0.82. So the extended model is also fitted from
-    the same starting points as the base (:func:`fit_multistart`, the cause at
-    its start value) and the lower cost is kept.
+    optimum in another basin, which a polish from the nested optimum does not
+    reach (docs/DIAGNOSE.md, section 3, "Starting points"). So the extended
+    model is also fitted from the same starting points as the base
+    (:func:`fit_multistart`, the cause at its start value) and the lower cost
+    is kept.
     """
     model, theta0 = _warm_start(current, (*current.model.causes, name))
     warm = fit(model, theta0=theta0, staged=False, max_nfev=CANDIDATE_NFEV)
@@ -144,16 +143,12 @@ def score(
     by what the current parameters cannot absorb. The largest drop of that
     cost is the score.
 
-    Two simpler screens failed on bench data. A local (linearised) score test
-    mis-ranked causes whose true magnitude is far from zero (a 15 ms valve
-    delay), because the current parameters absorb the first-order part of such
-    a cause. Holding the other parameters fixed mis-ranked a cause that the
-    current fit had partly imitated: with per-angle gate areas the base fit of
-    a 0.74 exhaust restriction (seed 9915) had lowered the large openings'
-    areas and Cd, so any restriction on top raised the cost, every candidate
-    scored 0 and the restriction (dBIC -13 when fitted) was not among the
-    three refitted. The score only orders the candidates; acceptance is
-    always decided on the full fit.
+    Why not simpler screens (docs/DIAGNOSE.md, section 3): a local
+    (linearised) score test mis-ranks causes whose true magnitude is far from
+    zero, because the current parameters absorb the first-order part of such a
+    cause; holding the other parameters fixed mis-ranks a cause the current fit
+    has partly imitated (any more of it raises the cost). The score only
+    orders the candidates; acceptance is always decided on the full fit.
     """
     model, theta0 = _warm_start(current, (*current.model.causes, name))
     p = CATALOGUE[name].magnitude_param
@@ -208,9 +203,8 @@ def _nested_cv(current: FitResult, extended: FitResult, name: str, scheme: str) 
 
     Both held-out errors are then Gauss-Newton steps from the same point with
     the same Jacobian (less the cause's columns), so the comparison is not
-    swayed by how far each optimiser happened to get within its budget (on null
-    data, scoring the current model at its own optimum made a cause fitted to
-    zero look 18 % better held out).
+    swayed by how far each optimiser happened to get within its budget
+    (docs/DIAGNOSE.md, section 3).
     """
     from types import SimpleNamespace
 
@@ -238,9 +232,8 @@ def scheme_of(name: str) -> str:
     Trial k is the k-th run of every block, so leaving it out removes one
     position from each block and a within-block drift is still predicted for
     it from the other positions. Holding out blocks of consecutive runs
-    (``crossval.residual_groups(..., "sequence")``) was tried for the drifts;
-    with the one-step approximation it was noisier than the drifts' own signal
-    (a 10 kPa supply droop scored worse held out than without the cause).
+    (``crossval.residual_groups(..., "sequence")``) is noisier than a drift's
+    own signal with the one-step approximation (docs/DIAGNOSE.md, section 3).
     """
     del name
     return "trial"

@@ -3,10 +3,9 @@
 Series restrictions add as ``1 / A^2``, so the cause is fitted as the restriction's
 ``(A_bore / A_open)^2 - 1``: the flow responds almost linearly to it. It is reported
 as the fraction of the bore area blocked, ``1 - A_open / A_bore`` (the bench's unit).
-Fitted as the fraction itself, the effect is flat up to ~0.5 and steep near 1
-(``d/df (1 - f)^-2`` grows 40x from 0.3 to 0.87): on a 0.74 restriction (bench seed
-9915) the optimiser stayed at its 0.3 start from one start and reached 0.84-0.87 only
-from starts above 0.74.
+Fitted as the fraction itself, the effect would be flat up to ~0.5 and steep near 1
+(``d/df (1 - f)^-2`` grows 40x from 0.3 to 0.87), and an optimiser started low
+would not move towards a large restriction (docs/DIAGNOSE.md, section 2).
 """
 
 import math

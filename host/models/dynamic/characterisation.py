@@ -239,9 +239,8 @@ def elastic_law(dataset: Dataset) -> ElasticLaw:
 
     The curve is the static test itself: the mean extension at each held pressure
     (:func:`monotone_means`) joined by a monotone cubic (PCHIP), not the paper
-    pipeline's pooled quadratic. The quadratic misses the bench's strain-stiffening
-    tube by up to 0.9 mm (data/reference: +0.54 mm at the 250 kPa priming
-    pressure, 0.00 mm near a launch's loaded primed state, -0.94 mm at 300 kPa),
+    pipeline's pooled quadratic. The quadratic misses a strain-stiffening tube by
+    different amounts at different pressures (docs/DYNAMIC_MODEL.md, "Equations"),
     and a force law that wrong at the primed state shifts the primed extension
     of the horizontal contraction runs and of the loaded, vertical launches by
     different amounts, which no constant offset can fix. Levels whose pooled means
@@ -324,11 +323,10 @@ class Characterisation:
         falling Cd into a device that is not a bigger orifice). Below the
         smallest usable meter, likewise in proportion.
 
-        Only meters whose ratio is resolved enter (:func:`resolved_meters`):
-        sorting all meters by their measured ratio let the smallest meter's
-        unresolved ratio (inflated to ~4x its true value) land in the middle of
-        the SOFD's range, which put the closed gate's area ~12 % low and made
-        heights at 0-32 deg look like a blast leak.
+        Only meters whose ratio is resolved enter (:func:`resolved_meters`): an
+        unresolved ratio is inflated by the sensor's noise floor and would land
+        inside the SOFD's range, misplacing its areas there
+        (docs/DYNAMIC_MODEL.md, "Effective areas from the drop tests").
         """
         r = np.asarray(ratio, float)
         rad, rat = self.resolved_meters

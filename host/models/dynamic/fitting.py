@@ -350,11 +350,9 @@ MULTISTART_POLYTROPIC = (1.35,)
 The contractions fix the exhaust time, which trades discharge (``cd_small``,
 ``cd_large``) against trapped-air stiffness (``polytropic_index``, dead volume):
 the least-squares surface has several basins along that valley, and which one
-the staged fit reaches from ``model.start()`` is decided by rounding (a 1e-15
-relative change of one drop-test ratio moved a bench fit from cost 220 to 253).
-One start near the adiabatic end of the range (the default starts at 1.2)
-reaches the other basin on the data measured (data/reference: cost 194.6 ->
-190.4)."""
+the staged fit reaches from ``model.start()`` can be decided by rounding
+(docs/DIAGNOSE.md, section 3, "Starting points"). One start near the adiabatic
+end of the range (the default starts at 1.2) reaches the other basin."""
 
 
 def fit_multistart(

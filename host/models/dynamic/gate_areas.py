@@ -6,9 +6,8 @@ one area: the drop test's trials at an angle scatter by a few per cent (more on
 the end stop, where the seal decides the area). The contraction runs and
 launches at that angle re-command the gate and see their own draws of the same
 scatter. Treating the drop test's mean area as exact leaves the model no way to
-absorb that mismatch, and on a bench dataset the closed gate's area read 7.5 %
-low was taken up by a catalogued cause that adds SOFD area (``blast_leak``)
-instead of the rack drift that was really there.
+absorb that mismatch but a catalogued cause that adds SOFD area (``blast_leak``),
+named then for a mismatch of areas (docs/DYNAMIC_MODEL.md, "Gate areas").
 
 So the model carries one correction per commanded SOFD angle that the runs use:
 the area in use is the drop-test area x ``exp(delta)``. Each ``delta`` has a

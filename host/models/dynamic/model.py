@@ -50,7 +50,7 @@ smallest radius and at the bore radius, linear in radius between; every device's
 effective area is Cd x pi r_eq^2 of its equivalent meter radius from the drop
 tests (:meth:`Characterisation.equivalent_area_m2`). The 3/2 valve's own exhaust port
 is not a separate parameter: at the rig's openings its series effect is a few
-per cent and the linear Cd(radius) absorbs it (a separate port area was found
+per cent and the linear Cd(radius) absorbs it (a separate port area is
 inseparable from Cd and from an uncharacterised restriction). Launch-only: the
 plate's mass (plate and linkage, which no contraction run sees) and its guide
 friction, dry (``plate_coulomb_n``, reflected through the linkage as ratio) and
@@ -59,10 +59,10 @@ and friction are inseparable (|r| > 0.97), so which is fitted depends on the
 rig: with a weighed plate (rig.toml ``[catapult] plate_mass_g``) the mass is
 held and the friction fitted; without one the friction is held at 0 and the
 fitted mass is an effective one that carries both (:meth:`DynamicModel.held`).
-A viscous plate friction alone takes its loss mostly from the fast strokes;
-with it the held-plate model under-predicted the slow, low-opening launches of
-bench data, and a cause that raises those (a rack drift) was read 80 % high;
-with the dry term too it is read within its interval (docs/DYNAMIC_MODEL.md).
+Both kinds of plate friction, because a viscous one alone takes its loss
+mostly from the fast strokes and leaves the slow, low-opening launches
+over-predicted, a deficit a cause that raises those heights (a rack drift)
+would absorb (docs/DYNAMIC_MODEL.md, "Parameters").
 ``primed_offset_m``: the primed extension of every run sits a constant amount
 off the static curve (friction holds the cap short or long depending on how the
 pressure was reached); without it the
@@ -71,9 +71,9 @@ primed-extension residuals carry a constant bias that a drift-type cause
 ``fold_damping_n_s_per_m``: the loss of the fold contact that ends a stroke
 past rest length (``overshoot``): the folded latex stack has hysteresis and its
 layers rub. It acts only while the cap is past the fold limit, ramping in over
-the first 0.3 mm of penetration. A lossless contact returned a hard stroke's
-energy as a bounce, and the fit then reached for any cause that slows the
-hardest strokes (a series restriction) to tame it (docs/DYNAMIC_MODEL.md).
+the first 0.3 mm of penetration. A lossless contact returns a hard stroke's
+energy as a bounce, which the fit would tame with any cause that slows the
+hardest strokes (a series restriction; docs/DYNAMIC_MODEL.md).
 """
 
 
@@ -155,8 +155,8 @@ class DynamicModel:
         pre-stretched tube are near-interchangeable, and a kitchen scale settles
         the one that can be weighed. With the mass held, the plate's guide
         friction is fitted; without a weighed plate the friction is held at 0
-        and the fitted mass is an effective one that carries both (on
-        data/reference it came out 95 g for a 60 g plate).
+        and the fitted mass is an effective one that carries both
+        (docs/DYNAMIC_MODEL.md, "Held parameters").
         """
         rig = self.characterisation.dataset.rig
         if rig.plate_mass_kg is not None:

@@ -38,10 +38,8 @@ def profile_ci95(result: FitResult, name: str) -> Profile:
 
     The covariance interval is the quadratic picture at the optimum. Along the
     discharge / trapped-air valley the least-squares surface is curved and
-    nearly flat, and the picture fails: on a bench dataset with a 1.49 mm2 per
-    100 kPa blast leak the covariance gave 1.97 [1.62, 2.32], while pinning the
-    leak at 1.49 and refitting the rest cost *less* than the fit (the dead
-    volume slid from 46 to 34 cm3).
+    nearly flat, and the picture fails: a value outside the covariance interval
+    can refit to a cost no higher than the fit's (docs/DIAGNOSE.md, section 4-5).
 
     The objective is the one the covariance describes: the residuals weighted
     by the fit's re-estimated scales (``result.weights``), so the fit is first

@@ -186,8 +186,9 @@ def launch_primed_residuals(model: DynamicModel, pred: Prediction) -> np.ndarray
 
     A launch's primed extension is where the static curve, the weight of plate and
     payload and any pre-stretch put the cap. From the heights alone a heavier
-    plate stands in for a pre-stretch (the fit traded them at r = 0.987); the
-    tracked primed displacement pins the extension itself.
+    plate stands in for a pre-stretch (the two are nearly interchangeable:
+    docs/DIAGNOSE.md, "Known limits"); the tracked primed displacement pins the
+    extension itself.
     """
     launch = model.characterisation.dataset.launch
     if launch is None or pred.launch_x0_m is None:
@@ -240,9 +241,8 @@ def launch_ess_fraction(residual: np.ndarray, group: np.ndarray) -> float:
     clipped to [0, 1]) gives the design effect ``1 + (m - 1) icc`` for groups of
     ``m`` launches, and N_eff = N / design effect. It matters for causes that act
     on launches: a drift that raises the heights with block position also moves
-    each angle's mean, and without the discount six angle means counted as
-    dozens of launches (a null bench dataset, seed 1, scored a rack drift at
-    dBIC -5.9 against the -6 threshold).
+    each angle's mean, and without the discount six angle means would count as
+    dozens of launches (docs/DIAGNOSE.md, section 3).
     """
     labels = np.unique(group)
     if residual.size < 3 or labels.size < 2:
