@@ -36,6 +36,19 @@ def _poly(prefix: str, fit: PolyFit, units: list[str], rmse_unit: str) -> dict[s
     return out
 
 
+def _high_line_entry(value: float, unit: str, stderr: float | None, high: PolyFit) -> dict:
+    """A coefficient of a drop line's high-pressure fit, with that fit's statistics."""
+    return {
+        "value": value,
+        "unit": unit,
+        "stderr": stderr,
+        "r2": high.r2,
+        "rmse": high.rmse,
+        "rmse_unit": "Pa",
+        "n": high.n,
+    }
+
+
 def _mm(radius_m: float) -> str:
     return f"{radius_m * 1e3:.6g}mm"
 
@@ -62,24 +75,12 @@ def parameters(model: PaperModel) -> dict[str, Any]:
         for f in drops:
             key = f"{label}[{_mm(f.setting)}]" if label == "orifice" else f"sofd[{f.setting:g}deg]"
             hs = f.high.stderr
-            p[f"{key}.drop.slope_high"] = {
-                "value": f.line.slope_high,
-                "unit": "1",
-                "stderr": None if hs is None else hs[1],
-                "r2": f.high.r2,
-                "rmse": f.high.rmse,
-                "rmse_unit": "Pa",
-                "n": f.high.n,
-            }
-            p[f"{key}.drop.intercept"] = {
-                "value": f.line.intercept_pa,
-                "unit": "Pa",
-                "stderr": None if hs is None else hs[0],
-                "r2": f.high.r2,
-                "rmse": f.high.rmse,
-                "rmse_unit": "Pa",
-                "n": f.high.n,
-            }
+            p[f"{key}.drop.slope_high"] = _high_line_entry(
+                f.line.slope_high, "1", None if hs is None else hs[1], f.high
+            )
+            p[f"{key}.drop.intercept"] = _high_line_entry(
+                f.line.intercept_pa, "Pa", None if hs is None else hs[0], f.high
+            )
             low = f.low
             p[f"{key}.drop.slope_low"] = {
                 "value": f.line.slope_low,
