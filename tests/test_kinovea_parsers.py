@@ -17,18 +17,14 @@ from hypothesis import strategies as st
 
 from host.errors import InputError
 from host.importers.kinovea import detect
-from host.importers.kinovea.axis import AxisError, project, rest_position
 from host.importers.kinovea.numbers import guess_decimal, parse_number
-from host.importers.kinovea.onset import OnsetError, detect_onset, time_zero
-from host.importers.kinovea.timecode import (
-    check_frame_rate,
-    choose_time_column,
-    parse_frame,
-    parse_timecode,
-)
-from host.importers.kinovea.track import Track, select_track
+from host.importers.kinovea.timecode import choose_time_column, parse_frame, parse_timecode
 from host.importers.kinovea.units import length_scale, split_unit
 from host.importers.kinovea.xlsx import column_letters, read_grid
+from host.importers.tracking.axis import AxisError, project, rest_position
+from host.importers.tracking.framegrid import check_frame_rate
+from host.importers.tracking.onset import OnsetError, detect_onset, time_zero
+from host.importers.tracking.track import Track, select_track
 
 FPS = 960.0
 
@@ -322,7 +318,10 @@ def test_onset_errors():
     with pytest.raises(OnsetError, match=r"does not contract|never falls"):
         detect_onset(t, np.full(100, 0.04) + t * 1e-3)
     zero = time_zero(
-        t, 0.04 * np.exp(-np.maximum(t - 0.05, 0) / 0.01), frame_rate_hz=FPS, exhaust_time="0:00.05"
+        t,
+        0.04 * np.exp(-np.maximum(t - 0.05, 0) / 0.01),
+        frame_rate_hz=FPS,
+        exhaust_time_s=parse_timecode("0:00.05"),
     )
     assert zero.method == "--exhaust-time" and zero.time_s == pytest.approx(0.05)
     with pytest.raises(OnsetError, match="outside the tracked span"):

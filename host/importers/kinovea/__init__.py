@@ -2,10 +2,12 @@
 
 One module per job: :mod:`.detect` (which export is this, which locale),
 :mod:`.trajectory_csv`, :mod:`.kinematics_csv`, :mod:`.xlsx` (one reader per
-format, each returning :class:`.track.Track`), :mod:`.timecode` (time columns
-and the frame-rate check), :mod:`.units`, :mod:`.axis` (marker -> displacement),
-:mod:`.onset` (time zero), :mod:`.append` (validated, atomic append with
-provenance) and :mod:`.importer` (the pipeline). See docs/KINOVEA.md.
+format, each returning :class:`host.importers.tracking.track.Track`),
+:mod:`.cells`, :mod:`.numbers` and :mod:`.timecode` (Kinovea's locale numbers
+and time codes), :mod:`.units` (Kinovea's unit strings) and :mod:`.importer`
+(the Kinovea side of the pipeline). Everything after reading (frame grid,
+axis, time zero, append) is tracker-neutral and lives in
+:mod:`host.importers.tracking`. See docs/KINOVEA.md.
 """
 
 from host.importers.kinovea.importer import Options, import_kinovea

@@ -6,7 +6,7 @@ with the trajectory's name, holding the one quantity the dialog was showing
 (e.g. the horizontal or vertical position). Each column is therefore a
 one-component track; the quantity's unit is not in the file, so the user gives
 it (``--calibrated`` or ``--scale-mm-per-unit``). Kinovea rounds these times to
-whole milliseconds; :func:`host.importers.kinovea.timecode.check_frame_rate`
+whole milliseconds; :func:`host.importers.tracking.framegrid.check_frame_rate`
 puts them back on the camera's frame grid. A "normalized" time model (0..1)
 cannot be turned into seconds and is refused.
 """
@@ -18,10 +18,11 @@ from pathlib import Path
 import numpy as np
 
 from host.errors import InputError
+from host.importers.kinovea.cells import time_cells, value_cell
 from host.importers.kinovea.detect import Sniffed
 from host.importers.kinovea.timecode import choose_time_column, time_unit_error
-from host.importers.kinovea.track import Track, as_array, time_cells, value_cell
 from host.importers.kinovea.units import split_unit
+from host.importers.tracking.track import Track, as_array
 
 
 def read(

@@ -77,11 +77,6 @@ def _ungroup(whole: str, decimal: str, text: str) -> str:
     raise ValueError(f"expected a number, got {text!r}")
 
 
-def looks_numeric(cell: str) -> bool:
-    """True when the cell could be a number in either locale (used for sniffing)."""
-    return any(_parses(cell, d) for d in DECIMALS)
-
-
 def _parses(cell: str, decimal: str) -> bool:
     try:
         parse_number(cell, decimal)

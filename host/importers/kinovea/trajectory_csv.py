@@ -14,10 +14,11 @@ from pathlib import Path
 import numpy as np
 
 from host.errors import InputError
+from host.importers.kinovea.cells import time_cells, value_cell
 from host.importers.kinovea.detect import Sniffed, xy_column
 from host.importers.kinovea.timecode import choose_time_column, time_unit_error
-from host.importers.kinovea.track import Track, as_array, time_cells, value_cell
 from host.importers.kinovea.units import split_unit
+from host.importers.tracking.track import Track, as_array
 
 
 def read(

@@ -29,8 +29,8 @@ from host.errors import InputError
 from host.importers.kinovea.detect import xy_column
 from host.importers.kinovea.numbers import guess_decimal, parse_number
 from host.importers.kinovea.timecode import choose_time_column, time_unit_error
-from host.importers.kinovea.track import Track, as_array
 from host.importers.kinovea.units import split_unit
+from host.importers.tracking.track import Track, as_array
 
 _NS = {
     "m": "http://schemas.openxmlformats.org/spreadsheetml/2006/main",

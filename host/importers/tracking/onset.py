@@ -4,8 +4,9 @@ The video rarely shows the command itself, so there are two ways to get it:
 
 - **Given** (``--exhaust-frame N`` or ``--exhaust-time T``): the user read it
   off the video (an indicator LED, a sound, a synchronisation mark). Frame N is
-  time N / frame_rate_hz on the file's time axis; T is seconds on that axis or a
-  time code ``[h:][mm:]ss.xx``. This is the accurate method.
+  time N / frame_rate_hz on the file's time axis; T is seconds on that axis (the
+  reader parses the user's text, in whatever notation its tracker shows). This is
+  the accurate method.
 - **Detected** from motion onset: the instant the marker leaves the primed
   plateau. Steps: find the half-way point of the main fall; from there walk
   back while the marker is more than :data:`K_SIGMA` x the jitter below the
@@ -30,8 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from host.importers.kinovea.axis import noise_sigma
-from host.importers.kinovea.timecode import parse_timecode
+from host.importers.tracking.axis import noise_sigma
 
 K_SIGMA = 5.0
 MIN_PLATEAU = 3
@@ -149,19 +149,20 @@ def time_zero(
     *,
     frame_rate_hz: float,
     exhaust_frame: int | None = None,
-    exhaust_time: str | None = None,
+    exhaust_time_s: float | None = None,
 ) -> TimeZero:
     """Time zero from the user's frame or time if given, else from the detected onset.
 
-    Raises OnsetError (or ValueError for a malformed ``exhaust_time``).
+    ``exhaust_time_s`` is the user's ``--exhaust-time`` already in seconds on the
+    file's time axis. Raises OnsetError.
     """
-    if exhaust_frame is not None or exhaust_time is not None:
+    if exhaust_frame is not None or exhaust_time_s is not None:
         if exhaust_frame is not None:
             t0 = exhaust_frame / frame_rate_hz
             method = "--exhaust-frame"
             what = f"frame {exhaust_frame} (t = {t0:.6g} s on the file's axis)"
         else:
-            t0 = parse_timecode(str(exhaust_time))
+            t0 = float(exhaust_time_s)  # type: ignore[arg-type]
             method = "--exhaust-time"
             what = f"t = {t0:.6g} s on the file's axis"
         if not (t[0] - 1.0 <= t0 <= t[-1]):

@@ -248,10 +248,10 @@ def _check_combined(
 ) -> None:
     """Run the loader's contraction rules on the text we are about to write.
 
-    An error in the new rows is reported against the Kinovea file and row it came
+    An error in the new rows is reported against the tracker's file and row it came
     from; one in the old rows against the dataset's own file.
     """
-    with tempfile.TemporaryDirectory(prefix="kinovea-import-") as tmp:
+    with tempfile.TemporaryDirectory(prefix="tracking-import-") as tmp:
         candidate = Path(tmp) / CONTRACTION
         candidate.write_text(text, encoding="utf-8", newline="")
         try:

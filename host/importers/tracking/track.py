@@ -1,9 +1,9 @@
-"""The one shape every Kinovea reader returns: a tracked point over time.
+"""The one shape every tracker's reader returns: a tracked point over time.
 
-Readers differ in layout (one wide CSV, one column per series, stacked XLSX
-blocks) but all end here, so axis projection, zeroing and onset detection are
-written once. Coordinates stay in the file's units; the unit is carried so the
-conversion to SI happens in one place (:func:`host.importers.kinovea.units.length_scale`).
+Readers differ in layout (one wide CSV, one column per series, stacked
+spreadsheet blocks) but all end here, so axis projection, zeroing and onset
+detection are written once. Coordinates stay in the file's units; the unit is
+carried so the conversion to SI happens in one place, the reader's unit step.
 """
 
 from __future__ import annotations
@@ -14,8 +14,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from host.errors import InputError
-from host.importers.kinovea.numbers import parse_number
-from host.importers.kinovea.timecode import TimeColumn
 
 FloatArray = NDArray[np.float64]
 
@@ -30,7 +28,7 @@ class Track:
     coordinate per trajectory). ``lines`` holds the source line (CSV) or sheet
     row (XLSX) of every frame, so later errors can name the row.
     ``time_unit_assumed`` is True when the time column had no unit and was read
-    as seconds by default (Kinovea's classic time code), so a spacing that only
+    as seconds by default (as Kinovea's classic time code is), so a spacing that only
     fits milliseconds may correct it.
     """
 
@@ -84,33 +82,3 @@ def select_track(tracks: list[Track], point: str | None, file: str, line: int) -
 
 def as_array(values: list[float]) -> FloatArray:
     return np.asarray(values, dtype=np.float64)
-
-
-def value_cell(cell: str, decimal: str, *, file: str, line: int, column: str) -> float:
-    """One coordinate cell: empty -> NaN (a dropped frame), else a locale number."""
-    if cell.strip() == "":
-        return float("nan")
-    try:
-        return parse_number(cell, decimal)
-    except ValueError as exc:
-        raise InputError(str(exc), file=file, line=line, column=column) from None
-
-
-def time_cells(
-    cells: list[tuple[int, str]], column: TimeColumn, *, file: str, title: str
-) -> FloatArray:
-    """Parse (line, cell) pairs of a time column with a :class:`TimeColumn`; empty is an error."""
-    out = []
-    for line, cell in cells:
-        if cell.strip() == "":
-            raise InputError(
-                "empty time cell: every exported frame needs a time",
-                file=file,
-                line=line,
-                column=title,
-            )
-        try:
-            out.append(column.parse(cell))
-        except ValueError as exc:
-            raise InputError(str(exc), file=file, line=line, column=title) from None
-    return as_array(out)

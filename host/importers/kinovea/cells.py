@@ -1,0 +1,42 @@
+"""Kinovea's CSV cells: a coordinate in the file's locale, a time in the file's time code.
+
+Kept apart from the readers so every CSV-shaped export parses cells one way and
+names the same file, line and column when a cell is bad.
+"""
+
+from __future__ import annotations
+
+from host.errors import InputError
+from host.importers.kinovea.numbers import parse_number
+from host.importers.kinovea.timecode import TimeColumn
+from host.importers.tracking.track import FloatArray, as_array
+
+
+def value_cell(cell: str, decimal: str, *, file: str, line: int, column: str) -> float:
+    """One coordinate cell: empty -> NaN (a dropped frame), else a locale number."""
+    if cell.strip() == "":
+        return float("nan")
+    try:
+        return parse_number(cell, decimal)
+    except ValueError as exc:
+        raise InputError(str(exc), file=file, line=line, column=column) from None
+
+
+def time_cells(
+    cells: list[tuple[int, str]], column: TimeColumn, *, file: str, title: str
+) -> FloatArray:
+    """Parse (line, cell) pairs of a time column with a :class:`TimeColumn`; empty is an error."""
+    out = []
+    for line, cell in cells:
+        if cell.strip() == "":
+            raise InputError(
+                "empty time cell: every exported frame needs a time",
+                file=file,
+                line=line,
+                column=title,
+            )
+        try:
+            out.append(column.parse(cell))
+        except ValueError as exc:
+            raise InputError(str(exc), file=file, line=line, column=title) from None
+    return as_array(out)
