@@ -8,6 +8,7 @@ tool uses.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 import zipfile
@@ -23,6 +24,7 @@ from tests.test_kinovea_samples import (
     MM_PER_PX,
     STROKE_MM,
     T_EXHAUST_S,
+    hand_edited_timecode_csv,
     kinematics_csv,
     trajectory_csv,
     truth,
@@ -42,6 +44,14 @@ def run(capsys, *argv):
     code = main(["import", "kinovea", *map(str, argv)])
     out = capsys.readouterr()
     return code, out.out, out.err
+
+
+def args(f, ds, *extra):
+    """The command line of an orifice import of ``f`` into ``ds``, plus ``extra`` options."""
+    return [f, "--dataset", ds, "--valve", "orifice", "--setting", RADIUS, *extra]
+
+
+KINEMATICS = ("--calibrated", "--quantity", "vertical-position")
 
 
 def imported(ds, trial, valve="orifice", setting=1.275 * 1e-3):
@@ -69,7 +79,7 @@ def check_against_truth(trial, tr, *, tol_mm=0.25, t0=T_EXHAUST_S, frames=1.5, k
 
 def test_trajectory_csv_en_us_pixels_with_scale(dataset, tmp_path, capsys):
     tr = truth()
-    f = trajectory_csv(tmp_path / "run.csv", {"Track 1/0": (tr.x_px, tr.y_px)}, tr.time_s)
+    f = trajectory_csv(tmp_path / "run.csv", {"Track 1/0": (tr.x_px, tr.y_px)}, tr)
     code, out, err = run(
         capsys,
         f,
@@ -91,10 +101,8 @@ def test_trajectory_csv_en_us_pixels_with_scale(dataset, tmp_path, capsys):
 
 def test_european_locale_semicolons_and_decimal_commas(dataset, tmp_path, capsys):
     tr = truth(seed=2)
-    f = trajectory_csv(
-        tmp_path / "eu.csv", {"Piste/0": (tr.x_px, tr.y_px)}, tr.time_s, decimal=",", sep=";"
-    )
-    assert '\n"0,001";' in f.read_text().replace("\r", "")
+    f = trajectory_csv(tmp_path / "eu.csv", {"Piste/0": (tr.x_px, tr.y_px)}, tr, decimal=",")
+    assert '\r\n"0,001";' in f.read_bytes().decode("utf-8-sig")
     code, _, err = run(
         capsys,
         f,
@@ -112,15 +120,10 @@ def test_european_locale_semicolons_and_decimal_commas(dataset, tmp_path, capsys
 
 
 def test_unquoted_european_csv_also_reads(dataset, tmp_path, capsys):
+    # Kinovea quotes every cell; a spreadsheet that re-saved the file may not.
     tr = truth(seed=3)
-    f = trajectory_csv(
-        tmp_path / "eu.csv",
-        {"a/b": (tr.x_mm(), tr.y_mm())},
-        tr.time_s,
-        decimal=",",
-        sep=";",
-        quote=False,
-    )
+    f = trajectory_csv(tmp_path / "eu.csv", {"a/b": (tr.x_mm(), tr.y_mm())}, tr, decimal=",")
+    f.write_bytes(f.read_bytes().replace(b'"', b""))
     code, _, err = run(
         capsys, f, "--dataset", dataset, "--valve", "sofd", "--setting", "96", "--calibrated"
     )
@@ -131,12 +134,11 @@ def test_unquoted_european_csv_also_reads(dataset, tmp_path, capsys):
 def test_kinematics_csv_in_milliseconds(dataset, tmp_path, capsys):
     tr = truth(seed=4)
     # The dialog exports one component; along the image y axis that is sin(-97 deg) of the travel.
-    f = kinematics_csv(tmp_path / "kin.csv", {"Track 1": tr.y_mm()}, tr.time_s)
-    code, out, err = run(
-        capsys, f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS, "--calibrated"
-    )
+    f = kinematics_csv(tmp_path / "kin.csv", {"Track 1": tr.y_mm()}, tr)
+    code, out, err = run(capsys, *args(f, dataset, *KINEMATICS))
     assert code == 0, err
     assert "kinematics-dialog CSV" in out and "snapped" in out
+    assert "axis vertical position (--quantity)" in out
     trial = imported(dataset, 4)
     scaled = truth(seed=4)
     factor = abs(np.sin(np.radians(-97.0)))
@@ -150,8 +152,8 @@ def test_xlsx_with_several_blocks_and_point_choice(dataset, tmp_path, capsys):
     f = xlsx(
         tmp_path / "export.xlsx",
         [
-            ("Base", other.time_s, {"fixed": (other.x_mm() * 0 + 10, other.y_mm() * 0 + 20)}),
-            ("Marker", tr.time_s, {"tip": (tr.x_mm(), tr.y_mm()), "knot": (tr.x_mm(), tr.y_mm())}),
+            ("Base", other, {"fixed": (other.x_mm() * 0 + 10, other.y_mm() * 0 + 20)}),
+            ("Marker", tr, {"tip": (tr.x_mm(), tr.y_mm()), "knot": (tr.x_mm(), tr.y_mm())}),
         ],
     )
     code, _, err = run(capsys, f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS)
@@ -169,10 +171,10 @@ def test_xlsx_inline_strings_and_seconds(dataset, tmp_path, capsys):
     tr = truth(seed=7)
     f = xlsx(
         tmp_path / "inline.xlsx",
-        [("T", tr.time_s, {"p": (tr.x_mm() / 10, tr.y_mm() / 10)})],
+        [("T", tr, {"p": (tr.x_mm() / 10, tr.y_mm() / 10)})],
         length_unit="cm",
-        time_unit="s",
-        preamble=False,
+        key_images=False,
+        positions=False,
         shared_strings=False,
     )
     code, out, err = run(capsys, f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS)
@@ -181,17 +183,13 @@ def test_xlsx_inline_strings_and_seconds(dataset, tmp_path, capsys):
     check_against_truth(imported(dataset, 4), tr)
 
 
-def test_text_time_codes(dataset, tmp_path, capsys):
+def test_hand_edited_text_time_codes(dataset, tmp_path, capsys):
+    # Kinovea's CSV converts every time to a number; this is a file someone retyped.
     tr = truth(seed=8, first_frame=60 * 960 + 5)  # past one minute: h:mm:ss matters
     t0 = tr.time_s[0] + T_EXHAUST_S
     tr = truth(seed=8, first_frame=60 * 960 + 5, t_exhaust_s=t0)
-    f = trajectory_csv(
-        tmp_path / "tc.csv",
-        {"t/p": (tr.x_mm(), tr.y_mm())},
-        tr.time_s,
-        time_format="timecode",
-        decimal=",",
-        sep=";",
+    f = hand_edited_timecode_csv(
+        tmp_path / "tc.csv", {"t/p": (tr.x_mm(), tr.y_mm())}, tr, decimal=","
     )
     assert '"0:01:00,005208";' in f.read_text()
     code, _out, err = run(
@@ -203,9 +201,7 @@ def test_text_time_codes(dataset, tmp_path, capsys):
 
 def test_unitless_milliseconds_are_recognised_by_their_spacing(dataset, tmp_path, capsys):
     tr = truth(seed=16)
-    f = trajectory_csv(
-        tmp_path / "ms.csv", {"t/p": (tr.x_mm(), tr.y_mm())}, tr.time_s, time_format="ms"
-    )
+    f = trajectory_csv(tmp_path / "ms.csv", {"t/p": (tr.x_mm(), tr.y_mm())}, tr, code="ms")
     code, out, err = run(
         capsys, f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS, "--calibrated"
     )
@@ -217,7 +213,7 @@ def test_unitless_milliseconds_are_recognised_by_their_spacing(dataset, tmp_path
 def test_exact_seconds_are_not_snapped(dataset, tmp_path, capsys):
     tr = truth(seed=17)
     f = trajectory_csv(
-        tmp_path / "exact.csv", {"t/p": (tr.x_mm(), tr.y_mm())}, tr.time_s, time_format="exact"
+        tmp_path / "exact.csv", {"t/p": (tr.x_mm(), tr.y_mm())}, tr, code="classic_2025"
     )
     code, out, err = run(
         capsys, f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS, "--calibrated"
@@ -229,9 +225,7 @@ def test_exact_seconds_are_not_snapped(dataset, tmp_path, capsys):
 
 def test_frame_number_time_column(dataset, tmp_path, capsys):
     tr = truth(seed=9)
-    f = trajectory_csv(
-        tmp_path / "frames.csv", {"t/p": (tr.x_mm(), tr.y_mm())}, tr.time_s, time_format="frames"
-    )
+    f = trajectory_csv(tmp_path / "frames.csv", {"t/p": (tr.x_mm(), tr.y_mm())}, tr, code="frames")
     code, _out, err = run(
         capsys, f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS, "--calibrated"
     )
@@ -245,7 +239,7 @@ def test_dropped_frames_are_skipped_not_zero(dataset, tmp_path, capsys):
     f = trajectory_csv(
         tmp_path / "gappy.csv",
         {"m/p": (tr.x_mm(), tr.y_mm()), "other/q": (tr.x_mm(), tr.y_mm())},
-        tr.time_s,
+        tr,
         drop={"m/p": dropped},
     )
     code, out, err = run(
@@ -272,7 +266,7 @@ def test_dropped_frames_are_skipped_not_zero(dataset, tmp_path, capsys):
 def test_onset_between_frames_and_noisy(dataset, tmp_path, capsys):
     t0 = 0.2003  # not on a frame
     tr = truth(seed=11, noise_px=0.3, t_exhaust_s=t0)
-    f = trajectory_csv(tmp_path / "noisy.csv", {"m/p": (tr.x_px, tr.y_px)}, tr.time_s)
+    f = trajectory_csv(tmp_path / "noisy.csv", {"m/p": (tr.x_px, tr.y_px)}, tr)
     code, _, err = run(
         capsys,
         f,
@@ -291,7 +285,7 @@ def test_onset_between_frames_and_noisy(dataset, tmp_path, capsys):
 
 def test_given_exhaust_frame_is_used_and_reported(dataset, tmp_path, capsys):
     tr = truth(seed=12)
-    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_px, tr.y_px)}, tr.time_s)
+    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_px, tr.y_px)}, tr)
     code, out, err = run(
         capsys,
         f,
@@ -316,7 +310,7 @@ def test_given_exhaust_frame_is_used_and_reported(dataset, tmp_path, capsys):
 
 def test_given_exhaust_time_code(dataset, tmp_path, capsys):
     tr = truth(seed=13)
-    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_px, tr.y_px)}, tr.time_s)
+    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_px, tr.y_px)}, tr)
     code, out, err = run(
         capsys,
         f,
@@ -344,7 +338,7 @@ def test_zero_first_when_tracking_starts_at_rest(dataset, tmp_path, capsys):
     rng = np.random.default_rng(14)
     x = 100 + rng.normal(0, 0.01, t.size)
     y = 200 - d + rng.normal(0, 0.01, t.size)  # extension is up the image (y decreases)
-    f = trajectory_csv(tmp_path / "fromrest.csv", {"m/p": (x, y)}, t)
+    f = trajectory_csv(tmp_path / "fromrest.csv", {"m/p": (x, y)}, truth(n_frames=600))
     code, _out, err = run(
         capsys,
         f,
@@ -366,7 +360,7 @@ def test_zero_first_when_tracking_starts_at_rest(dataset, tmp_path, capsys):
 
 def test_forced_axis_sign(dataset, tmp_path, capsys):
     tr = truth(seed=15)
-    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr.time_s)
+    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr)
     code, out, err = run(
         capsys,
         f,
@@ -390,9 +384,7 @@ def test_trial_numbering_per_setting_and_explicit_trial(dataset, tmp_path, capsy
     files = []
     for seed in (20, 21, 22):
         tr = truth(seed=seed)
-        files.append(
-            trajectory_csv(tmp_path / f"r{seed}.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr.time_s)
-        )
+        files.append(trajectory_csv(tmp_path / f"r{seed}.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr))
     code, out, err = run(
         capsys,
         files[0],
@@ -458,7 +450,7 @@ def test_trial_numbering_per_setting_and_explicit_trial(dataset, tmp_path, capsy
 
 def test_duplicate_refused_unless_force(dataset, tmp_path, capsys):
     tr = truth(seed=30)
-    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr.time_s)
+    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr)
     args = [f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS, "--calibrated"]
     assert run(capsys, *args)[0] == 0
     before = snapshot(dataset)
@@ -476,7 +468,7 @@ def test_duplicate_refused_unless_force(dataset, tmp_path, capsys):
 
 def test_same_file_twice_in_one_command(dataset, tmp_path, capsys):
     tr = truth(seed=31)
-    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr.time_s)
+    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr)
     before = snapshot(dataset)
     code, _, err = run(
         capsys,
@@ -496,7 +488,7 @@ def test_same_file_twice_in_one_command(dataset, tmp_path, capsys):
 
 def test_stale_provenance_record_does_not_block(dataset, tmp_path, capsys):
     tr = truth(seed=32)
-    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr.time_s)
+    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr)
     args = [f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS, "--calibrated"]
     original = (dataset / "contraction.csv").read_bytes()
     assert run(capsys, *args)[0] == 0
@@ -507,7 +499,7 @@ def test_stale_provenance_record_does_not_block(dataset, tmp_path, capsys):
 
 def test_a_bad_file_among_good_ones_writes_nothing(dataset, tmp_path, capsys):
     tr = truth(seed=40)
-    good = trajectory_csv(tmp_path / "good.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr.time_s)
+    good = trajectory_csv(tmp_path / "good.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr)
     bad = tmp_path / "bad.csv"
     lines = good.read_text().splitlines()
     lines[57] = lines[57].replace('"', "", 2).replace(",", "x,", 1)
@@ -547,7 +539,7 @@ def test_a_bad_file_among_good_ones_writes_nothing(dataset, tmp_path, capsys):
 )
 def test_errors_name_file_and_row(dataset, tmp_path, capsys, mutate, expect):
     tr = truth(seed=41)
-    f = trajectory_csv(tmp_path / "in.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr.time_s)
+    f = trajectory_csv(tmp_path / "in.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr)
     lines = f.read_text().splitlines()
     mutate(lines)
     f.write_text("\n".join(lines) + "\n")
@@ -562,14 +554,14 @@ def test_errors_name_file_and_row(dataset, tmp_path, capsys, mutate, expect):
 
 def test_units_must_be_given_when_the_file_has_none(dataset, tmp_path, capsys):
     tr = truth(seed=42)
-    f = trajectory_csv(tmp_path / "nounit.csv", {"m/p": (tr.x_px, tr.y_px)}, tr.time_s)
+    f = trajectory_csv(tmp_path / "nounit.csv", {"m/p": (tr.x_px, tr.y_px)}, tr)
     code, _, err = run(capsys, f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS)
     assert code == 2 and f"{f}:1:" in err and "--calibrated" in err and "--scale-mm-per-unit" in err
 
 
 def test_pixels_in_the_header_need_a_scale(dataset, tmp_path, capsys):
     tr = truth(seed=43)
-    f = xlsx(tmp_path / "px.xlsx", [("T", tr.time_s, {"p": (tr.x_px, tr.y_px)})], length_unit="px")
+    f = xlsx(tmp_path / "px.xlsx", [("T", tr, {"p": (tr.x_px, tr.y_px)})], length_unit="px")
     code, _, err = run(
         capsys, f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS, "--calibrated"
     )
@@ -592,7 +584,7 @@ def test_pixels_in_the_header_need_a_scale(dataset, tmp_path, capsys):
 
 def test_header_units_conflict_with_scale(dataset, tmp_path, capsys):
     tr = truth(seed=44)
-    f = xlsx(tmp_path / "mm.xlsx", [("T", tr.time_s, {"p": (tr.x_mm(), tr.y_mm())})])
+    f = xlsx(tmp_path / "mm.xlsx", [("T", tr, {"p": (tr.x_mm(), tr.y_mm())})])
     code, _, err = run(
         capsys,
         f,
@@ -610,7 +602,7 @@ def test_header_units_conflict_with_scale(dataset, tmp_path, capsys):
 
 def test_playback_time_base_is_caught_and_retime_fixes_it(dataset, tmp_path, capsys):
     tr = truth(seed=45)
-    slow = tr.time_s * (FPS / 30.0)  # Kinovea without the capture frame rate: 30 fps playback
+    slow = dataclasses.replace(tr, fps=30.0)  # the capture frame rate was never set
     f = trajectory_csv(tmp_path / "slow.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, slow)
     args = [f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS, "--calibrated"]
     code, _, err = run(capsys, *args)
@@ -622,7 +614,7 @@ def test_playback_time_base_is_caught_and_retime_fixes_it(dataset, tmp_path, cap
 
 def test_setting_out_of_range_and_bad_dataset(dataset, tmp_path, capsys):
     tr = truth(seed=46)
-    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr.time_s)
+    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr)
     code, _, err = run(
         capsys, f, "--dataset", dataset, "--valve", "orifice", "--setting", "3", "--calibrated"
     )
@@ -659,37 +651,35 @@ def test_setting_out_of_range_and_bad_dataset(dataset, tmp_path, capsys):
 
 def test_unsettled_track_is_refused_with_a_hint(dataset, tmp_path, capsys):
     tr = truth(seed=47, n_frames=130)  # stops 30 ms after the exhaust, still moving
-    f = trajectory_csv(tmp_path / "short.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr.time_s)
+    f = trajectory_csv(tmp_path / "short.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr)
     code, _, err = run(
         capsys, f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS, "--calibrated"
     )
     assert code == 2 and "short.csv:131" in err and "not settled" in err
 
 
-def test_track_starting_after_the_exhaust_needs_a_given_time(dataset, tmp_path, capsys):
+def test_track_starting_after_the_exhaust_is_refused(dataset, tmp_path, capsys):
     tr = truth(seed=48, first_frame=100)  # tracking starts 4 frames after the exhaust
-    f = trajectory_csv(tmp_path / "late.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr.time_s)
+    f = trajectory_csv(tmp_path / "late.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr)
     args = [f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS, "--calibrated"]
-    code, _, err = run(capsys, *args)
-    assert code == 2 and "late.csv" in err and "--exhaust-frame" in err
-    code, _out, err = run(capsys, *args, "--exhaust-frame", "96")
-    assert code == 0, err
+    # Even with the exhaust frame given: the primed plateau, which the fit needs, is missing.
+    for extra in ([], ["--exhaust-frame", "96"]):
+        code, _, err = run(capsys, *args, *extra)
+        assert code == 2 and f"{f}:6:" in err and "does not start still" in err, err
 
 
 def test_normalized_kinematics_time_is_refused(dataset, tmp_path, capsys):
     tr = truth(seed=49)
     f = tmp_path / "norm.csv"
     rows = ['"Time","Track 1"'] + [f'"{i / 479:.3f}","{v!r}"' for i, v in enumerate(tr.y_mm())]
-    f.write_text("\n".join(rows) + "\n")
-    code, _, err = run(
-        capsys, f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS, "--calibrated"
-    )
+    f.write_text("\r\n".join(rows) + "\r\n")
+    code, _, err = run(capsys, *args(f, dataset, *KINEMATICS))
     assert code == 2 and "norm.csv:1" in err and "normalized" in err
 
 
 def test_dry_run_writes_nothing(dataset, tmp_path, capsys):
     tr = truth(seed=50)
-    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr.time_s)
+    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr)
     before = snapshot(dataset)
     code, out, _ = run(
         capsys,
@@ -712,7 +702,7 @@ def test_existing_crlf_and_sequence_column_are_kept(dataset, tmp_path, capsys):
     original = path.read_text().replace("\n", "\r\n")
     path.write_bytes(original.encode())
     tr = truth(seed=51)
-    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr.time_s)
+    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr)
     code, _, err = run(
         capsys, f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS, "--calibrated"
     )
@@ -729,7 +719,7 @@ def test_fresh_dataset_without_contraction_csv(tmp_path, capsys):
     ds = build_dataset(tmp_path / "fresh")
     (ds / "contraction.csv").unlink()
     tr = truth(seed=52)
-    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr.time_s)
+    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr)
     code, out, err = run(
         capsys, f, "--dataset", ds, "--valve", "sofd", "--setting", "64", "--calibrated"
     )
@@ -758,21 +748,21 @@ def test_bad_command_line_exits_2(capsys):
 
 def test_xlsx_errors_name_the_sheet_row_and_cell(dataset, tmp_path, capsys):
     tr = truth(seed=60)
-    f = xlsx(tmp_path / "bad.xlsx", [("T", tr.time_s, {"p": (tr.x_mm(), tr.y_mm())})])
+    f = xlsx(tmp_path / "bad.xlsx", [("T", tr, {"p": (tr.x_mm(), tr.y_mm())})])
     with zipfile.ZipFile(f) as zf:
         parts = {n: zf.read(n) for n in zf.namelist()}
     sheet = parts["xl/worksheets/sheet1.xml"].decode()
-    # Sheet rows: key-image preamble 2-4, block header 7-9, data from 10; B12 is an X cell.
-    target = re.search(r'<c r="B12"><v>[^<]*</v></c>', sheet).group(0)
+    # Sheet rows: key images 2-4, positions 7-9, block header 12-14, data from 15.
+    target = re.search(r'<x:c r="B17" s="7"><x:v>[^<]*</x:v></x:c>', sheet).group(0)
     parts["xl/worksheets/sheet1.xml"] = sheet.replace(
-        target, '<c r="B12" t="inlineStr"><is><t>12..5</t></is></c>'
+        target, '<x:c r="B17" t="inlineStr"><x:is><x:t>12..5</x:t></x:is></x:c>'
     ).encode()
     with zipfile.ZipFile(f, "w") as zf:
         for name, data in parts.items():
             zf.writestr(name, data)
     before = snapshot(dataset)
     code, _, err = run(capsys, f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS)
-    assert code == 2 and f"{f}:12: column 'B12 X (mm)'" in err and "12..5" in err
+    assert code == 2 and f"{f}:17: column 'B17 X (mm)'" in err and "12..5" in err
     assert snapshot(dataset) == before
 
 
@@ -781,7 +771,7 @@ def test_byte_order_mark_of_contraction_csv_is_kept(dataset, tmp_path, capsys):
     original = b"\xef\xbb\xbf" + path.read_bytes()
     path.write_bytes(original)
     tr = truth(seed=61)
-    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr.time_s)
+    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr)
     code, _, err = run(
         capsys, f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS, "--calibrated"
     )
@@ -794,7 +784,7 @@ def test_failed_csv_write_restores_the_sidecar(dataset, tmp_path, capsys, monkey
     from host import atomic
 
     tr = truth(seed=62)
-    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr.time_s)
+    f = trajectory_csv(tmp_path / "run.csv", {"m/p": (tr.x_mm(), tr.y_mm())}, tr)
     args = [f, "--dataset", dataset, "--valve", "orifice", "--setting", RADIUS, "--calibrated"]
     assert run(capsys, *args, "--force")[0] == 0
     before = snapshot(dataset)
@@ -809,16 +799,3 @@ def test_failed_csv_write_restores_the_sidecar(dataset, tmp_path, capsys, monkey
     with pytest.raises(OSError, match="disk full"):
         main(["import", "kinovea", *map(str, args), "--force"])
     assert snapshot(dataset) == before
-
-
-def test_coarse_classic_time_code_at_high_frame_rate_is_explained(tmp_path, capsys):
-    ds = build_dataset(tmp_path / "fast")
-    rig = ds / "rig.toml"
-    rig.write_text(rig.read_text().replace("frame_rate_hz = 960.0", "frame_rate_hz = 2000.0"))
-    t = np.arange(300) / 2000.0
-    d = np.where(t < 0.05, 40.0, 40.0 * np.exp(-(t - 0.05) / 0.02))
-    f = trajectory_csv(tmp_path / "fast.csv", {"m/p": (d * 0 + 5, 100 - d)}, t)
-    code, _, err = run(
-        capsys, f, "--dataset", ds, "--valve", "orifice", "--setting", RADIUS, "--calibrated"
-    )
-    assert code == 2 and "fast.csv:3:" in err and "frames or milliseconds time format" in err

@@ -18,11 +18,16 @@ from hypothesis import strategies as st
 from host.errors import InputError
 from host.importers.kinovea import detect
 from host.importers.kinovea.numbers import guess_decimal, parse_number
-from host.importers.kinovea.timecode import choose_time_column, parse_frame, parse_timecode
+from host.importers.kinovea.timecode import (
+    TimeUnitError,
+    choose_time_column,
+    parse_frame,
+    parse_timecode,
+)
 from host.importers.kinovea.units import length_scale, split_unit
 from host.importers.kinovea.xlsx import column_letters, read_grid
 from host.importers.tracking.axis import AxisError, project, rest_position
-from host.importers.tracking.framegrid import check_frame_rate
+from host.importers.tracking.framegrid import FrameGridError, check_frame_rate
 from host.importers.tracking.onset import OnsetError, detect_onset, time_zero
 from host.importers.tracking.track import Track, select_track
 
@@ -54,7 +59,9 @@ def test_plain_seconds_are_a_time_code(value):
     assert parse_timecode(repr(value)) == pytest.approx(value) if "e" not in repr(value) else True
 
 
-@pytest.mark.parametrize("bad", ["", "1:75", "1:61:00", "a:00", "1::2", "1:2:3:4", "--1", "1.2.3"])
+@pytest.mark.parametrize(
+    "bad", ["", "1:75", "1:61:00", "a:00", "1::2", "1:2:3:4", "0:00:61:00", "--1", "1.2.3"]
+)
 def test_timecode_rejects_malformed(bad):
     with pytest.raises(ValueError):
         parse_timecode(bad)
@@ -71,13 +78,59 @@ def test_time_column_choice():
     assert choose_time_column(["0:01.5"], unit=None, decimal=".", frame_rate_hz=FPS).mode == (
         "timecode"
     )
-    assert choose_time_column(["1", "2"], unit=None, decimal=".", frame_rate_hz=FPS).mode == (
+    frames = [str(i) for i in range(100)]  # 100 steps of one: as ms that would be 1000 Hz
+    assert choose_time_column(frames, unit=None, decimal=".", frame_rate_hz=FPS).mode == "frames"
+    assert choose_time_column(["1", "2"], unit="ms", decimal=".", frame_rate_hz=FPS).mode == "ms"
+    assert choose_time_column(["1", "2"], unit="F", decimal=".", frame_rate_hz=FPS).mode == (
         "frames"
     )
-    assert choose_time_column(["1", "2"], unit="ms", decimal=".", frame_rate_hz=FPS).mode == "ms"
     assert choose_time_column(["0.5"], unit=None, decimal=".", frame_rate_hz=FPS).mode == "s"
     column = choose_time_column(["1,5"], unit="s", decimal=",", frame_rate_hz=FPS)
     assert column.parse("1,5") == 1.5
+    for unit, mode in (("μs", "us"), ("µs", "us"), ("мс", "ms"), ("min/100", "min/100")):
+        assert choose_time_column(["1"], unit=unit, decimal=".", frame_rate_hz=FPS).mode == mode
+
+
+def test_whole_ms_at_960_hz_is_ambiguous():
+    ms = [str(round(i * 1000 / FPS)) for i in range(480)]
+    with pytest.raises(TimeUnitError, match="--time-unit ms or --time-unit frames"):
+        choose_time_column(ms, unit=None, decimal=".", frame_rate_hz=FPS)
+
+
+@pytest.mark.parametrize(
+    ("unit", "message"),
+    [("ts", "Timestamps time code"), ("fortnights", "unknown time unit 'fortnights'")],
+)
+def test_header_time_units_refused(unit, message):
+    with pytest.raises(TimeUnitError, match=message):
+        choose_time_column(["1"], unit=unit, decimal=".", frame_rate_hz=FPS)
+
+
+def test_legacy_two_field_codes_need_a_unit():
+    with pytest.raises(TimeUnitError, match="min/100 or --time-unit hour/10000"):
+        choose_time_column(["0:28", "0:29"], unit=None, decimal=".", frame_rate_hz=FPS, legacy=True)
+    column = choose_time_column(["0:28"], unit=None, decimal=".", frame_rate_hz=FPS)
+    assert column.mode == "timecode" and column.parse("0:28") == 28.0  # m:ss in a hand edit
+    tth = choose_time_column(
+        ["0:28"], unit=None, decimal=".", frame_rate_hz=FPS, override="hour/10000"
+    )
+    assert tth.parse("0:28") == pytest.approx(0.28 * 0.36)
+
+
+@pytest.mark.parametrize(
+    ("text", "seconds"),
+    [
+        ("0:00:05:60", 5.6),
+        ("0:00:00:104", 0.104),
+        ("1:02:03:04", 3723.04),
+        ("0:00:06:46 (155)", 6.46),
+        ("- 0.04", -0.04),
+        ("\u22120:00.04", -0.04),
+        ("0:01.5 (97)", 1.5),
+    ],
+)
+def test_kinovea_time_codes(text, seconds):
+    assert parse_timecode(text) == pytest.approx(seconds, abs=1e-12)
 
 
 # --- locale numbers -----------------------------------------------------------------------
@@ -160,6 +213,13 @@ def test_sniff_kinds_and_dialects(tmp_path):
     assert (s.kind, s.delimiter) == ("trajectory_csv", "\t")
     assert detect.sniff(p, b"PK\x03\x04rest").kind == "xlsx"
     assert detect.sniff(p, b"Time;X\n0,5;1,5\n", decimal=".").decimal == "."
+    xml = b'<?xml version="1.0"?><Workbook xmlns="urn:schemas-microsoft-com:office:spreadsheet">'
+    assert detect.sniff(p, xml).kind == "msxml"
+    assert detect.sniff(p, b"<html><body><table></table></body></html>").kind == "xhtml"
+    assert detect.sniff(p, b'{"metadata": {}}').kind == "json"
+    assert detect.sniff(p, b"#Kinovea Trajectory data export\r\n#T X Y\r\n").kind == "gnuplot"
+    with pytest.raises(InputError, match="--decimal must be"):
+        detect.sniff(p, b"{}", decimal=";")
 
 
 @pytest.mark.parametrize(
@@ -170,10 +230,8 @@ def test_sniff_kinds_and_dialects(tmp_path):
         (b'"Time","a/b/X"\n', "no data rows"),
         (b"Time\n1\n", "expected a time column"),
         (b"\xd0\xcf\x11\xe0junk", "legacy binary .xls"),
-        (
-            b'<?xml version="1.0"?><Workbook xmlns="urn:schemas-microsoft-com:office:spreadsheet">',
-            "Excel 2003 XML",
-        ),
+        (b'<?xml version="1.0"?><data/>', "XML is not an export this reads"),
+        (b"PK\x03\x04mimetypeapplication/vnd.oasis.opendocument.spreadsheet", "OpenDocument"),
     ],
 )
 def test_sniff_refuses_with_file_name(tmp_path, data, message):
@@ -203,7 +261,8 @@ def test_units():
     for unit, kwargs, text in [
         (None, {}, "--calibrated"),
         ("px", {"calibrated": True}, "--scale-mm-per-unit"),
-        ("furlong", {}, "unknown length unit"),
+        ("furlong", {}, "which is no length unit"),
+        ("%", {}, "mm per '%'"),
         ("cm", {"calibrated": True}, "not mm"),
     ]:
         with pytest.raises(InputError, match=text) as exc:
@@ -219,7 +278,7 @@ def test_units():
 
 def _track(name):
     a = np.zeros(3)
-    return Track("f.csv", name, a, a, a, None, 1, np.arange(3), "s")
+    return Track("f.csv", name, a, a, a, None, 1, np.arange(3))
 
 
 def test_select_track():
@@ -283,7 +342,7 @@ def test_ms_rounded_times_snap_to_the_frame_grid_and_gaps_are_counted():
 
 
 def test_frame_rate_mismatch_is_reported():
-    with pytest.raises(ValueError, match="Configure video timing"):
+    with pytest.raises(FrameGridError, match="capture frame rate and export again"):
         check_frame_rate(np.arange(20) / 30.0, FPS, retime=False)
     times, _, _ = check_frame_rate(np.arange(20) / 30.0, FPS, retime=True)
     np.testing.assert_allclose(times, np.arange(20) / FPS)
@@ -292,9 +351,10 @@ def test_frame_rate_mismatch_is_reported():
 # --- onset and axis -----------------------------------------------------------------------
 
 
-def contraction(t0, tau, stroke_m, noise_m, seed, n=600):
+def contraction(t0, tau, stroke_m, noise_m, seed, n=600, fps=FPS):
+    """A primed plateau, then an exponential fall from ``t0`` (seeded noise)."""
     rng = np.random.default_rng(seed)
-    t = np.arange(n) / FPS
+    t = np.arange(n) / fps
     d = np.where(t < t0, stroke_m, stroke_m * np.exp(-(t - t0) / tau))
     return t, d + rng.normal(0, noise_m, n)
 

@@ -9,9 +9,11 @@ HELP = "import tracked contractions from Kinovea exports into a dataset"
 DESCRIPTION = """\
 Import tracked contractions from Kinovea exports into a dataset.
 
-Reads: each FILE (a Kinovea trajectory CSV, a kinematics-dialog CSV or an XLSX
-export with trajectory blocks; any locale), and DIR/rig.toml (frame rate, valve
-ranges), DIR/contraction.csv and DIR/imports.json when present.
+Reads: each FILE, a Kinovea export in any locale: from 2023.1 on the trajectory
+CSV, XLSX, JSON or Gnuplot text of File > Export to spreadsheet; from 0.9 its
+Microsoft Excel (MS-XML), XHTML or Gnuplot text; from either the kinematics
+dialog's CSV (with --quantity). Also DIR/rig.toml (frame rate, tube length,
+valve ranges), DIR/contraction.csv and DIR/imports.json when present.
 Writes: DIR/contraction.csv with one new trial per FILE appended (next free
 trial number per valve and setting), and DIR/imports.json (sha256 of every
 imported file, so a second import of the same file is refused unless --force).
@@ -23,6 +25,8 @@ found, units, axis and zero used, and the stroke in mm. See docs/KINOVEA.md.
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from host.importers.kinovea.choices import QUANTITIES, TIME_UNITS
+
     parser.add_argument("source", choices=["kinovea"], help="the tool that wrote the files")
     parser.add_argument(
         "files", nargs="+", metavar="FILE", type=Path, help="export(s), one trial each"
@@ -75,13 +79,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     when.add_argument(
         "--exhaust-time",
         metavar="T",
-        help="time of the exhaust command on the file's axis: seconds or [h:][mm:]ss.xx "
-        "(--exhaust-time=-0.01 before Kinovea's time origin)",
+        help="time of the exhaust command on the file's axis: seconds or a time code as "
+        "Kinovea shows it ([h:][mm:]ss.xx, 0.9's h:mm:ss:cc; before the time origin "
+        "'- 0.04' or --exhaust-time=-0.04)",
+    )
+    parser.add_argument(
+        "--quantity",
+        choices=list(QUANTITIES),
+        help="what a kinematics-dialog CSV holds (required for that format: the file does not "
+        "say, and the dialog exports speed unless changed)",
     )
     parser.add_argument(
         "--time-unit",
-        choices=["s", "ms", "us", "frames", "timecode"],
-        help="override the time column's unit",
+        choices=list(TIME_UNITS),
+        help="the time column's unit, when the file does not say or says it ambiguously",
     )
     parser.add_argument("--decimal", choices=[".", ","], help="override the sniffed decimal mark")
     parser.add_argument(
@@ -94,25 +105,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from host.importers.kinovea import Options, import_kinovea
+    from dataclasses import fields
 
-    opts = Options(
-        valve=args.valve,
-        setting=args.setting,
-        trial=args.trial,
-        point=args.point,
-        scale_mm_per_unit=args.scale_mm_per_unit,
-        calibrated=args.calibrated,
-        zero=args.zero,
-        axis=args.axis or "auto",
-        exhaust_frame=args.exhaust_frame,
-        exhaust_time=args.exhaust_time,
-        time_unit=args.time_unit,
-        decimal=args.decimal,
-        retime=args.retime,
-        force=args.force,
-        dry_run=args.dry_run,
-    )
+    from host.importers.kinovea.importer import Options, import_kinovea
+
+    # Every option's dest is the name of its Options field; only --axis has a default
+    # that the command line leaves unset.
+    chosen = {f.name: getattr(args, f.name) for f in fields(Options)}
+    opts = Options(**{**chosen, "axis": args.axis or "auto"})
     for line in import_kinovea(list(args.files), args.dataset, opts):
         print(line)
     return 0

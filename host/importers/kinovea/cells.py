@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from host.errors import InputError
 from host.importers.kinovea.numbers import parse_number
-from host.importers.kinovea.timecode import TimeColumn
+from host.importers.kinovea.timecode import TimeColumn, TimeUnitError, choose_time_column
 from host.importers.tracking.track import FloatArray, as_array
 
 
@@ -40,3 +40,34 @@ def time_cells(
         except ValueError as exc:
             raise InputError(str(exc), file=file, line=line, column=title) from None
     return as_array(out)
+
+
+def time_column(
+    raw: list[tuple[int, str]],
+    *,
+    title: str,
+    unit: str | None,
+    decimal: str,
+    frame_rate_hz: float,
+    override: str | None,
+    file: str,
+    header_line: int,
+    legacy: bool = False,
+) -> tuple[FloatArray, TimeColumn]:
+    """Decide how a time column reads (:func:`choose_time_column`) and parse it.
+
+    An undecidable unit is reported against the column's title in the header row;
+    a bad cell against its own line.
+    """
+    try:
+        column = choose_time_column(
+            [c for _, c in raw],
+            unit=unit,
+            decimal=decimal,
+            frame_rate_hz=frame_rate_hz,
+            override=override,
+            legacy=legacy,
+        )
+    except TimeUnitError as exc:
+        raise InputError(str(exc), file=file, line=header_line, column=title) from None
+    return time_cells(raw, column, file=file, title=title), column

@@ -1,10 +1,13 @@
 """Reader for Kinovea's trajectory CSV: ``Time`` then ``<object>/<point>/X``, ``/Y`` columns.
 
-Kinovea builds one table for all trajectories, indexed by the union of their
-time stamps, so a point that was not tracked at some time has empty cells
-there. Those frames are kept as NaN here and dropped (and counted) later; they
-are never read as zero. Cells are quoted and use the locale's separators
-(sniffed by :mod:`host.importers.kinovea.detect`).
+Kinovea (2023.1 and later, *Export to spreadsheet > CSV*) builds one table for
+all trajectories, indexed by the union of their time stamps, so a point that was
+not tracked at some time has empty cells there. Those frames are kept as NaN
+here and dropped (and counted) later; they are never read as zero. Cells are
+quoted and use the locale's separators (sniffed by
+:mod:`host.importers.kinovea.detect`). The ``Time`` title names no unit: the
+unit follows Kinovea's time-code preference and is inferred from the spacing
+(:func:`host.importers.kinovea.timecode.infer_unit`).
 """
 
 from __future__ import annotations
@@ -14,10 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from host.errors import InputError
-from host.importers.kinovea.cells import time_cells, value_cell
+from host.importers.kinovea.cells import time_column, value_cell
 from host.importers.kinovea.detect import Sniffed, xy_column
-from host.importers.kinovea.timecode import choose_time_column, time_unit_error
-from host.importers.kinovea.units import split_unit
+from host.importers.kinovea.units import time_title_unit
 from host.importers.tracking.track import Track, as_array
 
 
@@ -29,17 +31,6 @@ def read(
     header_line, header = sniffed.rows[0]
     body = sniffed.rows[1:]
     time_title = header[0]
-    _, unit = split_unit(time_title)
-    if unit is not None and time_unit is None and (msg := time_unit_error(unit)):
-        raise InputError(msg, file=file, line=header_line, column=time_title)
-    column = choose_time_column(
-        [cells[0] if cells else "" for _, cells in body],
-        unit=unit,
-        decimal=sniffed.decimal,
-        frame_rate_hz=frame_rate_hz,
-        override=time_unit,
-    )
-    assumed = unit is None and time_unit is None and column.mode == "s"
     for line, cells in body:
         if len(cells) > len(header) and any(cells[len(header) :]):
             raise InputError(
@@ -47,11 +38,15 @@ def read(
                 file=file,
                 line=line,
             )
-    times = time_cells(
+    times, column = time_column(
         [(line, cells[0] if cells else "") for line, cells in body],
-        column,
-        file=file,
         title=time_title,
+        unit=time_title_unit(time_title),
+        decimal=sniffed.decimal,
+        frame_rate_hz=frame_rate_hz,
+        override=time_unit,
+        file=file,
+        header_line=header_line,
     )
     lines = np.array([line for line, _ in body], dtype=np.int64)
 
@@ -104,8 +99,7 @@ def read(
                 unit=units.pop(),
                 header_line=header_line,
                 lines=lines,
-                time_note=column.describe(),
-                time_unit_assumed=assumed,
+                time_note=column.note,
             )
         )
     return tracks

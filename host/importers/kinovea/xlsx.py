@@ -26,9 +26,9 @@ from xml.etree import ElementTree as ET
 import numpy as np
 
 from host.errors import InputError
-from host.importers.kinovea.detect import xy_column
+from host.importers.kinovea.detect import WHAT_TO_EXPORT, xy_column
 from host.importers.kinovea.numbers import guess_decimal, parse_number
-from host.importers.kinovea.timecode import choose_time_column, time_unit_error
+from host.importers.kinovea.timecode import TimeUnitError, choose_time_column
 from host.importers.kinovea.units import split_unit
 from host.importers.tracking.track import Track, as_array
 
@@ -75,8 +75,7 @@ def read_grid(path: Path) -> tuple[str, Grid]:
             if "xl/workbook.xml" not in names:
                 kind = "an OpenDocument spreadsheet" if "content.xml" in names else "a ZIP file"
                 raise InputError(
-                    f"expected an XLSX workbook, found {kind}; export XLSX or CSV from Kinovea",
-                    file=file,
+                    f"expected an XLSX workbook, found {kind}; {WHAT_TO_EXPORT}", file=file
                 )
             workbook = ET.fromstring(zf.read("xl/workbook.xml"))
             sheet = workbook.find("m:sheets/m:sheet", _NS)
@@ -192,8 +191,6 @@ def _block(
     point_row = grid.get(header_row - 1, {})
     time_title = str(row[1])
     _, unit = split_unit(time_title)
-    if unit is not None and time_unit is None and (msg := time_unit_error(unit)):
-        raise InputError(msg, file=file, line=header_row, column=time_title)
     data_rows = []
     r = header_row + 1
     while r in grid:  # a block ends at the first empty row
@@ -217,10 +214,12 @@ def _block(
         s.replace(".", decimal) if not isinstance(grid[r][1], str) else s
         for r, s in zip(data_rows, strings, strict=True)
     ]
-    column = choose_time_column(
-        strings, unit=unit, decimal=decimal, frame_rate_hz=frame_rate_hz, override=time_unit
-    )
-    assumed = unit is None and time_unit is None and column.mode == "s"
+    try:
+        column = choose_time_column(
+            strings, unit=unit, decimal=decimal, frame_rate_hz=frame_rate_hz, override=time_unit
+        )
+    except TimeUnitError as exc:
+        raise InputError(str(exc), file=file, line=header_row, column=time_title) from None
     times = []
     for r, cell in zip(data_rows, strings, strict=True):
         try:
@@ -266,8 +265,7 @@ def _block(
                 unit=units.pop(),
                 header_line=header_row,
                 lines=np.array(data_rows, dtype=np.int64),
-                time_note=column.describe(),
-                time_unit_assumed=assumed,
+                time_note=column.note,
             )
         )
     return tracks

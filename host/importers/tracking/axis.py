@@ -65,12 +65,17 @@ def noise_sigma(values: FloatArray) -> float:
 
 
 def project(
-    x_m: FloatArray, y_m: FloatArray | None, *, axis: str = "auto", zero: str = "rest"
+    x_m: FloatArray,
+    y_m: FloatArray | None,
+    *,
+    axis: str = "auto",
+    zero: str = "rest",
+    component: str | None = None,
 ) -> Projection:
     """Displacement along the actuator axis for valid frames (see module docstring).
 
     ``x_m``/``y_m`` hold only the frames that will be kept, already in metres;
-    ``y_m`` is None for a one-component series.
+    ``y_m`` is None for a one-component series, whose name ``component`` gives.
     """
     if axis not in AXES:
         raise AxisError(f"--axis must be one of {', '.join(AXES[1:])}")
@@ -86,7 +91,9 @@ def project(
         if axis == "auto" and _start_below_end(p, zero):
             p = -p
         off = np.zeros_like(p)
-        name = "the file's single component" + ("" if axis == "auto" else f" ({axis}, --axis)")
+        name = (component or "the file's single component") + (
+            "" if axis == "auto" else f" ({axis}, --axis)"
+        )
     else:
         xy = np.column_stack([x_m, y_m])
         if axis == "auto":

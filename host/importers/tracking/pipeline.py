@@ -21,8 +21,9 @@ from host.dataset.types import Rig
 from host.errors import InputError
 from host.importers.tracking import append
 from host.importers.tracking.axis import AxisError, project
-from host.importers.tracking.framegrid import check_frame_rate
+from host.importers.tracking.framegrid import PLAYBACK_HINT, FrameGridError, check_frame_rate
 from host.importers.tracking.onset import OnsetError, time_zero
+from host.importers.tracking.plausibility import ImplausibleError, check_primed, check_shape
 from host.importers.tracking.track import Track
 
 
@@ -36,10 +37,19 @@ class TrialOptions:
     zero: str = "rest"
     axis: str = "auto"
     exhaust_frame: int | None = None
-    exhaust_time: str | None = None
+    exhaust_time_s: float | None = None
     retime: bool = False
     force: bool = False
     dry_run: bool = False
+
+
+@dataclass(frozen=True)
+class Hints:
+    """How to fix each refusal in the tracker's own words (appended to the message)."""
+
+    repeated_time: str = ""
+    playback: str = PLAYBACK_HINT
+    merged: str = ""
 
 
 @dataclass(frozen=True)
@@ -69,15 +79,13 @@ def prepare_trial(
     format_kind: str,
     format_name: str,
     opts: TrialOptions,
-    frame_rate_hz: float,
-    parse_time: Callable[[str], float],
-    repeated_time_hint: str = "",
+    rig: Rig,
+    hints: Hints = Hints(),
 ) -> Prepared:
     """One tracked point -> one trial; raises InputError naming the file and row.
 
     ``scale_m`` is metres per file unit (``units`` says where it came from, for the
-    summary). ``parse_time`` reads ``--exhaust-time`` in the tracker's notation;
-    ``repeated_time_hint`` is appended when two frames share a time stamp.
+    summary).
     """
     file = track.file
     ok = track.valid
@@ -95,42 +103,62 @@ def prepare_trial(
     back = np.flatnonzero(np.diff(t) <= 0)
     if back.size:
         i = int(back[0]) + 1
-        hint = repeated_time_hint if t[i] == t[i - 1] else ""
+        hint = hints.repeated_time if t[i] == t[i - 1] else ""
         raise InputError(
             f"time {t[i]:.6g} s does not increase after {t[i - 1]:.6g} s; expected increasing "
             f"time stamps{hint}",
             file=file,
             line=int(lines[i]),
         )
-    notes = []
+    notes = [track.time_note] if track.time_note else []
     try:
         t, missing, note = check_frame_rate(
-            t, frame_rate_hz, retime=opts.retime, unit_assumed=track.time_unit_assumed
+            t,
+            rig.frame_rate_hz,
+            retime=opts.retime,
+            playback_hint=hints.playback,
+            merged_hint=hints.merged,
         )
-    except ValueError as exc:
+    except FrameGridError as exc:
         raise InputError(str(exc), file=file, line=int(lines[0])) from None
     if note:
         notes.append(note)
-    x = track.x[ok] * scale_m
+    raw = track.x[ok]
+    x = raw * scale_m
     y = None if track.y is None else track.y[ok] * scale_m
     try:
-        projection = project(x, y, axis=opts.axis, zero=opts.zero)
+        projection = project(x, y, axis=opts.axis, zero=opts.zero, component=track.component)
     except AxisError as exc:
         raise InputError(str(exc), file=file, line=int(lines[-1])) from None
     d = projection.displacement_m
+    one_sign = track.y is None and bool(np.all(raw > 0) or np.all(raw < 0))
     try:
-        exhaust_time_s = None if opts.exhaust_time is None else parse_time(opts.exhaust_time)
+        check_shape(
+            t,
+            d,
+            frame_rate_hz=rig.frame_rate_hz,
+            tube_length_m=rig.tube_length_m,
+            zero=opts.zero,
+            one_sign=one_sign,
+        )
+    except ImplausibleError as exc:
+        raise InputError(str(exc), file=file, line=int(lines[exc.index])) from None
+    try:
         zero = time_zero(
             t,
             d,
-            frame_rate_hz=frame_rate_hz,
+            frame_rate_hz=rig.frame_rate_hz,
             exhaust_frame=opts.exhaust_frame,
-            exhaust_time_s=exhaust_time_s,
+            exhaust_time_s=opts.exhaust_time_s,
         )
-    except (OnsetError, ValueError) as exc:
+    except OnsetError as exc:
         raise InputError(str(exc), file=file, line=int(lines[0])) from None
     before = t < zero.time_s
     stroke = float(np.median(d[before][-5:])) if before.any() else float(d[0])
+    try:
+        check_primed(t, d, stroke, zero.time_s)
+    except ImplausibleError as exc:
+        raise InputError(str(exc), file=file, line=int(lines[exc.index])) from None
     provenance = {
         "format": format_kind,
         "point": track.name,

@@ -27,9 +27,10 @@ class Track:
     None for a one-component series (the kinematics dialog exports one
     coordinate per trajectory). ``lines`` holds the source line (CSV) or sheet
     row (XLSX) of every frame, so later errors can name the row.
-    ``time_unit_assumed`` is True when the time column had no unit and was read
-    as seconds by default (as Kinovea's classic time code is), so a spacing that only
-    fits milliseconds may correct it.
+    ``time_note`` says how the time column's unit was decided when the file did
+    not name it (reported on the summary line), None when it did. ``component``
+    names the one coordinate of a one-component series (e.g. "horizontal
+    position"), for the summary.
     """
 
     file: str
@@ -40,8 +41,8 @@ class Track:
     unit: str | None
     header_line: int
     lines: NDArray[np.int64]
-    time_note: str
-    time_unit_assumed: bool = False
+    time_note: str | None = None
+    component: str | None = None
 
     @property
     def valid(self) -> NDArray[np.bool_]:
