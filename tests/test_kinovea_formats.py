@@ -19,11 +19,15 @@ from hypothesis import strategies as st
 
 from host.errors import InputError
 from host.importers.kinovea import detect, gnuplot, json_export, kinematics_csv, msxml, xhtml
-from host.importers.kinovea.timecode import TimeUnitError, infer_unit
+from host.importers.kinovea.timecode import TimeUnitError, infer_unit, parse_timecode
 from host.importers.tracking.framegrid import rounding_quantum, snap_to_grid
 from host.importers.tracking.plausibility import ImplausibleError, check_shape
 from tests.test_kinovea_parsers import contraction
-from tests.test_kinovea_samples import g7, kinovea_times
+from tests.test_kinovea_samples import Truth, g7, kinovea_times
+from tests.test_kinovea_samples import gnuplot as gnuplot_writer
+from tests.test_kinovea_samples import json_export as json_writer
+from tests.test_kinovea_samples import msxml as msxml_writer
+from tests.test_kinovea_samples import xhtml as xhtml_writer
 
 # --- the frame grid ------------------------------------------------------------------------
 
@@ -282,3 +286,68 @@ def test_kinematics_reader_checks_its_quantity(tmp_path):
     sniffed = detect.sniff(tmp_path / "k.csv", b'"Time (ms)","A"\r\n"0","1"\r\n"1","1"\r\n')
     with pytest.raises(InputError, match="--quantity must be one of"):
         kinematics_csv.read(tmp_path / "k.csv", sniffed, frame_rate_hz=1000.0, quantity="speed")
+
+
+# --- every reader reads back what its writer wrote -----------------------------------------------
+
+coordinate = st.floats(-5000, 5000, allow_nan=False, allow_infinity=False)
+label = (
+    st.text(st.characters(categories=("L", "N"), include_characters=" _-"), min_size=1, max_size=12)
+    .map(str.strip)
+    .filter(bool)
+)
+
+
+def _truth_of(xs, fps=960.0):
+    frames = np.arange(len(xs))
+    t = frames / fps
+    return Truth(frames, fps, t, t * 0, np.array(xs), np.array(xs[::-1]))
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    xs=st.lists(coordinate, min_size=3, max_size=30),
+    name=label,
+    fmt=st.sampled_from(["msxml", "xhtml", "gnuplot09", "gnuplot", "json"]),
+    decimal=st.sampled_from([".", ","]),
+)
+def test_readers_read_back_what_kinovea_writes(tmp_path_factory, xs, name, fmt, decimal):
+    tr = _truth_of(xs)
+    block = [(name, tr, {"0": (tr.x_px, tr.y_px)})]
+    path = tmp_path_factory.mktemp("rt") / f"f.{fmt}"
+    if fmt == "msxml":
+        tracks = msxml.read(path, msxml_writer(path, block).read_text(), frame_rate_hz=960.0)
+    elif fmt == "xhtml":
+        text = xhtml_writer(path, block, decimal=decimal).read_bytes().decode("latin-1")
+        tracks = xhtml.read(path, text, frame_rate_hz=960.0)
+    elif fmt == "json":
+        text = json_writer(path, block).read_text()
+        tracks = json_export.read(path, text, frame_rate_hz=960.0)
+    else:
+        version = "0.9" if fmt == "gnuplot09" else "2025"
+        data = gnuplot_writer(path, block, version=version, decimal=decimal).read_bytes()
+        tracks = gnuplot.read(
+            path, data.decode("latin-1" if version == "0.9" else "utf-8"), frame_rate_hz=960.0
+        )
+    (track,) = tracks
+    for got, want in ((track.x, tr.x_px), (track.y, tr.y_px)):
+        if fmt in ("json", "gnuplot"):  # C# floats: 7 significant digits
+            assert np.all(np.abs(got - want) <= np.maximum(1e-6 * np.abs(want), 1e-6))
+        else:  # Kinovea 0.9: two decimals
+            assert np.all(np.abs(got - want) <= 0.005 + 1e-9)
+    assert np.all(np.abs(track.time_s - tr.time_s) <= 0.5e-3 + 1e-9)
+
+
+@given(
+    hours=st.integers(0, 30),
+    minutes=st.integers(0, 59),
+    seconds=st.integers(0, 59),
+    fraction=st.integers(0, 999),
+    thousandths=st.booleans(),
+    negative=st.booleans(),
+)
+def test_09_time_codes_round_trip(hours, minutes, seconds, fraction, thousandths, negative):
+    digits = f"{fraction:03d}" if thousandths else f"{fraction % 100:02d}"
+    text = f"{'- ' if negative else ''}{hours}:{minutes:02d}:{seconds:02d}:{digits}"
+    value = hours * 3600 + minutes * 60 + seconds + int(digits) / 10 ** len(digits)
+    assert parse_timecode(text) == pytest.approx(-value if negative else value, abs=1e-9)

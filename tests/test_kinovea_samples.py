@@ -595,7 +595,7 @@ def xhtml(
         'charset=ISO-8859-1"><title>run</title><style type="text/css">td { padding:5px; }'
         f"</style></head><body><h2>run</h2>\n{body}</body></html>"
     )
-    path.write_bytes(page.encode("latin-1"))
+    path.write_bytes(page.encode("latin-1", errors="xmlcharrefreplace"))  # as XSLT html output
     return path
 
 
