@@ -1,9 +1,9 @@
-"""The one shape every Kinovea reader returns: a tracked point over time.
+"""The one shape every tracker's reader returns: a tracked point over time.
 
-Readers differ in layout (one wide CSV, one column per series, stacked XLSX
-blocks) but all end here, so axis projection, zeroing and onset detection are
-written once. Coordinates stay in the file's units; the unit is carried so the
-conversion to SI happens in one place (:func:`host.importers.kinovea.units.length_scale`).
+Readers differ in layout (one wide CSV, one column per series, stacked
+spreadsheet blocks) but all end here, so axis projection, zeroing and onset
+detection are written once. Coordinates stay in the file's units; the unit is
+carried so the conversion to SI happens in one place, the reader's unit step.
 """
 
 from __future__ import annotations
@@ -14,8 +14,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from host.errors import InputError
-from host.importers.kinovea.numbers import parse_number
-from host.importers.kinovea.timecode import TimeColumn
 
 FloatArray = NDArray[np.float64]
 
@@ -29,9 +27,10 @@ class Track:
     None for a one-component series (the kinematics dialog exports one
     coordinate per trajectory). ``lines`` holds the source line (CSV) or sheet
     row (XLSX) of every frame, so later errors can name the row.
-    ``time_unit_assumed`` is True when the time column had no unit and was read
-    as seconds by default (Kinovea's classic time code), so a spacing that only
-    fits milliseconds may correct it.
+    ``time_note`` says how the time column's unit was decided when the file did
+    not name it (reported on the summary line), None when it did. ``component``
+    names the one coordinate of a one-component series (e.g. "horizontal
+    position"), for the summary.
     """
 
     file: str
@@ -42,8 +41,8 @@ class Track:
     unit: str | None
     header_line: int
     lines: NDArray[np.int64]
-    time_note: str
-    time_unit_assumed: bool = False
+    time_note: str | None = None
+    component: str | None = None
 
     @property
     def valid(self) -> NDArray[np.bool_]:
@@ -84,33 +83,3 @@ def select_track(tracks: list[Track], point: str | None, file: str, line: int) -
 
 def as_array(values: list[float]) -> FloatArray:
     return np.asarray(values, dtype=np.float64)
-
-
-def value_cell(cell: str, decimal: str, *, file: str, line: int, column: str) -> float:
-    """One coordinate cell: empty -> NaN (a dropped frame), else a locale number."""
-    if cell.strip() == "":
-        return float("nan")
-    try:
-        return parse_number(cell, decimal)
-    except ValueError as exc:
-        raise InputError(str(exc), file=file, line=line, column=column) from None
-
-
-def time_cells(
-    cells: list[tuple[int, str]], column: TimeColumn, *, file: str, title: str
-) -> FloatArray:
-    """Parse (line, cell) pairs of a time column with a :class:`TimeColumn`; empty is an error."""
-    out = []
-    for line, cell in cells:
-        if cell.strip() == "":
-            raise InputError(
-                "empty time cell: every exported frame needs a time",
-                file=file,
-                line=line,
-                column=title,
-            )
-        try:
-            out.append(column.parse(cell))
-        except ValueError as exc:
-            raise InputError(str(exc), file=file, line=line, column=title) from None
-    return as_array(out)
