@@ -25,6 +25,15 @@ written atomically (an existing OUT is replaced whole).
 Effects (off unless asked), as --effect NAME=MAGNITUDE:
 {effects}
 See docs/BENCH.md for the physics and each effect's signature.
+
+--world random draws a foreign world instead of the preset: a rig of the
+paper's kind whose structure differs from the bench's (viscoelastic latex,
+gate print and servo lash, two or three gas nodes with wall heat exchange,
+lever linkage, camera errors, the lab's own habits), written independently
+of the bench and the models (docs/BENCH.md, "Foreign worlds"). The seed picks
+the world. Its effects have the same names with their own physics, and their
+magnitudes are in units that survive the change of form:
+{world_effects}
 """
 
 
@@ -37,10 +46,27 @@ def _effects_text() -> str:
     )
 
 
+def _world_effects_text() -> str:
+    from host.worlds.effects import EFFECTS
+
+    return "\n".join(
+        f"  {e.name:20s} {e.unit.split(':')[0]} (realistic {e.realistic[0]:g}..{e.realistic[1]:g})"
+        for e in EFFECTS.values()
+    )
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.description = DESCRIPTION.format(effects=_effects_text())
+    parser.description = DESCRIPTION.format(
+        effects=_effects_text(), world_effects=_world_effects_text()
+    )
     parser.add_argument("out", metavar="OUT", help="output dataset directory")
-    parser.add_argument("--preset", default="paper", help="rig preset (default: paper)")
+    parser.add_argument("--preset", default=None, help="rig preset (default: paper)")
+    parser.add_argument(
+        "--world",
+        choices=("random",),
+        default=None,
+        help="draw a foreign world (seeded by --seed) instead of a preset",
+    )
     parser.add_argument(
         "--effect",
         action="append",
@@ -59,23 +85,44 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.world is not None:
+        if args.preset is not None:
+            from host.errors import InputError
+
+            raise InputError("--world and --preset are alternatives; give one")
+        from host.worlds import effects as world_effects
+        from host.worlds import generate as generate_world
+
+        ws = generate_world(
+            args.out,
+            seed=args.seed,
+            effects=world_effects.parse(args.effect),
+            trials=args.trials,
+            progress=not args.quiet,
+        )
+        _print_heights(ws.tables["launch"])
+        print(f"wrote {args.out}")
+        return 0
     from host.bench import effects, generate
 
     chosen = effects.parse(args.effect)
     session = generate(
         args.out,
-        preset=args.preset,
+        preset=args.preset or "paper",
         effects=chosen,
         seed=args.seed,
         trials=args.trials,
         progress=not args.quiet,
     )
-    launch = session.launch
+    _print_heights(session.launch)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def _print_heights(launch: dict) -> None:
     for angle in sorted(set(launch["angle_deg"].tolist())):
         h = launch["height_mm"][launch["angle_deg"] == angle]
         sd = float(h.std(ddof=1)) if h.size > 1 else 0.0
         print(
             f"angle {angle:6.1f} deg: launch height {h.mean():7.1f} mm (sd {sd:4.1f}, n={h.size})"
         )
-    print(f"wrote {args.out}")
-    return 0
