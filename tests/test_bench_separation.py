@@ -1,8 +1,10 @@
 """The bench is the world, the models are our understanding: they must not mix.
 
 host.bench may import only host.constants, host.atomic, host.errors,
-host.dataset (for the writer) and numpy/scipy. Checked two ways: by importing it
-in a fresh interpreter, and by scanning every import statement in its source.
+host.dataset (for the writer) and numpy/scipy. The foreign worlds (host.worlds)
+obey the same rule and, to share no assumption with the preset bench either,
+do not import host.bench. Checked two ways: by importing each package in a
+fresh interpreter, and by scanning every import statement in its source.
 """
 
 from __future__ import annotations
@@ -15,8 +17,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT / "host" / "bench"
+WORLDS = ROOT / "host" / "worlds"
 FORBIDDEN = ("host.models", "host.calibrate", "host.diagnose", "host.sim", "host.hil")
 ALLOWED_HOST = ("host.bench", "host.constants", "host.atomic", "host.errors", "host.dataset")
+ALLOWED_WORLDS = ("host.worlds", "host.constants", "host.atomic", "host.errors", "host.dataset")
 ALLOWED_THIRD_PARTY = ("numpy", "scipy")
 
 
@@ -46,16 +50,38 @@ def _imports(path: Path) -> list[str]:
     return names
 
 
-def test_bench_sources_import_only_allowed_modules():
+def _check_sources(package: Path, allowed_host: tuple[str, ...]) -> None:
     stdlib = set(sys.stdlib_module_names)
-    for path in sorted(BENCH.glob("*.py")):
+    for path in sorted(package.glob("*.py")):
         for name in _imports(path):
             top = name.split(".")[0]
             if top in stdlib or top == "__future__":
                 continue
             if name.startswith("host"):
-                assert name.startswith(ALLOWED_HOST), f"{path.name} imports {name}"
+                assert name.startswith(allowed_host), f"{path.name} imports {name}"
                 if name.startswith("host.dataset"):
                     assert name in ("host.dataset", "host.dataset.writer"), name
             else:
                 assert top in ALLOWED_THIRD_PARTY, f"{path.name} imports {name}"
+
+
+def test_bench_sources_import_only_allowed_modules():
+    _check_sources(BENCH, ALLOWED_HOST)
+
+
+def test_worlds_sources_import_only_allowed_modules():
+    _check_sources(WORLDS, ALLOWED_WORLDS)
+
+
+def test_importing_worlds_loads_neither_the_models_nor_the_bench():
+    code = (
+        "import json, sys; import host.worlds, host.worlds.lab; "
+        "print(json.dumps(sorted(m for m in sys.modules if m.startswith('host'))))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True
+    )
+    loaded = json.loads(out.stdout)
+    bad = [m for m in loaded if m.startswith((*FORBIDDEN, "host.bench"))]
+    assert not bad, f"host.worlds pulled in {bad}"
+    assert all(m == "host" or m.startswith(ALLOWED_WORLDS) for m in loaded), loaded

@@ -66,9 +66,10 @@ EFFECTS: dict[str, ForeignEffect] = {
             (5.0, 25.0),
             (0.0, 150.0),
             "ms",
-            "a sticky, slow spool: a stiction dead time that varies run to run, then "
-            "a first-order spool motion with its own time constant (a lag, not a "
-            "dead time).",
+            "a slow coil and a sticky spool: the coil's current rises first-order "
+            "(time constant tau), the spool moves once it reaches a threshold share "
+            "of its final value (which stiction varies run to run), then creeps open "
+            "over a slow ramp instead of snapping over: a lag, not a dead time.",
         ),
         ForeignEffect(
             "softening",
@@ -94,8 +95,8 @@ EFFECTS: dict[str, ForeignEffect] = {
             "exhaust_restriction",
             "open-area fraction: the muffler outlet's effective area / the bore area "
             "(rig.toml's tube); 1 is no restriction",
-            (0.08, 0.30),
-            (0.03, 1.0),
+            (0.04, 0.15),
+            (0.02, 1.0),
             "fraction of the bore area (blocked)",
             "a muffler on the rig's exhaust, with its own volume between the gate and "
             "its outlet element: a gas node that fills during the blast. Not there "
@@ -103,9 +104,9 @@ EFFECTS: dict[str, ForeignEffect] = {
         ),
         ForeignEffect(
             "blast_leak",
-            "mm2 per 100 kPa: the gate's extra leak area during the strokes, mean over "
-            "each stroke and the SOFD runs, per 100 kPa of the mean gauge pressure at "
-            "the gate over the same strokes",
+            "mm2 per 100 kPa: the gate's extra leak area during a stroke (its mean over "
+            "the stroke) per 100 kPa of the stroke's mean gauge pressure at the gate, "
+            "averaged over the SOFD runs at 0-40 % open, where a leak matters",
             (0.3, 1.5),
             (0.0, 10.0),
             "mm2 per 100 kPa",
@@ -165,7 +166,8 @@ def draw_form(name: str, rng: np.random.Generator) -> dict[str, float]:
             "line_headroom_pa": u(0.0, 10e3),
         }
     if name == "valve_delay":
-        return {"stiction_share": u(0.0, 0.5), "stiction_spread": u(0.2, 0.5)}
+        return {"threshold": u(0.4, 0.8), "threshold_spread": u(0.03, 0.10),
+                "ramp_share": u(0.5, 1.5)}  # fmt: skip
     if name == "softening":
         return {"energy_scale_runs": u(10.0, 60.0)}
     if name == "payload_prestretch":
@@ -174,9 +176,9 @@ def draw_form(name: str, rng: np.random.Generator) -> dict[str, float]:
         return {"muffler_volume_m3": u(3e-6, 15e-6)}
     if name == "blast_leak":
         return {
-            "threshold_pa": u(10e3, 100e3),
-            "lift_stop_m": u(0.1e-3, 0.4e-3),
-            "curtain_cd": u(0.5, 0.7),
+            "threshold_pa": u(10e3, 60e3),
+            "lift_stop_m": u(0.3e-3, 0.8e-3),
+            "curtain_cd": u(0.55, 0.7),
         }
     raise KeyError(name)
 

@@ -9,10 +9,14 @@ direction of approach, so how the lab re-commands the servo (via 0 deg, via
 160 deg, or straight from the last setting) shifts every opening a little, and
 the drop test and the runs may see different shifts.
 
-Gate: a straight edge moving across a round port of radius r: open area is the
-circular segment of height h = r_pinion theta - overlap. The seat leak is a slot
-under the gate plate, as wide as the port's covered rim plus the gate's guides
-and as high as the print's seat clearance; the rest of its law is in physics.c.
+Gate: a straight edge moving across a round port of radius r, the plate riding
+a seat clearance g above the port's face. Open area: the circular segment of
+height h = r_pinion theta - overlap, plus the curtain g x chord under the edge
+(what a barely open gate passes), held at its largest value once the segment
+has grown past it (near full opening the bore itself is the way out, and the
+curtain no longer adds). The seat leak is a slot under the plate, as wide as the
+port's covered rim plus the gate's guides and g high; the rest of its law is in
+physics.c.
 """
 
 from __future__ import annotations
@@ -84,19 +88,34 @@ def approach(habit: str, target_deg: float, previous_deg: float) -> float:
 class Opening:
     """What one rack position presents to the flow (arrays broadcast)."""
 
-    open_area_m2: np.ndarray  # uncovered circular segment (geometric)
+    open_area_m2: np.ndarray  # uncovered circular segment + the curtain under the edge
     covered_area_m2: np.ndarray  # the port's area still under the gate
     leak_width_m: np.ndarray  # covered rim + guides: the seat leak's slot width
 
 
-def opening(gate: Gate, rack_deg: np.ndarray | float) -> Opening:
+def _segment(r: float, h: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(area, half-angle, half-chord) of the part of a circle of radius r beyond a
+    chord at depth h (0 <= h <= 2r)."""
+    half = np.arccos(1.0 - h / r)
+    half_chord = np.sqrt(np.maximum(2.0 * r * h - h * h, 0.0))
+    return r * r * half - (r - h) * half_chord, half, half_chord
+
+
+def opening(gate: Gate, rack_deg: np.ndarray | float, gap_m: np.ndarray | float) -> Opening:
     r = gate.port_radius_m
+    g = np.asarray(gap_m, float)
     h = np.clip(gate.pinion_radius_m * np.radians(np.asarray(rack_deg, float)) - gate.overlap_m,
                 0.0, 2.0 * r)  # fmt: skip
-    half = np.arccos(1.0 - h / r)  # half-angle of the uncovered arc
-    seg = r * r * half - (r - h) * np.sqrt(np.maximum(2.0 * r * h - h * h, 0.0))
+    seg, _, _ = _segment(r, h)
+    # the curtain shrinks as the edge nears the far rim, and the seat leak with the
+    # covered rim: past the depth where cd0 (segment + curtain) + slot_cd g rim stops
+    # growing, h^2 - (2r - g) h - (1 - slot_cd / cd0) g r = 0, the last sliver of
+    # cover changes nothing
+    keep = 1.0 - gate.slot_cd / gate.cd0
+    peak = 0.5 * ((2 * r - g) + np.sqrt((2 * r - g) ** 2 + 4 * keep * g * r))
+    seg_c, half_c, half_chord_c = _segment(r, np.minimum(h, peak))
     return Opening(
-        open_area_m2=seg,
+        open_area_m2=seg_c + 2.0 * half_chord_c * g,
         covered_area_m2=math.pi * r * r - seg,
-        leak_width_m=r * (2.0 * math.pi - 2.0 * half) + gate.side_width_m,
+        leak_width_m=r * (2.0 * math.pi - 2.0 * half_c) + gate.side_width_m,
     )

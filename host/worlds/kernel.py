@@ -37,7 +37,8 @@ SAMPLE_COLUMNS = ("t_s", "x_m", "v_m_s", "tube_gauge_pa")
 
 def _cache_dir() -> Path:
     base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    for path in (Path(base) / "ipam-host", Path(tempfile.gettempdir()) / f"ipam-host-{os.getuid()}"):
+    fallback = Path(tempfile.gettempdir()) / f"ipam-host-{os.getuid()}"
+    for path in (Path(base) / "ipam-host", fallback):
         try:
             path.mkdir(parents=True, exist_ok=True)
             if os.access(path, os.W_OK):

@@ -141,6 +141,8 @@ def plan_effects(d: Drawn, runs: Runs, magnitudes: Mapping[str, float], trials: 
     n_launch = trials or session.LAUNCH_TRIALS
     if "rack_drift" in magnitudes:
         f = forms["rack_drift"]
+        if n_launch < 2:
+            raise InputError("effect 'rack_drift' needs at least 2 launches per block (--trials)")
         ks = f["take_up_blasts"]
         total = magnitudes["rack_drift"]
         f["saturation_deg"] = total / (1.0 - math.exp(-(n_launch - 1) / ks))
@@ -200,56 +202,67 @@ def _calibration_subset(runs: Runs, kinds: tuple[str, ...]) -> np.ndarray:
 
 
 def _calibrate_valve(d: Drawn, runs: Runs, plan: EffectPlan, say: Callable[[str], None]) -> None:
-    """First-order spool time constant that gives the asked mean delay to 10 % of the
-    stroke: a multiplicative secant on a subset, then the full contraction set."""
+    """The coil's time constant that gives the asked mean delay to 10 % of the stroke:
+    a multiplicative secant on one trial per contraction setting, then measured on
+    every contraction run against the same runs without the effect."""
     world = d.world
     want = plan.magnitudes["valve_delay"] * 1e-3
     f = plan.forms["valve_delay"]
     rng = stream(world.seed, "effect/valve_delay/stiction")
-    stick_mean = f["stiction_share"] * want
-    stick = stick_mean * (1.0 + f["stiction_spread"] * rng.uniform(-1, 1, len(runs)))
+    threshold = np.clip(f["threshold"] * (1.0 + f["threshold_spread"] * rng.uniform(-1, 1,
+                        len(runs))), 0.05, 0.95)  # fmt: skip
+    ramp = f["ramp_share"] * want
     con = np.isin(runs.kind, ("orifice", "sofd"))
     sub = _calibration_subset(runs, ("orifice", "sofd"))
     kw = session.kernel_world_array(world, plan.world_extra)
 
+    def late(tau: float) -> np.ndarray:
+        return -tau * np.log1p(-threshold)  # the coil current reaches the threshold
+
     def delay(mask: np.ndarray, tau: float) -> float:
         part = runs.select(mask)
-        base = Extras(**{**plan.extras.__dict__, "valve_stick_s": None, "valve_tau_s": 0.0})
-        lag = Extras(**{**plan.extras.__dict__, "valve_stick_s": stick[mask], "valve_tau_s": tau})
-        m0 = session.kernel_runs(world, kw, part, d.w_max, base)
-        m1 = session.kernel_runs(world, kw, part, d.w_max, lag)
+        fast = plan.extras.select(mask, valve_late_s=None, valve_ramp_s=0.0)
+        slow = plan.extras.select(mask, valve_late_s=late(tau)[mask], valve_ramp_s=ramp)
+        m0 = session.kernel_runs(world, kw, part, d.w_max, fast)
+        m1 = session.kernel_runs(world, kw, part, d.w_max, slow)
         both = kernel.simulate(kw, np.vstack([m0, m1]))
-        x0 = np.concatenate([part.cols["x0_m"], part.cols["x0_m"]])
-        t = t10_s(both, x0)
+        t = t10_s(both, np.concatenate([part.cols["x0_m"], part.cols["x0_m"]]))
         k = int(mask.sum())
         return float(np.nanmean(t[k:] - t[:k]))
 
-    tau = max(want - stick_mean, 0.2e-3)
-    for _ in range(4):
+    # the slow ramp alone already delays the stroke; the coil's lag adds the rest
+    from_ramp = delay(sub, 0.0)
+    tau = max(want - from_ramp, 0.1 * want) / max(-math.log1p(-f["threshold"]), 0.1)
+    for _ in range(6):
         got = delay(sub, tau)
-        say(f"valve_delay: spool lag {tau * 1e3:.2f} ms gives {got * 1e3:.2f} ms")
-        if abs(got - want) < 0.01 * want:
+        say(f"valve_delay: coil time constant {tau * 1e3:.2f} ms gives {got * 1e3:.2f} ms")
+        if abs(got - want) < 0.01 * want or got <= from_ramp:
             break
-        lag_got, lag_want = max(got - stick_mean, 1e-5), max(want - stick_mean, 1e-5)
-        tau *= lag_want / lag_got
-    f["spool_tau_s"] = tau
-    f["stiction_mean_s"] = stick_mean
-    plan.extras.valve_stick_s = stick
-    plan.extras.valve_tau_s = tau
+        tau *= max(want - from_ramp, 1e-5) / max(got - from_ramp, 1e-5)
+    f["coil_tau_s"] = tau
+    f["ramp_s"] = ramp
+    plan.extras.valve_late_s = late(tau)
+    plan.extras.valve_ramp_s = ramp
     plan.comparable["valve_delay"] = delay(con, tau) * 1e3
 
 
-def _lift_comparable(sim: kernel.Simulation) -> float:
-    """Mean over runs of (mean lift area over the stroke) / (mean gate pressure / 100 kPa)."""
+def _lift_comparable(sim: kernel.Simulation, small: np.ndarray) -> float:
+    """Mean over the runs at small openings of (mean lift area over the stroke) /
+    (mean gauge pressure at the gate over the stroke / 100 kPa), mm2 per 100 kPa."""
     o = sim.out
-    ok = o["vent_t_int"] > 0
+    ok = small & (o["vent_t_int"] > 0)
     area = o["lift_a_int"][ok] / o["vent_t_int"][ok]
     p = o["gate_p_int"][ok] / o["vent_t_int"][ok]
     return float(np.mean(area * 1e6 / (p / 100e3)))
 
 
+BLAST_SMALL_OPENING_DEG = 40.0 * DEG_PER_PERCENT
+"""Settings up to 40 % open: where blast_leak's comparable magnitude is taken."""
+
+
 def _calibrate_lift(d: Drawn, runs: Runs, plan: EffectPlan, say: Callable[[str], None]) -> None:
-    """Lid stiffness that gives the asked extra leak per 100 kPa (multiplicative secant)."""
+    """Lid stiffness that gives the asked extra leak per 100 kPa (multiplicative secant;
+    the extra area is nearly proportional to 1 / stiffness until the lid hits its stop)."""
     world = d.world
     f = plan.forms["blast_leak"]
     want = plan.magnitudes["blast_leak"]
@@ -258,17 +271,17 @@ def _calibrate_lift(d: Drawn, runs: Runs, plan: EffectPlan, say: Callable[[str],
     f["preload_n"] = f["threshold_pa"] * closed
     k = f["curtain_cd"] * width * max(100e3 * closed - f["preload_n"], 1e-3) / (want * 1e-6)
     plan.extras.lift = True
-    sofd = runs.kind != "orifice"
-    sub = _calibration_subset(runs, ("sofd", "launch"))
+    small = (runs.kind != "orifice") & (runs.cols["setting"] <= BLAST_SMALL_OPENING_DEG + 1e-9)
+    sub = _calibration_subset(runs, ("sofd", "launch")) & small
 
     def measure(mask: np.ndarray, stiffness: float) -> float:
         extra = {**plan.world_extra, "lift_f0": f["preload_n"], "lift_k": stiffness,
                  "lift_max": f["lift_stop_m"], "lift_cd": f["curtain_cd"]}  # fmt: skip
         kw = session.kernel_world_array(world, extra)
-        mat = session.kernel_runs(world, kw, runs.select(mask), d.w_max, plan.extras)
-        return _lift_comparable(kernel.simulate(kw, mat))
+        mat = session.kernel_runs(world, kw, runs.select(mask), d.w_max, plan.extras.select(mask))
+        return _lift_comparable(kernel.simulate(kw, mat), np.ones(int(mask.sum()), bool))
 
-    for _ in range(5):
+    for _ in range(8):
         got = measure(sub, k)
         say(f"blast_leak: lid stiffness {k:.3g} N/m gives {got:.3f} mm2 per 100 kPa")
         if abs(got - want) < 0.01 * want or got <= 0:
@@ -277,7 +290,7 @@ def _calibrate_lift(d: Drawn, runs: Runs, plan: EffectPlan, say: Callable[[str],
     f["stiffness_n_per_m"] = k
     plan.world_extra.update(lift_f0=f["preload_n"], lift_k=k, lift_max=f["lift_stop_m"],
                             lift_cd=f["curtain_cd"])  # fmt: skip
-    plan.comparable["blast_leak"] = measure(sofd, k)
+    plan.comparable["blast_leak"] = measure(small, k)
 
 
 # ------------------------------------------------------------ session
@@ -601,4 +614,3 @@ def generate(
     )
     say(f"wrote {out_dir}")
     return ws
-

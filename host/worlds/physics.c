@@ -71,7 +71,7 @@
 #define RUN_FIELDS(X)                                                                       \
     X(LAUNCH) X(CLAMPED) X(X0) X(Q1) X(Q2) X(Z0) X(P0) X(T0) X(W_MAX) X(DAMAGE)             \
     X(DEVICE_AREA) X(DEVICE_SHARP) X(SLOT_WIDTH) X(SLOT_GAP) X(LIFT_AREA)                   \
-    X(VALVE_STICK) X(VALVE_TAU) X(FOLD_X) X(COULOMB_SCALE) X(TILT) X(T_END)
+    X(VALVE_LATE) X(VALVE_RAMP) X(FOLD_X) X(COULOMB_SCALE) X(TILT) X(T_END)
 
 #define OUT_FIELDS(X)                                                                       \
     X(STATUS) X(N_SAMPLES) X(SEPARATED) X(T_SEP) X(Y_SEP) X(YDOT_SEP) X(Y_FINAL)            \
@@ -325,25 +325,25 @@ static double friction(double v, double viscous, double coulomb, double stat, do
 typedef struct {
     const double *w, *rp;
     int launch, clamped, attached, nodes, muffler;
-    double t_open, tau, p0g;
+    double t_open, t_ramp, p0g;
     /* last evaluation's auxiliaries */
     double accel, contact, pc, lift, p_node[N_GAS];
 } Run;
 
+/* The 3/2 valve's exhaust opening: nothing until the coil's current has built
+ * up enough force to unseat the spool (VALVE_DEAD, plus VALVE_LATE for a coil
+ * or spool that is slow to start), then the spool's travel, a smooth ramp over
+ * VALVE_OPEN (or VALVE_RAMP for a sticky spool that creeps open). */
 static double open_fraction(const Run *c, double t) {
     double s = t - c->t_open;
     if (s <= 0) return 0.0;
-    double u = s / c->w[W_VALVE_OPEN];
-    double a = u >= 1 ? 1.0 : u * u * (3.0 - 2.0 * u);
-    if (c->tau > 0) a *= 1.0 - exp(-s / c->tau);
-    return a;
+    double u = s / c->t_ramp;
+    return u >= 1 ? 1.0 : u * u * (3.0 - 2.0 * u);
 }
 
 /* Whether the valve's opening changes within [t, t + h]. */
 static int opening(const Run *c, double t, double h) {
-    double done = c->t_open + c->w[W_VALVE_OPEN];
-    if (c->tau > 0) done = fmax(done, c->t_open + 12.0 * c->tau);
-    return t + h > c->t_open && t < done;
+    return t + h > c->t_open && t < c->t_open + c->t_ramp;
 }
 
 static double lever(const double *w, double x, double *dr) {
@@ -660,8 +660,8 @@ int simulate(const double *w, const double *runs, int n, int max_samples, double
         c.attached = c.launch;
         c.nodes = (int)w[W_N_NODES];
         c.muffler = w[W_MUFFLER_VOLUME] > 0;
-        c.t_open = w[W_VALVE_DEAD] + rp[R_VALVE_STICK];
-        c.tau = rp[R_VALVE_TAU];
+        c.t_open = w[W_VALVE_DEAD] + rp[R_VALVE_LATE];
+        c.t_ramp = rp[R_VALVE_RAMP] > 0 ? rp[R_VALVE_RAMP] : w[W_VALVE_OPEN];
         c.p0g = rp[R_P0] - w[W_P_ATM];
         double y[NS], yn[NS], f0[NS], fn[NS], jac[NS * NS], scale[NS];
         initial_state(&c, y);

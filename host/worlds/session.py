@@ -148,7 +148,7 @@ def orifice_drop(world: World, kw: np.ndarray) -> dict[str, np.ndarray]:
 
 def gate_rows(world: World, rack_deg: np.ndarray, gap_m: np.ndarray, lift: bool) -> dict:
     """The kernel's device columns for gate positions (and, with lift, the covered area)."""
-    op = gates.opening(world.gate, rack_deg)
+    op = gates.opening(world.gate, rack_deg, gap_m)
     cols = {
         "device_area": world.gate.cd0 * op.open_area_m2,
         "device_sharp": 1.0,
@@ -291,9 +291,14 @@ class Extras:
     droop_pa: np.ndarray | None = None
     damage: np.ndarray | None = None
     prestretch_m: np.ndarray | None = None
-    valve_stick_s: np.ndarray | None = None
-    valve_tau_s: float = 0.0
+    valve_late_s: np.ndarray | None = None
+    valve_ramp_s: float = 0.0
     lift: bool = False
+
+    def select(self, mask: np.ndarray, **changes: object) -> Extras:
+        """The same effects for a subset of the runs (and ``changes`` on top)."""
+        values = {k: (v[mask] if isinstance(v, np.ndarray) else v) for k, v in vars(self).items()}
+        return Extras(**{**values, **changes})
 
 
 def scatter(world: World, runs: Runs, servo: gates.Servo) -> None:
@@ -323,7 +328,9 @@ def scatter(world: World, runs: Runs, servo: gates.Servo) -> None:
     c["hold_n"] += np.where(launch, lk.ratio * lk.plate_coulomb_n * rng.uniform(size=n), 0.0)
     c["fold_x_m"] = tb.fold_limit_m + tb.fold_scatter_m * rng.uniform(-1, 1, n)
     c["tilt"] = np.where(launch, lk.tilt_max * np.sqrt(rng.uniform(size=n)), 0.0)
-    c["placement_m"] = np.where(launch, lk.placement_m * rng.uniform(size=n), 0.0)
+    # placing the payload leaves the cap a little long (pressed) or short (it settled
+    # back against friction): no bias, a payload that pre-stretches is an effect
+    c["placement_m"] = np.where(launch, lk.placement_m * rng.uniform(-1, 1, n), 0.0)
 
 
 def nominal_launches(world: World) -> Runs:
@@ -353,7 +360,7 @@ def nominal_launches(world: World) -> Runs:
                                         * lk.plate_coulomb_n)),
             "fold_x_m": np.full(n, tb.fold_limit_m),
             "tilt": np.full(n, 2.0 / 3.0 * lk.tilt_max),
-            "placement_m": np.full(n, 0.5 * lk.placement_m),
+            "placement_m": np.zeros(n),
         },
         np.full(n, "launch", dtype=object),
     )  # fmt: skip
@@ -408,9 +415,9 @@ def kernel_runs(world: World, kw: np.ndarray, runs: Runs, w_max: float, ex: Extr
     }
     if ex.lift:
         cols["lift_area"] = np.where(orifice, 0.0, gate["lift_area"])
-    if ex.valve_stick_s is not None:
-        cols["valve_stick"] = ex.valve_stick_s
-        cols["valve_tau"] = ex.valve_tau_s
+    if ex.valve_late_s is not None:
+        cols["valve_late"] = ex.valve_late_s
+        cols["valve_ramp"] = ex.valve_ramp_s
     return kernel.run_matrix(cols, n)
 
 

@@ -20,7 +20,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from host.constants import CRITICAL_PRESSURE_RATIO, G_M_PER_S2, GAMMA_AIR, P_ATM_PA, R_AIR_J_PER_KG_K
+from host.constants import (
+    CRITICAL_PRESSURE_RATIO,
+    G_M_PER_S2,
+    GAMMA_AIR,
+    P_ATM_PA,
+    R_AIR_J_PER_KG_K,
+)
 
 NOMINAL_OD_M = 12.77e-3
 NOMINAL_WALL_M = 1.59e-3
@@ -171,7 +177,7 @@ class Linkage:
     plate_viscous_n_s_per_m: float
     plate_coulomb_n: float
     tilt_max: float  # friction per N of payload contact force, payload at the plate's edge
-    placement_m: float  # placing the payload presses the cap out by up to this much
+    placement_m: float  # placing the payload leaves the cap off its rest by up to +-this
     payload_kg: float
 
 
@@ -355,7 +361,7 @@ def draw(seed: int, attempt: int = 0) -> World:
         gap_scatter_stop=u(0.10, 0.30),
         land_m=u(1.0e-3, 2.5e-3),
         side_width_m=u(1.0e-3, 4.0e-3),
-        slot_cd=u(0.6, 0.8),
+        slot_cd=u(0.45, 0.60),  # a slot's entry: below the sharp edge's Cd
         dead_band_deg=u(0.8, 2.5),  # SG90: ~5-10 us of pulse width
         backlash_deg=u(0.5, 3.0),  # plastic gear train
         overshoot=u(0.2, 0.7),
@@ -377,7 +383,7 @@ def draw(seed: int, attempt: int = 0) -> World:
         plate_viscous_n_s_per_m=u(0.05, 0.5),
         plate_coulomb_n=u(0.03, 0.25),
         tilt_max=u(0.02, 0.10),  # mu x offset / bushing length: 0.2 x (0.1..0.5)
-        placement_m=u(0.5e-3, 2.0e-3),
+        placement_m=u(0.3e-3, 1.2e-3),
         payload_kg=NOMINAL_PAYLOAD_KG + u(-0.5e-3, 0.5e-3),
     )
     supply = Supply(
