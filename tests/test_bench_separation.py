@@ -24,15 +24,20 @@ ALLOWED_WORLDS = ("host.worlds", "host.constants", "host.atomic", "host.errors",
 ALLOWED_THIRD_PARTY = ("numpy", "scipy")
 
 
-def test_importing_bench_loads_no_fitted_model():
+def _loaded_after_importing(modules: str) -> list[str]:
+    """The host modules a fresh interpreter has loaded after ``import <modules>``."""
     code = (
-        "import json, sys; import host.bench, host.bench.plant, host.commands.bench; "
+        f"import json, sys; import {modules}; "
         "print(json.dumps(sorted(m for m in sys.modules if m.startswith('host'))))"
     )
     out = subprocess.run(
         [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True
     )
-    loaded = json.loads(out.stdout)
+    return json.loads(out.stdout)
+
+
+def test_importing_bench_loads_no_fitted_model():
+    loaded = _loaded_after_importing("host.bench, host.bench.plant, host.commands.bench")
     bad = [m for m in loaded if m.startswith(FORBIDDEN)]
     assert not bad, f"host.bench pulled in {bad}"
     unexpected = [m for m in loaded if m != "host" and not m.startswith(ALLOWED_HOST)]
@@ -74,14 +79,7 @@ def test_worlds_sources_import_only_allowed_modules():
 
 
 def test_importing_worlds_loads_neither_the_models_nor_the_bench():
-    code = (
-        "import json, sys; import host.worlds, host.worlds.lab; "
-        "print(json.dumps(sorted(m for m in sys.modules if m.startswith('host'))))"
-    )
-    out = subprocess.run(
-        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True
-    )
-    loaded = json.loads(out.stdout)
+    loaded = _loaded_after_importing("host.worlds, host.worlds.lab")
     bad = [m for m in loaded if m.startswith((*FORBIDDEN, "host.bench"))]
     assert not bad, f"host.worlds pulled in {bad}"
     assert all(m == "host" or m.startswith(ALLOWED_WORLDS) for m in loaded), loaded

@@ -1,0 +1,245 @@
+"""The diagnosis on foreign worlds: confusion, false positives, coverage, launch error.
+
+Usage: python benchmarks/foreign_worlds.py --worlds N --jobs 2
+           [--effects all|none|NAME,...] [--seed S] [--keep DIR] [--timeout S]
+
+For each case ("none", and each hidden effect asked for) N random foreign worlds
+are drawn (``host bench DIR --world random --seed K [--effect NAME=MAG]``, the
+magnitude uniform in the effect's realistic range, in its comparable unit), and
+``host diagnose DIR -o OUT --json --quiet`` runs on each, ``--jobs`` at a time,
+each in its own process. Printed: one line per world, the confusion matrix (true
+effect x first named cause, "none" when nothing is accepted), the false-positive
+rate on the nulls, for each effect the share ranked first and the share of those
+whose truth falls inside the reported 95 % interval, and the held-out launch
+error (diagnosis.json ``gain.dynamic.launch`` and ``gain.dynamic_with_causes``).
+
+Units: the diagnosis reports the catalogue's magnitude (e.g. deg per launch); the
+worlds' effects have other forms, so truth.json gives each effect's magnitude in a
+unit that survives the change of form (e.g. the total drift over a block) and the
+affine map from the catalogue's unit onto it. The coverage printed here maps the
+reported interval through that map and compares it with the truth in the
+comparable unit; both values are printed.
+
+All scoring is in :func:`score`, which reads one diagnosis.json and one truth.json
+(when diagnosis.json gains a ``discrepancy`` section, extend it there). This is a
+measurement, not a test: the datasets' truth is read only to score.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Mapping
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from host.worlds.effects import EFFECTS, to_comparable  # noqa: E402
+
+CAUSES = ["none", *EFFECTS]
+
+
+def score(diagnosis: Mapping[str, Any], truth: Mapping[str, Any]) -> dict[str, Any]:
+    """One world's result: what was named, whether it is the truth, the interval in
+    the comparable unit, and the held-out launch errors."""
+    hidden = list(truth["effects"])
+    true = hidden[0] if hidden else "none"
+    accepted = list(diagnosis.get("accepted", []))
+    named = accepted[0] if accepted else "none"
+    out: dict[str, Any] = {
+        "true": true,
+        "named": named,
+        "accepted": accepted,
+        "ranked_first": named == true,
+    }
+    if true != "none":
+        eff = truth["effects"][true]
+        mapping = eff["catalogue"]["to_comparable"]
+        out["truth"] = eff["magnitude"]
+        out["truth_catalogue"] = eff["catalogue"]["equivalent"]
+        cause = next((c for c in diagnosis.get("causes", []) if c["name"] == true), None)
+        if cause is not None and cause.get("magnitude") is not None:
+            out["reported_catalogue"] = cause["magnitude"]
+            out["reported"] = to_comparable(mapping, cause["magnitude"])
+            ci = cause.get("ci95")
+            if ci and None not in ci:
+                lo, hi = sorted(to_comparable(mapping, v) for v in ci)
+                out["ci95_catalogue"] = ci
+                out["ci95"] = [lo, hi]
+                out["inside"] = lo <= eff["magnitude"] <= hi
+    gain = diagnosis.get("gain", {})
+    for label in ("dynamic", "dynamic_with_causes"):
+        launch = (gain.get(label) or {}).get("launch") or {}
+        out[f"{label}_mean_pct"] = launch.get("mean_abs_percent")
+        out[f"{label}_max_pct"] = launch.get("max_abs_percent")
+    if "discrepancy" in diagnosis:
+        out["discrepancy"] = diagnosis["discrepancy"]
+    return out
+
+
+def _run(task: dict[str, Any], work: Path, timeout: float) -> dict[str, Any]:
+    """Make one world and diagnose it, each in its own process."""
+    tag = f"{task['case']}-{task['seed']}"
+    data, diag = work / tag, work / f"{tag}-diagnosis"
+    cmd = [sys.executable, "-m", "host", "bench", str(data), "--world", "random", "--seed",
+           str(task["seed"]), "--quiet"]  # fmt: skip
+    if task["case"] != "none":
+        cmd += ["--effect", f"{task['case']}={task['magnitude']:.6g}"]
+    t0 = time.perf_counter()
+    made = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    if made.returncode != 0:
+        return {**task, "error": f"bench: {made.stderr.strip()[-300:]}"}
+    t1 = time.perf_counter()
+    try:
+        ran = subprocess.run(
+            [sys.executable, "-m", "host", "diagnose", str(data), "-o", str(diag), "--json",
+             "--quiet"],
+            cwd=ROOT, capture_output=True, text=True, timeout=timeout,
+        )  # fmt: skip
+    except subprocess.TimeoutExpired:
+        return {**task, "error": f"diagnose: timed out after {timeout:g} s"}
+    if ran.returncode != 0:
+        return {**task, "error": f"diagnose: {ran.stderr.strip()[-300:]}"}
+    diagnosis = json.loads(ran.stdout)
+    truth = json.loads((data / "truth.json").read_text())
+    result = {**task, **score(diagnosis, truth), "structure": truth["structure"]}
+    result["bench_s"], result["diagnose_s"] = t1 - t0, time.perf_counter() - t1
+    print(_line(result), file=sys.stderr, flush=True)
+    return result
+
+
+def _fmt(v: Any, spec: str = ".3g") -> str:
+    return "-" if v is None else format(v, spec)
+
+
+def _line(r: Mapping[str, Any]) -> str:
+    if "error" in r:
+        return f"{r['case']:20s} seed {r['seed']:6d}: ERROR {r['error']}"
+    text = f"{r['case']:20s} seed {r['seed']:6d}"
+    if r["case"] != "none":
+        text += f" truth {_fmt(r['truth'])} (catalogue {_fmt(r['truth_catalogue'])})"
+    text += f": named {','.join(r['accepted']) or 'none'}"
+    if "reported" in r:
+        ci = r.get("ci95")
+        text += f"; {r['true']} {_fmt(r['reported'])}"
+        text += f" [{_fmt(ci[0])}, {_fmt(ci[1])}]" if ci else " [-]"
+        text += f" (catalogue {_fmt(r['reported_catalogue'])}); inside: {r.get('inside')}"
+    text += (
+        f"; launch held out {_fmt(r['dynamic_mean_pct'], '.1f')} / "
+        f"{_fmt(r['dynamic_max_pct'], '.1f')} %, with causes "
+        f"{_fmt(r['dynamic_with_causes_mean_pct'], '.1f')} / "
+        f"{_fmt(r['dynamic_with_causes_max_pct'], '.1f')} %"
+        f" ({r['bench_s']:.0f} + {r['diagnose_s']:.0f} s)"
+    )
+    return text
+
+
+def report(results: list[dict[str, Any]], cases: list[str], wall_s: float, jobs: int) -> str:
+    ok = [r for r in results if "error" not in r]
+    lines = [f"\n{len(results)} worlds, {wall_s:.0f} s wall, {jobs} job(s)", ""]
+    lines += [_line(r) for r in results]
+    lines += ["", "confusion (rows: hidden effect; columns: first named cause)"]
+    short = [c[:8] for c in CAUSES]
+    lines.append("hidden \\ named".ljust(22) + " ".join(f"{s:>8}" for s in short))
+    for case in cases:
+        row = [sum(1 for r in ok if r["case"] == case and r["named"] == c) for c in CAUSES]
+        lines.append(f"{case:22s}" + " ".join(f"{n:8d}" for n in row))
+    nulls = [r for r in ok if r["case"] == "none"]
+    if nulls:
+        fp = sum(1 for r in nulls if r["accepted"])
+        lines.append(f"\nfalse-positive rate on nulls: {fp}/{len(nulls)} = {fp / len(nulls):.0%}")
+        for r in nulls:
+            if r["accepted"]:
+                lines.append(f"  seed {r['seed']}: named {', '.join(r['accepted'])}")
+    effects = [c for c in cases if c != "none"]
+    if effects:
+        lines += [
+            "",
+            "per effect: ranked first; of those, truth inside the 95 % interval (compared in "
+            "the comparable unit: the",
+            "diagnosis's catalogue-unit interval mapped by truth.json catalogue.to_comparable)",
+        ]
+        for case in effects:
+            rows = [r for r in ok if r["case"] == case]
+            first = [r for r in rows if r["ranked_first"]]
+            inside = [r for r in first if r.get("inside")]
+            lines.append(
+                f"  {case:20s} first {len(first)}/{len(rows)}"
+                + (f", inside {len(inside)}/{len(first)}" if first else "")
+                + f"   [{EFFECTS[case].unit.split(':')[0]}]"
+            )
+    for label in ("dynamic", "dynamic_with_causes"):
+        means = [r[f"{label}_mean_pct"] for r in ok if r[f"{label}_mean_pct"] is not None]
+        maxes = [r[f"{label}_max_pct"] for r in ok if r[f"{label}_max_pct"] is not None]
+        if means:
+            lines.append(
+                f"held-out launch error, {label}: mean over worlds {np.mean(means):.1f} % "
+                f"(worst world {np.max(means):.1f} %), max per world up to {np.max(maxes):.1f} %"
+            )
+    errors = [r for r in results if "error" in r]
+    if errors:
+        lines.append(f"\n{len(errors)} world(s) failed: see the lines marked ERROR")
+    return "\n".join(lines)
+
+
+def tasks_for(cases: list[str], n: int, seed: int) -> list[dict[str, Any]]:
+    """Every world's seed and magnitude, drawn up front (so --jobs changes only time)."""
+    rng = np.random.default_rng(seed)
+    tasks = []
+    for case in cases:
+        for _ in range(n):
+            world_seed = int(rng.integers(1, 1_000_000))
+            mag = 0.0
+            if case != "none":
+                lo, hi = EFFECTS[case].realistic
+                mag = float(rng.uniform(lo, hi))
+            tasks.append({"case": case, "seed": world_seed, "magnitude": mag})
+    return tasks
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--worlds", type=int, default=20, help="worlds per case (default 20)")
+    ap.add_argument("--jobs", type=int, default=2, help="diagnoses at a time (default 2)")
+    ap.add_argument("--effects", default="all", help="all | none | NAME,NAME,... (default all)")
+    ap.add_argument("--seed", type=int, default=2026, help="draws the worlds (default 2026)")
+    ap.add_argument("--keep", default=None, help="keep the datasets and diagnoses in DIR")
+    ap.add_argument("--timeout", type=float, default=3600.0, help="per diagnosis, s")
+    args = ap.parse_args()
+    if args.effects == "all":
+        cases = CAUSES
+    elif args.effects == "none":
+        cases = ["none"]
+    else:
+        cases = [c.strip() for c in args.effects.split(",") if c.strip()]
+        unknown = [c for c in cases if c not in CAUSES]
+        if unknown:
+            ap.error(f"unknown effect(s) {unknown}; valid: {', '.join(CAUSES)}")
+    tasks = tasks_for(cases, args.worlds, args.seed)
+    work = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="foreign-worlds-"))
+    work.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    try:
+        with ThreadPoolExecutor(max_workers=max(args.jobs, 1)) as pool:
+            results = list(pool.map(lambda t: _run(t, work, args.timeout), tasks))
+    finally:
+        if not args.keep:
+            shutil.rmtree(work, ignore_errors=True)
+    print(report(results, cases, time.perf_counter() - t0, args.jobs))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
