@@ -176,7 +176,7 @@ def report(results: list[dict[str, Any]], cases: list[str], wall_s: float, jobs:
             lines.append(
                 f"  {case:20s} first {len(first)}/{len(rows)}"
                 + (f", inside {len(inside)}/{len(first)}" if first else "")
-                + f"   [{EFFECTS[case].unit.split(':')[0]}]"
+                + f"   [{EFFECTS[case].unit}]"
             )
     for label in ("dynamic", "dynamic_with_causes"):
         means = [r[f"{label}_mean_pct"] for r in ok if r[f"{label}_mean_pct"] is not None]

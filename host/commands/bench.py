@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import textwrap
 
 HELP = "run the virtual bench (physics rig) and write a dataset + truth.json"
 
@@ -49,8 +50,10 @@ def _effects_text() -> str:
 def _world_effects_text() -> str:
     from host.worlds.effects import EFFECTS
 
+    pad = " " * 23
     return "\n".join(
-        f"  {e.name:20s} {e.unit.split(':')[0]} (realistic {e.realistic[0]:g}..{e.realistic[1]:g})"
+        f"  {e.name:20s} {e.unit} (realistic {e.realistic[0]:g}..{e.realistic[1]:g})\n"
+        + textwrap.fill(e.meaning, width=79, initial_indent=pad, subsequent_indent=pad)
         for e in EFFECTS.values()
     )
 

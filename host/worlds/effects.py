@@ -27,10 +27,15 @@ from host.errors import InputError
 class ForeignEffect:
     name: str
     unit: str  # the comparable unit: --effect NAME=MAG and truth.json's magnitude
+    meaning: str  # what the magnitude measures, in that unit
     realistic: tuple[float, float]  # what a real rig of this kind plausibly shows
     limit: tuple[float, float]  # what the worlds accept
     catalogue_unit: str
     form: str  # the world's physics of it
+
+    @property
+    def described(self) -> str:
+        return f"{self.unit}: {self.meaning}"
 
 
 EFFECTS: dict[str, ForeignEffect] = {
@@ -38,7 +43,8 @@ EFFECTS: dict[str, ForeignEffect] = {
     for e in (
         ForeignEffect(
             "rack_drift",
-            "deg: total drift over a launch block (at its last launch)",
+            "deg",
+            "total drift over a launch block (at its last launch)",
             (1.5, 6.0),
             (0.0, 15.0),
             "deg per launch",
@@ -49,7 +55,8 @@ EFFECTS: dict[str, ForeignEffect] = {
         ),
         ForeignEffect(
             "supply_droop",
-            "kPa: mean droop of the priming pressure over the dynamic runs",
+            "kPa",
+            "mean droop of the priming pressure over the dynamic runs",
             (2.0, 10.0),
             (0.0, 60.0),
             "kPa",
@@ -61,7 +68,8 @@ EFFECTS: dict[str, ForeignEffect] = {
         ),
         ForeignEffect(
             "valve_delay",
-            "ms: mean delay to 10 % of the stroke (contraction runs), against the same "
+            "ms",
+            "mean delay to 10 % of the stroke (contraction runs), against the same "
             "world without the effect",
             (5.0, 25.0),
             (0.0, 150.0),
@@ -73,7 +81,8 @@ EFFECTS: dict[str, ForeignEffect] = {
         ),
         ForeignEffect(
             "softening",
-            "%: stiffness loss at the last run",
+            "%",
+            "stiffness loss at the last run",
             (4.0, 15.0),
             (0.0, 50.0),
             "% over the session",
@@ -84,7 +93,8 @@ EFFECTS: dict[str, ForeignEffect] = {
         ),
         ForeignEffect(
             "payload_prestretch",
-            "mm: mean pre-stretch of the launches",
+            "mm",
+            "mean pre-stretch of the launches",
             (1.0, 5.0),
             (0.0, 15.0),
             "mm",
@@ -93,7 +103,8 @@ EFFECTS: dict[str, ForeignEffect] = {
         ),
         ForeignEffect(
             "exhaust_restriction",
-            "open-area fraction: the muffler outlet's effective area / the bore area "
+            "open-area fraction",
+            "the muffler outlet's effective area / the bore area "
             "(rig.toml's tube); 1 is no restriction",
             (0.04, 0.15),
             (0.02, 1.0),
@@ -104,7 +115,8 @@ EFFECTS: dict[str, ForeignEffect] = {
         ),
         ForeignEffect(
             "blast_leak",
-            "mm2 per 100 kPa: the gate's extra leak area during a stroke (its mean over "
+            "mm2 per 100 kPa",
+            "the gate's extra leak area during a stroke (its mean over "
             "the stroke) per 100 kPa of the stroke's mean gauge pressure at the gate, "
             "averaged over the SOFD runs at 0-40 % open, where a leak matters",
             (0.3, 1.5),
@@ -130,7 +142,7 @@ def validate(effects: Mapping[str, float]) -> dict[str, float]:
         if not (math.isfinite(value) and lo <= value <= hi):
             raise InputError(
                 f"effect {name!r}: magnitude {value!r} outside {lo:g}..{hi:g} "
-                f"({EFFECTS[name].unit})"
+                f"({EFFECTS[name].described})"
             )
         if name == "exhaust_restriction" and value >= 1.0:
             continue  # fully open: no restriction

@@ -502,7 +502,7 @@ def truth(ws: WorldSession) -> dict:
         value = plan.comparable[name]
         effects[name] = {
             "magnitude": value,
-            "unit": meta.unit,
+            "unit": meta.described,
             "requested": requested,
             "catalogue": {
                 "unit": meta.catalogue_unit,
@@ -575,7 +575,8 @@ def readme(ws: WorldSession) -> str:
         "Structure: " + "; ".join(f"{k} = {v}" for k, v in st.items()) + ".",
         "",
         "Hidden effects: "
-        + (", ".join(f"`{k}` = {v:g} ({fx.EFFECTS[k].unit})" for k, v in plan.magnitudes.items())
+        + (", ".join(f"`{k}` = {v:g} {fx.EFFECTS[k].unit} ({fx.EFFECTS[k].meaning})"
+                     for k, v in plan.magnitudes.items())
            if plan.magnitudes else "none") + ".",
         "`truth.json` holds every hidden parameter; the tools never read it.",
         "",
