@@ -145,8 +145,9 @@ class Noise:
 
 
 @dataclass(frozen=True)
-class Procedure:
-    """What the bench measures and how often (the paper's experimental procedure)."""
+class Protocol:
+    """What the bench measures and how often: the paper's experimental protocol (the
+    name is truth.json's key; :mod:`host.bench.procedure` runs it)."""
 
     static_pressures_pa: tuple[float, ...] = tuple(25e3 * i for i in range(13))
     static_trials: int = 3
@@ -175,7 +176,7 @@ class RigPreset:
     catapult: Catapult = field(default_factory=Catapult)
     scatter: Scatter = field(default_factory=Scatter)
     noise: Noise = field(default_factory=Noise)
-    procedure: Procedure = field(default_factory=Procedure)
+    protocol: Protocol = field(default_factory=Protocol)
 
     def as_dict(self) -> dict:
         """Every parameter, for truth.json."""

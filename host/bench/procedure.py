@@ -72,7 +72,7 @@ def static_table(rig: RigPreset, seed: int) -> dict[str, np.ndarray]:
     has its full stiffness.
     """
     rng = noise.stream(seed, "static")
-    proc = rig.procedure
+    proc = rig.protocol
     p_set = np.tile(np.asarray(proc.static_pressures_pa), proc.static_trials)
     trials = np.repeat(np.arange(1, proc.static_trials + 1), len(proc.static_pressures_pa))
     p_true = np.where(p_set > 0, p_set + rng.normal(0, rig.scatter.supply_pa / 3, p_set.shape), 0)
@@ -86,7 +86,7 @@ def _drop_rows(
     rig: RigPreset, rng: np.random.Generator, areas_m2: np.ndarray, n_trials: int
 ) -> dict[str, np.ndarray]:
     """Steady pressure drop at each supply pressure for each device area column."""
-    supplies = np.asarray(rig.procedure.drop_supplies_pa)
+    supplies = np.asarray(rig.protocol.drop_supplies_pa)
     n_dev = areas_m2.shape[0]
     s_true = supplies[None, None, :] + rng.normal(
         0, rig.scatter.supply_pa, (n_dev, n_trials, supplies.size)
@@ -107,7 +107,7 @@ def _drop_rows(
 def orifice_drop_table(rig: RigPreset, seed: int) -> dict[str, np.ndarray]:
     rng = noise.stream(seed, "orifice_drop")
     radii = np.asarray(rig.orifice.radii_m)
-    n = rig.procedure.drop_trials
+    n = rig.protocol.drop_trials
     area = flow.orifice_effective_area_m2(rig.orifice, radii)[:, None] * np.ones((1, n))
     rows = _drop_rows(rig, rng, area, n)
     shape = tuple(rows.pop("shape"))
@@ -116,7 +116,7 @@ def orifice_drop_table(rig: RigPreset, seed: int) -> dict[str, np.ndarray]:
 
 
 def sofd_drop_angles_deg(rig: RigPreset) -> np.ndarray:
-    proc = rig.procedure
+    proc = rig.protocol
     percents = sorted(set(proc.sofd_percent) | set(proc.sofd_drop_extra_percent))
     return sofd_angles_deg(rig, tuple(percents))
 
@@ -125,7 +125,7 @@ def sofd_drop_table(rig: RigPreset, seed: int) -> dict[str, np.ndarray]:
     """The SOFD at each angle: the servo is re-commanded for every trial."""
     rng = noise.stream(seed, "sofd_drop")
     angles = sofd_drop_angles_deg(rig)
-    n = rig.procedure.drop_trials
+    n = rig.protocol.drop_trials
     true = angles[:, None] + rng.normal(0, rig.scatter.rack_deg, (angles.size, n))
     leak = np.maximum(1.0 + rng.normal(0, rig.scatter.leak_area_rel, true.shape), 0.2)
     area = flow.sofd_effective_area_m2(rig.sofd, true, leak)
@@ -141,7 +141,7 @@ def session_runs(
     """Every dynamic run of the session with its physical scatter and effects."""
     rng = noise.stream(seed, "runs")
     sc = rig.scatter
-    proc = rig.procedure
+    proc = rig.protocol
     n_con = trials or proc.contraction_trials
     n_launch = trials or proc.launch_trials
     runs = SessionRuns()
@@ -337,11 +337,11 @@ def run_dynamic(rig: RigPreset, runs: SessionRuns, effects: dict[str, float]) ->
         t_stop = t_end + float(dl.max(initial=0.0))
         return dynamics.simulate(rig, sub, st, areas, t_stop, step, t0_s=t0), idx
 
-    launch_res, launch_idx = batch(launch, rig.procedure.launch_record_s, dt)
+    launch_res, launch_idx = batch(launch, rig.protocol.launch_record_s, dt)
     # Contractions: every run for the first part at the fine step; the few still
     # venting (the smallest orifices) carry on alone at a coarser step, which
     # their slow strokes do not need finer.
-    fast_end = rig.procedure.contraction_fast_s
+    fast_end = rig.protocol.contraction_fast_s
     con_res, con_idx = batch(~launch, fast_end, dt)
     if con_res is not None:
         busy = _busy(con_res, since_s=fast_end - 0.1)
@@ -350,7 +350,7 @@ def run_dynamic(rig: RigPreset, runs: SessionRuns, effects: dict[str, float]) ->
             more[con_idx[busy]] = True
             st = tuple(s[busy] for s in con_res.final_state)
             tail, _ = batch(
-                more, rig.procedure.contraction_record_max_s, 2 * dt, st, float(con_res.t_s[-1])
+                more, rig.protocol.contraction_record_max_s, 2 * dt, st, float(con_res.t_s[-1])
             )
             con_res = _extend(con_res, tail, busy)
     height = np.full(len(runs), np.nan)
