@@ -17,7 +17,7 @@ its ``causes`` section beside it (:mod:`host.diagnose.causes`).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -206,8 +206,6 @@ def _nested_cv(current: FitResult, extended: FitResult, name: str, scheme: str) 
     swayed by how far each optimiser happened to get within its budget
     (docs/DIAGNOSE.md, section 3).
     """
-    from types import SimpleNamespace
-
     model = extended.model
     cause_params = {p.name for p in CATALOGUE[name].params}
     keep = np.array([n not in cause_params for n in model.names])
@@ -216,14 +214,16 @@ def _nested_cv(current: FitResult, extended: FitResult, name: str, scheme: str) 
         if p.name in cause_params:
             theta[i] = p.default
     r0 = residual_vector(model, model.predict(theta), extended.fit_weights, Selection.all(model))
-    nested = SimpleNamespace(
+    assert extended.jac_fit is not None
+    # the linearisation crossval reads: the nested model at the extended fit's point
+    nested = replace(
+        extended,
+        model=current.model,
+        theta=theta[keep],
         jac_fit=extended.jac_fit[:, keep],
         residual_fit=r0,
-        theta=theta[keep],
-        model=current.model,
-        layout=extended.layout,
     )
-    return cv_score(nested, scheme)  # type: ignore[arg-type]
+    return cv_score(nested, scheme)
 
 
 def scheme_of(name: str) -> str:
