@@ -152,4 +152,4 @@ def test_missing_libsimavr_is_a_clear_message(
 
     monkeypatch.setattr(build, "INCLUDE", tmp_path / "no-simavr")
     with pytest.raises(RigUnavailable, match="apt-get install simavr libsimavr-dev"):
-        build.rig_binary(cache=tmp_path / "cache")
+        build.rig_binary()

@@ -4,7 +4,7 @@ Why C: diagnosis refits the model dozens of times (one fit per candidate cause,
 plus held-out folds), and a numpy loop of a few thousand RK4 steps is dominated
 by per-call overhead (~1 s per simulation of the protocol). The kernel
 (kernel.c, ~100 lines, no dependencies beyond libm) is compiled with the host's
-C compiler into a per-user cache keyed by the source hash, then loaded with
+C compiler on first use (:mod:`host.cbuild`, cached by its hash), then loaded with
 ctypes (standard library). The equations are documented in kernel.c and
 docs/DYNAMIC_MODEL.md.
 """
@@ -12,16 +12,12 @@ docs/DYNAMIC_MODEL.md.
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import shutil
-import subprocess
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from host.cbuild import CBuildError, build
 from host.constants import (
     CRITICAL_PRESSURE_RATIO,
     G_M_PER_S2,
@@ -63,45 +59,16 @@ _SOURCE = Path(__file__).with_name("kernel.c")
 _LIB: ctypes.CDLL | None = None
 
 
-def _cache_dir() -> Path:
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    path = Path(base) / "ipam-host"
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        probe = path / ".w"
-        probe.write_text("")
-        probe.unlink()
-        return path
-    except OSError:
-        path = Path(tempfile.gettempdir()) / f"ipam-host-{os.getuid()}"
-        path.mkdir(parents=True, exist_ok=True)
-        return path
-
-
 def _library() -> ctypes.CDLL:
-    """Compile (once per source version) and load the kernel."""
+    """Compile (once per source version, :mod:`host.cbuild`) and load the kernel."""
     global _LIB
     if _LIB is not None:
         return _LIB
-    src = _SOURCE.read_bytes()
-    tag = hashlib.sha256(src).hexdigest()[:16]
-    lib_path = _cache_dir() / f"dynamic_kernel_{tag}.so"
-    if not lib_path.exists():
-        cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-        if cc is None:
-            raise RuntimeError("the dynamic model needs a C compiler (cc) to build its kernel")
-        fd, tmp = tempfile.mkstemp(suffix=".so", dir=lib_path.parent)
-        os.close(fd)
-        try:
-            subprocess.run(
-                [cc, "-O2", "-shared", "-fPIC", "-o", tmp, str(_SOURCE), "-lm"],
-                check=True,
-                capture_output=True,
-            )
-            os.replace(tmp, lib_path)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+    try:
+        flags = ("-O2", "-shared", "-fPIC")
+        lib_path = build("dynamic-kernel", [_SOURCE], "kernel.so", flags=flags, libs=("-lm",))
+    except CBuildError as exc:
+        raise RuntimeError(f"the dynamic model needs its C kernel: {exc}") from None
     lib = ctypes.CDLL(str(lib_path))
     dp = ctypes.POINTER(ctypes.c_double)
     lib.simulate.argtypes = [
