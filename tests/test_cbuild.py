@@ -71,7 +71,7 @@ def test_every_compiled_artefact_shares_one_cache_root(cache: Path) -> None:
         assert Path(integrate._library()._name).is_relative_to(cache)
     finally:
         integrate._LIB = None
-    from host.rig import RigUnavailable, rig_binary
+    from host.simavr import RigUnavailable, rig_binary
 
     try:
         assert rig_binary().is_relative_to(cache)

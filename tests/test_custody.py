@@ -164,7 +164,7 @@ def board_b(chain: dict[str, Path], tmp_path_factory: pytest.TempPathFactory) ->
     """ELF of a board flashed with chain B's table (skips without the AVR tools)."""
     if shutil.which("avr-gcc") is None:
         pytest.skip("avr-gcc not installed (apt-get install gcc-avr avr-libc)")
-    from host.rig import RigUnavailable, rig_binary
+    from host.simavr import RigUnavailable, rig_binary
 
     try:
         rig_binary()
@@ -175,7 +175,7 @@ def board_b(chain: dict[str, Path], tmp_path_factory: pytest.TempPathFactory) ->
 
 @contextlib.contextmanager
 def rig(elf: Path) -> Iterator[object]:
-    from host.rig import Rig
+    from host.simavr import Rig
 
     with Rig(elf) as r:
         yield r

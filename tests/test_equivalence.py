@@ -11,8 +11,8 @@ from codegen.lookup import table_lookup
 from host.board import Board
 from host.board.generated import load_generated
 from host.hil.equivalence import board_angles, compare, obstacles, reference_angles, sim_angles
-from host.rig import Rig, RigUnavailable, rig_binary
-from host.rig.firmware import firmware_elf
+from host.simavr import Rig, RigUnavailable, rig_binary
+from host.simavr.firmware import firmware_elf
 
 N_RANDOM = 1000
 

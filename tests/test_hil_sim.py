@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from host.cli import main
-from host.rig import RigUnavailable, rig_binary
-from host.rig.firmware import firmware_elf
+from host.simavr import RigUnavailable, rig_binary
+from host.simavr.firmware import firmware_elf
 
 pytestmark = [pytest.mark.avr, pytest.mark.slow]
 

@@ -31,7 +31,7 @@ import pytest
 
 from host.board import Board
 from host.board.errors import BoardError, BoardReset, BoardTimeout, PortVanished
-from host.rig import Rig, RigUnavailable, rig_binary
+from host.simavr import Rig, RigUnavailable, rig_binary
 
 pytestmark = [pytest.mark.avr, pytest.mark.slow]
 ROOT = Path(__file__).resolve().parent.parent

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 import serial
 
-from host.rig import Rig, RigUnavailable, rig_binary
+from host.simavr import Rig, RigUnavailable, rig_binary
 
 ECHO_C = r"""
 #include <avr/io.h>
@@ -148,7 +148,7 @@ def test_missing_elf_is_clear(tmp_path: Path) -> None:
 def test_missing_libsimavr_is_a_clear_message(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from host.rig import build
+    from host.simavr import build
 
     monkeypatch.setattr(build, "INCLUDE", tmp_path / "no-simavr")
     with pytest.raises(RigUnavailable, match="apt-get install simavr libsimavr-dev"):

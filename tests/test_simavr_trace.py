@@ -5,7 +5,7 @@ from __future__ import annotations
 from hypothesis import given
 from hypothesis import strategies as st
 
-from host.rig.trace import parse_trace
+from host.simavr.trace import parse_trace
 
 LOG = """RESET 0
 PIN 11 VALVE 0

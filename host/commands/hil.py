@@ -109,8 +109,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_sim(args: argparse.Namespace) -> int:
-    from host.rig import Rig, RigUnavailable
-    from host.rig.firmware import firmware_elf
+    from host.simavr import Rig, RigUnavailable
+    from host.simavr.firmware import firmware_elf
 
     try:
         elf = args.elf or firmware_elf()

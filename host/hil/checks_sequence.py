@@ -17,7 +17,7 @@ from host.hil.context import (
     HilContext,
     expect,
 )
-from host.rig import RigTrace
+from host.simavr import RigTrace
 
 
 def _angle_now(ctx: HilContext) -> int:

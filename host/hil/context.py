@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from host.board import Board
 from host.board.generated import GeneratedTable
 from host.board.protocol import Err, Ok, Ready
-from host.rig import Rig, RigTrace
+from host.simavr import Rig, RigTrace
 
 SETTING_KEYS = (
     "prime_ms",

@@ -11,7 +11,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from host.rig.build import REPO, RigUnavailable
+from host.simavr.build import REPO, RigUnavailable
 
 BUILD_SCRIPT = REPO / "firmware" / "pio-offline" / "build.py"
 

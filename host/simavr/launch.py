@@ -16,8 +16,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from host.rig.build import RigUnavailable, rig_binary
-from host.rig.trace import RigTrace, parse_trace
+from host.simavr.build import RigUnavailable, rig_binary
+from host.simavr.trace import RigTrace, parse_trace
 
 START_TIMEOUT_S = 10.0
 
@@ -58,9 +58,6 @@ class Rig:
                     self.port = line[4:].strip()
             time.sleep(0.01)
         return self
-
-    def alive(self) -> bool:
-        return self.proc is not None and self.proc.poll() is None
 
     def trace(self) -> RigTrace:
         """Parse the log as written so far (the rig flushes every line)."""
