@@ -11,7 +11,7 @@ import serial
 from host.board import Board, BoardReset, BoardTimeout, CommandFailed, PortVanished
 from host.board.fake import FakeBoard
 from host.board.generated import load_generated
-from host.board.protocol import Ok
+from host.board.lines import Ok
 
 
 @pytest.fixture

@@ -1,6 +1,6 @@
 """Serial client for the firmware: protocol parsers, the ``Board`` class, errors.
 
-``protocol`` holds pure line parsers; ``client`` the pyserial ``Board``;
+``lines`` holds pure parsers of the lines the firmware sends; ``client`` the pyserial ``Board``;
 ``generated`` reads the table codegen wrote (for the CRC check before a JUMP);
 ``fake`` a pty fake board used by tests when no hardware or simulator is present.
 """

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import serial
 
 from host.board.errors import BoardReset, BoardTimeout, CommandFailed, PortVanished
-from host.board.protocol import (
+from host.board.lines import (
     Err,
     Evt,
     Info,

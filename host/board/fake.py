@@ -19,7 +19,7 @@ import tty
 from dataclasses import dataclass, field
 
 from codegen.lookup import JumpTable, table_crc32, table_lookup
-from host.board.protocol import ProtocolError, format_tenths, parse_tenths
+from host.board.lines import ProtocolError, format_tenths, parse_tenths
 
 LINE_MAX = 63
 SETTINGS_DEFAULT = {

@@ -7,7 +7,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from host.board.protocol import ProtocolError, format_tenths, parse_tenths
+from host.board.lines import ProtocolError, format_tenths, parse_tenths
 from host.errors import InputError
 
 HELP = "calibrate the reference data, generate the table, simulate JUMP 120 on the bench"

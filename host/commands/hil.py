@@ -69,7 +69,7 @@ def _suite(board: Board, args: argparse.Namespace, rig: object | None, target: s
 
 
 def _record(board: Board, args: argparse.Namespace) -> None:
-    from host.board.protocol import ProtocolError, parse_tenths
+    from host.board.lines import ProtocolError, parse_tenths
     from host.hil.launches import record_launches
 
     try:

@@ -8,7 +8,7 @@ from pathlib import Path
 from host.board import Board
 from host.board.cliopts import add_port_arguments, with_board
 from host.board.generated import FIRMWARE_DIR
-from host.board.protocol import format_tenths
+from host.board.lines import format_tenths
 from host.board.tablecheck import expected_crc
 
 HELP = "show the board's firmware, table and settings; compare its CRC with the generated table"

@@ -9,7 +9,7 @@ from pathlib import Path
 from host.board import Board
 from host.board.cliopts import add_port_arguments, add_table_arguments, with_board
 from host.board.errors import DatasetMismatch
-from host.board.protocol import ProtocolError, format_tenths, parse_tenths
+from host.board.lines import ProtocolError, format_tenths, parse_tenths
 from host.board.tablecheck import check_dataset, check_table, expected_crc
 from host.errors import InputError
 

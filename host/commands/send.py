@@ -7,7 +7,7 @@ import time
 
 from host.board import Board
 from host.board.cliopts import add_port_arguments, add_table_arguments, with_board
-from host.board.protocol import Evt
+from host.board.lines import Evt
 from host.board.tablecheck import check_table, expected_crc
 
 HELP = "send protocol lines to the board and print each reply (and events)"

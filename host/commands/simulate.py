@@ -6,7 +6,7 @@ import argparse
 import tempfile
 from pathlib import Path
 
-from host.board.protocol import ProtocolError, parse_tenths
+from host.board.lines import ProtocolError, parse_tenths
 from host.errors import InputError
 
 HELP = "run a JUMP on the host-compiled firmware and fly its timeline on the virtual bench"

@@ -7,7 +7,7 @@ from __future__ import annotations
 import random
 
 from codegen.lookup import table_crc32
-from host.board.protocol import Err, Ok, format_tenths, parse_info, parse_status
+from host.board.lines import Err, Ok, format_tenths, parse_info, parse_status
 from host.hil.context import SETTING_KEYS, HilContext, Skip, expect
 
 FIRMWARE_NAME = "ipam-sofd"

@@ -9,7 +9,7 @@ import time
 
 from codegen.lookup import table_lookup
 from host.board import JumpResult
-from host.board.protocol import Err, Evt, Ok, format_tenths, parse_status, parse_tenths
+from host.board.lines import Err, Evt, Ok, format_tenths, parse_status, parse_tenths
 from host.hil.context import (
     EDGE_TOL_MS,
     PULSE_TOL_US,

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 from host.board import Board
 from host.board.generated import GeneratedTable
-from host.board.protocol import Err, Ok, Ready
+from host.board.lines import Err, Ok, Ready
 from host.simavr import Rig, RigTrace
 
 SETTING_KEYS = (

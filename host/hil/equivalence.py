@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from codegen.lookup import table_lookup
 from host.board import Board
 from host.board.generated import GeneratedTable
-from host.board.protocol import Ok, format_tenths, parse_jump, parse_line
+from host.board.lines import Ok, format_tenths, parse_jump, parse_line
 
 FAST_SETTINGS = {"prime_ms": 10, "settle_base_ms": 0, "settle_ms_per_deg": 0, "exhaust_ms": 10}
 """The shortest sequence the firmware's settings rules allow."""

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from host.atomic import write_text
 from host.board import Board
-from host.board.protocol import format_tenths, parse_info
+from host.board.lines import format_tenths, parse_info
 from host.errors import InputError
 
 HEADER = ("angle_deg", "trial", "height_mm", "sequence", "supply_kpa", "payload_g")

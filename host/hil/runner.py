@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from host.board import BoardError
-from host.board.protocol import ProtocolError
+from host.board.lines import ProtocolError
 from host.hil.checks_protocol import CHECKS as PROTOCOL_CHECKS
 from host.hil.checks_sequence import CHECKS as SEQUENCE_CHECKS
 from host.hil.checks_sequence import FINAL

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from host.board.generated import GeneratedTable, load_generated
-from host.board.protocol import Evt, Ok, format_tenths, parse_jump, parse_line
+from host.board.lines import Evt, Ok, format_tenths, parse_jump, parse_line
 
 Progress = Callable[[str], None]
 Command = tuple[float, str, float]

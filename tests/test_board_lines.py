@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from host.board.protocol import (
+from host.board.lines import (
     Err,
     Evt,
     Ok,

@@ -1,4 +1,7 @@
-"""Pure parsers for the lines the firmware sends (docs: /work/shared/spec/PROTOCOL.md).
+"""Pure parsers of the lines the firmware sends (the serial protocol: docs/PROTOCOL.md).
+
+Named ``lines``, not ``protocol``, to keep it apart from the bench's measurement
+protocol (:mod:`host.bench.protocol`).
 
 Kept free of any I/O so the same code reads a real board, the simavr rig and the
 host-compiled simulator, and so hypothesis can hammer it. Decimal quantities are
