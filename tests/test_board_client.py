@@ -12,6 +12,7 @@ from host.board import Board, BoardReset, BoardTimeout, CommandFailed, PortVanis
 from host.board.fake import FakeBoard
 from host.board.generated import load_generated
 from host.board.lines import Ok
+from host.board.link import SerialLink
 
 
 @pytest.fixture
@@ -59,7 +60,7 @@ def test_timeout_names_awaited() -> None:
     master, slave = os.openpty()
     try:
         ser = serial.serial_for_url(os.ttyname(slave), timeout=0.05)
-        b = Board(ser, timeout=0.2)
+        b = Board(SerialLink(ser), timeout=0.2)
         with pytest.raises(BoardTimeout, match="reply to 'STATUS\\?'"):
             b.command("STATUS?")
         with pytest.raises(BoardTimeout, match="READY banner"):
@@ -74,7 +75,7 @@ def test_port_vanishes() -> None:
     master, slave = os.openpty()
     ser = serial.serial_for_url(os.ttyname(slave), timeout=0.05)
     os.close(slave)
-    b = Board(ser, timeout=1.0)
+    b = Board(SerialLink(ser), timeout=1.0)
     threading.Timer(0.1, os.close, (master,)).start()
     with pytest.raises(PortVanished, match="vanished while awaiting"):
         b.command("STATUS?")
@@ -85,7 +86,7 @@ def test_reset_during_command() -> None:
     master, slave = os.openpty()
     try:
         ser = serial.serial_for_url(os.ttyname(slave), timeout=0.05)
-        b = Board(ser, timeout=1.0)
+        b = Board(SerialLink(ser), timeout=1.0)
         os.write(master, b"READY ipam-sofd 0.1.0 TABLE 00000000\r\n")
         with pytest.raises(BoardReset):
             b.command("STATUS?")

@@ -10,7 +10,7 @@ import pytest
 from codegen.lookup import table_lookup
 from host.board import Board
 from host.board.generated import load_generated
-from host.hil.equivalence import board_angles, compare, obstacles, reference_angles, sim_angles
+from host.hil.equivalence import board_angles, compare, obstacles, reference_angles
 from host.simavr import Rig, RigUnavailable, rig_binary
 from host.simavr.firmware import firmware_elf
 
@@ -45,7 +45,9 @@ def test_host_core_lookup_whole_domain(sim, generated) -> None:
 
 def test_host_core_equals_reference(sim, cases) -> None:
     obs, ref = cases
-    result = compare(obs, ref, sim_angles(sim, obs))
+    from host.sim import SimLink
+
+    result = compare(obs, ref, board_angles(Board.connect(SimLink(sim)), obs))
     assert result.count == len(obs) > N_RANDOM
     assert result.mismatches == []
 

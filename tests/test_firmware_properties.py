@@ -152,8 +152,7 @@ class FirmwareMachine(RuleBasedStateMachine):
     def boot(self) -> None:
         self.sim = shared_sim()
         self.sim._lib.sim_init()  # a new board: erased EEPROM, clock 0
-        self.sim._rx_text = ""
-        self.sim.lines.clear()
+        self.sim.read_bytes()  # what the previous example's board sent
         self.sim.timeline.clear()
         self.sim._drain()
         self.lines = LineModel()

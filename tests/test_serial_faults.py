@@ -100,8 +100,8 @@ class Recorder:
 def rig_and_board(elf: Path, timeout: float = 2.0) -> Iterator[tuple[Rig, Board, Recorder]]:
     with Rig(elf) as rig:
         board = Board.open(rig.port, timeout=timeout)
-        rec = Recorder(board.ser)
-        board.ser = rec  # type: ignore[assignment]
+        rec = Recorder(board.link.ser)  # type: ignore[attr-defined]
+        board.link.ser = rec  # type: ignore[attr-defined]
         try:
             yield rig, board, rec
         finally:
@@ -183,8 +183,8 @@ def test_client_closing_mid_jump_resets_the_board_safe(hooks_elf: Path) -> None:
     try:
         with Rig(hooks_elf) as rig:
             first = Board.open(rig.port, timeout=2)
-            rec = Recorder(first.ser)
-            first.ser = rec  # type: ignore[assignment]
+            rec = Recorder(first.link.ser)  # type: ignore[attr-defined]
+            first.link.ser = rec  # type: ignore[attr-defined]
             first.require("JUMP 100")
             first.wait_event(["PRIME"], timeout=5)
             first.close()
@@ -205,7 +205,7 @@ def test_lost_newline_times_out_and_is_not_resent(hooks_elf: Path) -> None:
     try:
         with rig_and_board(hooks_elf, timeout=1.0) as (_, board, rec):
             board.drain(0.3)  # boot events
-            board.ser.write(b"JUMP 100")  # the "\n" was dropped on the wire
+            board.write(b"JUMP 100")  # the "\n" was dropped on the wire
             with pytest.raises(BoardTimeout) as info:
                 board.next_line(1.0, "the reply to 'JUMP 100'")
             assert "JUMP 100" in str(info.value) and "1.0 s" in str(info.value)

@@ -1,22 +1,23 @@
-"""``Board``: a line-oriented pyserial client for the firmware's protocol.
+"""``Board``: a line-oriented client for the firmware's protocol, over any link.
 
 One reply per command, events collected on the side. The client never re-sends
 a command by itself: a repeated ``JUMP`` fires the rig twice, so after a timeout
-the caller decides (``STATUS?`` tells what the board is doing).
+the caller decides (``STATUS?`` tells what the board is doing). The link is a
+serial port (a board, the simavr rig) or the host-compiled firmware
+(:class:`host.sim.SimLink`); every timeout is on the link's clock.
 """
 
 from __future__ import annotations
 
 import collections
-import contextlib
-import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
 import serial
 
 from host.board.errors import BoardReset, BoardTimeout, CommandFailed, PortVanished
 from host.board.lines import (
+    SEQUENCE_ENDS,
     Err,
     Evt,
     Info,
@@ -34,6 +35,7 @@ from host.board.lines import (
     parse_status,
     parse_table_end,
 )
+from host.board.link import Link, SerialLink
 
 BAUD = 115200
 READY_TIMEOUT_S = 5.0
@@ -41,7 +43,20 @@ READY_TIMEOUT_S = 5.0
 REPLY_TIMEOUT_S = 2.0
 JUMP_TIMEOUT_S = 15.0
 """Priming timeout plus settle plus exhaust, generously: the whole sequence."""
-SEQUENCE_END = ("DONE", "ABORTED")
+ABORT_TIMEOUT_S = 2.0
+"""An abort vents within one full servo travel (0.59 s at the defaults)."""
+REALTIME_ABORT = b"\x18"
+
+OnLine = Callable[[Line], None]
+"""Called with every line as it arrives (``host send`` prints them in order)."""
+
+
+def _ignore(_: Line) -> None:
+    pass
+
+
+class SequenceInterrupted(KeyboardInterrupt):
+    """Ctrl-C while a sequence ran: the client sent the realtime abort and says how it ended."""
 
 
 @dataclass
@@ -62,15 +77,12 @@ class JumpResult:
 
 
 class Board:
-    """A connected board (or rig, or fake): send lines, read replies and events.
+    """A connected board (or rig, or host-compiled firmware): send lines, read replies
+    and events. ``link`` is any :class:`~host.board.link.Link`."""
 
-    ``ser`` is any pyserial-like object (``read``, ``write``, ``in_waiting``),
-    which is what makes the client testable on a pty or ``loop://``.
-    """
-
-    def __init__(self, ser: serial.SerialBase, port: str = "", timeout: float = REPLY_TIMEOUT_S):
-        self.ser = ser
-        self.port = port or getattr(ser, "port", "") or "?"
+    def __init__(self, link: Link, timeout: float = REPLY_TIMEOUT_S):
+        self.link = link
+        self.port = link.name
         self.timeout = timeout
         self.ready: Ready | None = None
         self.resets = 0
@@ -92,21 +104,31 @@ class Board:
         ready_timeout: float = READY_TIMEOUT_S,
         timeout: float = REPLY_TIMEOUT_S,
     ) -> Board:
-        """Open ``port``; with ``reset`` pulse DTR and wait for the READY banner.
+        """Open serial ``port``; with ``reset`` pulse DTR and wait for the READY banner.
 
         With ``reset=False`` DTR is held low from the start so an Arduino does
         not reboot on open (most USB-serial boards reset on the DTR edge), and
         the client talks to whatever state the board is in.
         """
         try:
-            ser = serial.serial_for_url(port, baudrate=baud, timeout=0.05, do_not_open=True)
-            ser.dtr = reset
-            ser.open()
+            link = SerialLink.open(port, baud, dtr=reset)
         except (serial.SerialException, OSError) as exc:
             raise PortVanished(port, "opening it", exc) from None
-        board = cls(ser, port, timeout)
+        return cls.connect(link, reset=reset, ready_timeout=ready_timeout, timeout=timeout)
+
+    @classmethod
+    def connect(
+        cls,
+        link: Link,
+        *,
+        reset: bool = True,
+        ready_timeout: float = READY_TIMEOUT_S,
+        timeout: float = REPLY_TIMEOUT_S,
+    ) -> Board:
+        """A client on ``link``: reset the board and await READY, or take it as it is."""
+        board = cls(link, timeout)
         if reset:
-            board._pulse_dtr()
+            link.reset()
             board.wait_ready(ready_timeout)
         else:
             # A port whose open resets the board anyway (the simavr rig, many
@@ -116,18 +138,8 @@ class Board:
             board.forget_events()
         return board
 
-    def _pulse_dtr(self) -> None:
-        """DTR low then high: the Arduino auto-reset. A pty has no DTR; that is fine."""
-        try:
-            self.ser.dtr = False
-            time.sleep(0.05)
-            self.ser.dtr = True
-        except (OSError, serial.SerialException, ValueError):
-            pass
-
     def close(self) -> None:
-        with contextlib.suppress(OSError, serial.SerialException):
-            self.ser.close()
+        self.link.close()
 
     def __enter__(self) -> Board:
         return self
@@ -136,32 +148,39 @@ class Board:
         self.close()
 
     # --- low level -----------------------------------------------------------
+    def now(self) -> float:
+        """Seconds on the link's clock (wall time, or the simulated firmware's)."""
+        return self.link.now()
+
+    def sleep(self, seconds: float) -> None:
+        """Let ``seconds`` pass on the link's clock (a servo settling, say)."""
+        self.link.sleep(seconds)
+
     def write(self, data: bytes) -> None:
         """Send raw bytes (garbage tests, the 0x18 realtime abort)."""
         try:
-            self.ser.write(data)
-            self.ser.flush()
-        except (serial.SerialException, OSError) as exc:
+            self.link.write(data)
+        except OSError as exc:
             raise PortVanished(self.port, f"writing {data[:20]!r}", exc) from None
 
     def _read_line(self, timeout: float, awaited: str) -> str:
         """Next complete line (``\\r`` dropped), or :class:`BoardTimeout` after ``timeout``."""
-        deadline = time.monotonic() + timeout
+        deadline = self.link.now() + timeout
         while True:
             nl = self._buf.find(b"\n")
             if nl >= 0:
                 raw = bytes(self._buf[:nl])
                 del self._buf[: nl + 1]
                 return raw.replace(b"\r", b"").decode("ascii", "replace")
-            if time.monotonic() >= deadline:
+            left = deadline - self.link.now()
+            if left <= 0:
                 raise BoardTimeout(awaited, timeout, self.port)
             try:
-                chunk = self.ser.read(max(1, self.ser.in_waiting))
-            except (serial.SerialException, OSError, TypeError) as exc:
+                self._buf += self.link.read(left)
+            except OSError as exc:
                 raise PortVanished(self.port, f"awaiting {awaited}", exc) from None
-            self._buf += chunk
 
-    def next_line(self, timeout: float, awaited: str) -> Line:
+    def next_line(self, timeout: float, awaited: str, on_line: OnLine = _ignore) -> Line:
         """Read and classify one line; EVT/READY/noise are also recorded on the side."""
         line = parse_line(self._read_line(timeout, awaited))
         if isinstance(line, Evt):
@@ -171,14 +190,15 @@ class Board:
             self.resets += 1
         elif isinstance(line, Other) and line.raw:
             self.noise.append(line.raw)
+        on_line(line)
         return line
 
-    def drain(self, quiet: float = 0.1) -> list[Line]:
+    def drain(self, quiet: float = 0.1, on_line: OnLine = _ignore) -> list[Line]:
         """Read whatever arrives until ``quiet`` seconds pass with nothing (best effort)."""
         out: list[Line] = []
         while True:
             try:
-                line = self.next_line(quiet, "quiet line")
+                line = self.next_line(quiet, "quiet line", on_line)
             except BoardTimeout:
                 return out
             if isinstance(line, Evt):
@@ -187,9 +207,9 @@ class Board:
 
     def wait_ready(self, timeout: float = READY_TIMEOUT_S) -> Ready:
         """Block until a READY banner; everything before it belongs to the old session."""
-        deadline = time.monotonic() + timeout
+        deadline = self.link.now() + timeout
         while True:
-            left = deadline - time.monotonic()
+            left = deadline - self.link.now()
             if left <= 0:
                 raise BoardTimeout("the READY banner after reset", timeout, self.port)
             line = self.next_line(left, "the READY banner after reset")
@@ -198,22 +218,26 @@ class Board:
                 return line
 
     # --- commands ------------------------------------------------------------
-    def command(self, line: str, timeout: float | None = None) -> Ok | Err:
+    def command(
+        self, line: str, timeout: float | None = None, on_line: OnLine = _ignore
+    ) -> Ok | Err:
         """Send one line, return its single ``OK``/``ERR`` reply; events go aside."""
-        reply, _ = self._exchange(line, timeout)
+        reply, _ = self._exchange(line, timeout, on_line)
         return reply
 
-    def _exchange(self, line: str, timeout: float | None) -> tuple[Ok | Err, list[Row]]:
+    def _exchange(
+        self, line: str, timeout: float | None, on_line: OnLine = _ignore
+    ) -> tuple[Ok | Err, list[Row]]:
         awaited = f"the reply to {line.strip()[:40]!r}"
         self.write(line.encode("ascii", "replace") + b"\n")
         span = self.timeout if timeout is None else timeout
-        deadline = time.monotonic() + span
+        deadline = self.link.now() + span
         rows: list[Row] = []
         while True:
-            left = deadline - time.monotonic()
+            left = deadline - self.link.now()
             if left <= 0:
                 raise BoardTimeout(awaited, span, self.port)
-            got = self.next_line(left, awaited)
+            got = self.next_line(left, awaited, on_line)
             if isinstance(got, Ok | Err):
                 return got, rows
             if isinstance(got, Row):
@@ -234,7 +258,9 @@ class Board:
         """Drop events not yet consumed by :meth:`wait_event` (before starting a sequence)."""
         self._pending.clear()
 
-    def wait_event(self, names: Iterable[str], timeout: float = JUMP_TIMEOUT_S) -> Evt:
+    def wait_event(
+        self, names: Iterable[str], timeout: float = JUMP_TIMEOUT_S, on_line: OnLine = _ignore
+    ) -> Evt:
         """Next event whose name is in ``names`` (earlier other events are skipped)."""
         wanted = tuple(names)
         awaited = "EVT " + "/".join(wanted)
@@ -242,16 +268,35 @@ class Board:
             evt = self._pending.popleft()
             if evt.name in wanted:
                 return evt
-        deadline = time.monotonic() + timeout
+        deadline = self.link.now() + timeout
         while True:
-            left = deadline - time.monotonic()
+            left = deadline - self.link.now()
             if left <= 0:
                 raise BoardTimeout(awaited, timeout, self.port)
-            got = self.next_line(left, awaited)
+            got = self.next_line(left, awaited, on_line)
             if isinstance(got, Evt) and got.name in wanted:
                 return got
             if isinstance(got, Ready):
                 raise BoardReset(awaited)
+
+    def follow(
+        self, command: str, timeout: float = JUMP_TIMEOUT_S, on_line: OnLine = _ignore
+    ) -> Evt:
+        """Wait for the end of the sequence ``command`` (``JUMP``...) started; see
+        :data:`~host.board.lines.SEQUENCE_ENDS`. Ctrl-C meanwhile sends the realtime
+        abort, waits for ``ABORTED`` and raises :class:`SequenceInterrupted` saying so."""
+        try:
+            return self.wait_event(SEQUENCE_ENDS[command], timeout, on_line)
+        except KeyboardInterrupt:
+            self.write(REALTIME_ABORT)
+            try:
+                end = self.wait_event(("ABORTED",), ABORT_TIMEOUT_S, on_line)
+                told = f"the board answered {end.raw}"
+            except (BoardTimeout, BoardReset) as exc:
+                told = f"but {exc}"
+            raise SequenceInterrupted(
+                f"interrupted during {command}: sent the realtime abort (0x18); {told}"
+            ) from None
 
     def info(self) -> Info:
         return parse_info(self.require("INFO?"))
@@ -267,13 +312,18 @@ class Board:
         count, crc = parse_table_end(reply)
         return TableDump(tuple(rows), count, crc)
 
-    def jump(self, obstacle: str, timeout: float = JUMP_TIMEOUT_S) -> JumpResult:
-        """Send ``JUMP <obstacle>`` once and follow its events to DONE or ABORTED.
+    def jump(
+        self, obstacle: str, timeout: float = JUMP_TIMEOUT_S, on_line: OnLine = _ignore
+    ) -> JumpResult:
+        """Send ``JUMP <obstacle>`` once and follow its events to the sequence's end.
 
-        ``obstacle`` is the text sent (e.g. ``"120"`` or ``"120.5"``), so the caller
-        controls exactly what the firmware parses. An ERR reply returns at once.
+        The one loop every caller uses (``host jump``, the HIL checks, the software
+        in the loop, the equivalence run), so "a jump has ended" has one definition:
+        :data:`~host.board.lines.SEQUENCE_ENDS` ``["JUMP"]``. ``obstacle`` is the text
+        sent (e.g. ``"120"`` or ``"120.5"``), so the caller controls exactly what the
+        firmware parses. An ERR reply returns at once.
         """
-        reply = self.command(f"JUMP {obstacle}")
+        reply = self.command(f"JUMP {obstacle}", on_line=on_line)
         if isinstance(reply, Err):
             return JumpResult(reply, None, [])
         # The contract sends the reply before the sequence's events, so anything
@@ -281,5 +331,5 @@ class Board:
         self._pending.clear()
         first = len(self.events)
         chosen = parse_jump(reply)
-        self.wait_event(SEQUENCE_END, timeout)
+        self.follow("JUMP", timeout, on_line)
         return JumpResult(reply, chosen, list(self.events[first:]))

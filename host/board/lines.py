@@ -16,6 +16,17 @@ from dataclasses import dataclass
 
 _DECIMAL = re.compile(r"^(-?)(\d+)(?:\.(\d))?$")
 
+SEQUENCE_ENDS: dict[str, tuple[str, ...]] = {
+    "JUMP": ("DONE", "ABORTED", "TIMEOUT"),
+    "PRIME": ("EXHAUST", "ABORTED"),
+    "ABORT": ("ABORTED",),
+}
+"""For each command whose ``OK`` starts a sequence, the events that end it (the first
+one seen). A JUMP runs to ``DONE``, or ``ABORTED`` after ABORT/0x18, or ``TIMEOUT``
+when the main loop's supply guard cut it (unreachable under the settings rules); a
+manual PRIME ends with ``EXHAUST``, or ``ABORTED`` (its own time limit announces
+``TIMEOUT`` first, then aborts); an ABORT with ``ABORTED``. docs/PROTOCOL.md."""
+
 
 class ProtocolError(ValueError):
     """A line that claims to be a known kind (``OK INFO``...) but is malformed."""

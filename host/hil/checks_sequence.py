@@ -5,8 +5,6 @@ against the events, in simulated time."""
 
 from __future__ import annotations
 
-import time
-
 from codegen.lookup import table_lookup
 from host.board import JumpResult
 from host.board.lines import Err, Evt, Ok, format_tenths, parse_status, parse_tenths
@@ -83,7 +81,7 @@ def _check_pins(ctx: HilContext, prime: Evt, exhaust: Evt, angle: int) -> str:
 def _one_jump(ctx: HilContext, obstacle: int) -> str:
     # Let any earlier servo move finish first: the contract's hold time assumes a
     # settled servo (the firmware may wait longer for a move still under way).
-    time.sleep(ctx.settle_ms(ctx.setting("servo_max_deg") * 10) / 1000 / max(ctx.speed, 1e-3))
+    ctx.board.sleep(ctx.settle_ms(ctx.setting("servo_max_deg") * 10) / 1000 / max(ctx.speed, 1e-3))
     before = _angle_now(ctx)
     result: JumpResult = ctx.board.jump(format_tenths(obstacle))
     expect(result.ok, f"JUMP {format_tenths(obstacle)} -> {result.reply.raw!r}")
@@ -155,9 +153,9 @@ def _abort(ctx: HilContext, how: bytes) -> str:
     reply = ctx.reply(f"JUMP {format_tenths(g.max_obstacle_tenths)}")
     expect(isinstance(reply, Ok), f"JUMP -> {reply.raw!r}")
     prime = ctx.board.wait_event(("PRIME",))
-    seen = time.monotonic()
+    seen = ctx.board.now()
     ctx.board.write(how)
-    lag_ms = (time.monotonic() - seen) * 1000 * ctx.speed
+    lag_ms = (ctx.board.now() - seen) * 1000 * ctx.speed
     if how != b"\x18":
         got = ctx.next_reply(how)
         expect(isinstance(got, Ok) and got.word == "ABORT", f"ABORT -> {got.raw!r}")

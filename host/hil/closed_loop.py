@@ -84,10 +84,15 @@ def parse_settings(items: list[str]) -> dict[str, int]:
 
 def apply_settings(sim: object, settings: dict[str, int]) -> None:
     """SET firmware settings (e.g. a rig's priming time) on the simulated board."""
+    from host.board import Board
+    from host.sim import SimLink
+
+    board = Board(SimLink(sim))  # type: ignore[arg-type]
+    board.drain(0.001)  # boot lines belong to no command
     for key, value in settings.items():
-        got = sim.command(f"SET {key} {value}", 2)  # type: ignore[attr-defined]
-        if not any(line.startswith("OK SET") for line in got):
-            raise ValueError(f"SET {key} {value} -> {got}")
+        reply = board.command(f"SET {key} {value}")
+        if not reply.raw.startswith("OK SET"):
+            raise ValueError(f"SET {key} {value} -> {reply.raw}")
 
 
 def closed_loop(

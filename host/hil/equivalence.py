@@ -12,17 +12,16 @@ seconds of simulated time rather than half an hour.
 from __future__ import annotations
 
 import random
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from codegen.lookup import table_lookup
 from host.board import Board
 from host.board.generated import GeneratedTable
-from host.board.lines import Ok, format_tenths, parse_jump, parse_line
+from host.board.lines import format_tenths
 
 FAST_SETTINGS = {"prime_ms": 10, "settle_base_ms": 0, "settle_ms_per_deg": 0, "exhaust_ms": 10}
 """The shortest sequence the firmware's settings rules allow."""
-SEQUENCE_LIMIT_MS = 10_000
 
 
 def obstacles(generated: GeneratedTable, n_random: int, seed: int = 0) -> list[int]:
@@ -39,7 +38,10 @@ def reference_angles(generated: GeneratedTable, obstacles_tenths: Sequence[int])
 
 
 def board_angles(board: Board, obstacles_tenths: Sequence[int]) -> list[int]:
-    """Angles the board (real, or the simavr rig) chose, via JUMP replies."""
+    """Angles a board chose, via JUMP replies: a real board, the simavr rig, or the
+    host-compiled firmware (``Board(SimLink(sim))``). Each JUMP runs to its end
+    before the next, however long the firmware decides the sequence takes (after
+    power-on it assumes the servo may be anywhere and waits for the longest travel)."""
     for key, value in FAST_SETTINGS.items():
         board.require(f"SET {key} {value}")
     out = []
@@ -48,37 +50,6 @@ def board_angles(board: Board, obstacles_tenths: Sequence[int]) -> list[int]:
         if result.chosen is None:
             raise AssertionError(f"JUMP {format_tenths(o)} -> {result.reply.raw}")
         out.append(result.chosen.angle_tenths)
-    return out
-
-
-def sim_angles(sim: object, obstacles_tenths: Sequence[int]) -> list[int]:
-    """Angles the host-compiled firmware chose, via the same JUMP replies.
-
-    Each JUMP runs to its DONE before the next, however long the firmware
-    decides the sequence takes (after power-on it assumes the servo may be
-    anywhere and waits for the longest travel).
-    """
-    command: Callable[[str, int], list[str]] = sim.command  # type: ignore[attr-defined]
-    run: Callable[[int], None] = sim.run  # type: ignore[attr-defined]
-    read: Callable[[], list[str]] = sim.read_lines  # type: ignore[attr-defined]
-    for key, value in FAST_SETTINGS.items():
-        got = command(f"SET {key} {value}", 2)
-        if not any(line.startswith("OK SET") for line in got):
-            raise AssertionError(f"SET {key} {value} -> {got}")
-    out = []
-    for o in obstacles_tenths:
-        lines = command(f"JUMP {format_tenths(o)}", 2)
-        reply = next((p for p in map(parse_line, lines) if isinstance(p, Ok)), None)
-        if reply is None or reply.word != "JUMP":
-            raise AssertionError(f"JUMP {format_tenths(o)} -> {lines}")
-        out.append(parse_jump(reply).angle_tenths)
-        for _ in range(SEQUENCE_LIMIT_MS // 5):
-            if any(line.split()[2:3] == ["DONE"] for line in lines if line.startswith("EVT")):
-                break
-            run(5)
-            lines += read()
-        else:
-            raise AssertionError(f"JUMP {format_tenths(o)} never reached DONE: {lines[-3:]}")
     return out
 
 

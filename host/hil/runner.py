@@ -37,7 +37,7 @@ def _recover(ctx: HilContext) -> None:
     """Best effort back to the safe state after a failed check."""
     try:
         ctx.board.write(b"\n\x18ABORT\n")
-        time.sleep(0.05)
+        ctx.board.sleep(0.05)
         ctx.board.drain(0.5)
         ctx.board.forget_events()
     except BoardError:

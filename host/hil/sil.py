@@ -16,11 +16,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from host.board.generated import GeneratedTable, load_generated
-from host.board.lines import Evt, Ok, format_tenths, parse_jump, parse_line
+from host.board.lines import Evt, format_tenths
 
 Progress = Callable[[str], None]
 Command = tuple[float, str, float]
-SEQUENCE_LIMIT_MS = 30_000
+SEQUENCE_LIMIT_S = 30.0
 
 
 def _quiet(_: str) -> None:
@@ -44,36 +44,28 @@ class SimJump:
 
 
 def jump_on_sim(sim: object, obstacle_tenths: int) -> SimJump:
-    """Send ``JUMP`` to a :class:`host.sim.FirmwareSim` and run it to DONE/ABORTED.
+    """Send ``JUMP`` to a :class:`host.sim.FirmwareSim` and run it to its end.
 
-    The valve/servo commands come from the simulator's recorded output
-    timeline (not from the EVT lines), in seconds since the PRIME stamp; the
-    state just before the jump is the first command, so the plant starts where
-    the servo really was.
+    The jump goes through the one client loop (:meth:`host.board.Board.jump` over
+    :class:`host.sim.SimLink`). The valve/servo commands come from the simulator's
+    recorded output timeline (not from the EVT lines), in seconds since the PRIME
+    stamp; the state just before the jump is the first command, so the plant
+    starts where the servo really was.
     """
+    from host.board import Board
+    from host.sim import SimLink
+
     sim.run(1)  # type: ignore[attr-defined]
-    sim.read_lines()  # type: ignore[attr-defined]  # boot events belong to no jump
+    sim.read_bytes()  # type: ignore[attr-defined]  # boot events belong to no jump
     before = list(sim.timeline)  # type: ignore[attr-defined]
     start_valve = "SUPPLY" if before and before[-1].supply else "EXHAUST"
     start_angle = before[-1].angle_deg if before else 0.0
-    sim.send(f"JUMP {format_tenths(obstacle_tenths)}")  # type: ignore[attr-defined]
-    result = SimJump(obstacle_tenths, "")
-    for _ in range(SEQUENCE_LIMIT_MS):
-        sim.run(1)  # type: ignore[attr-defined]
-        for line in sim.read_lines():  # type: ignore[attr-defined]
-            parsed = parse_line(line)
-            if isinstance(parsed, Ok) and parsed.word == "JUMP":
-                chosen = parse_jump(parsed)
-                result.reply = parsed.raw
-                result.target_tenths = chosen.target_tenths
-                result.angle_tenths = chosen.angle_tenths
-            elif line.startswith("ERR") and not result.reply:
-                result.reply = line.strip()
-                return result
-            elif isinstance(parsed, Evt):
-                result.events.append(parsed)
-        if result.events and result.events[-1].name in ("DONE", "ABORTED", "TIMEOUT"):
-            break
+    done = Board(SimLink(sim)).jump(format_tenths(obstacle_tenths), SEQUENCE_LIMIT_S)  # type: ignore[arg-type]
+    result = SimJump(obstacle_tenths, done.reply.raw, events=done.events)
+    if done.chosen is None:
+        return result
+    result.target_tenths = done.chosen.target_tenths
+    result.angle_tenths = done.chosen.angle_tenths
     prime = next((e.ms for e in result.events if e.name == "PRIME"), 0)
     samples = sim.timeline[len(before) :]  # type: ignore[attr-defined]
     result.commands = [(0.0, start_valve, start_angle)] + [

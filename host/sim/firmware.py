@@ -67,9 +67,8 @@ class FirmwareSim:
         weakref.finalize(self, _release, str(path), self._copy)
         self._lib = ctypes.CDLL(str(path))
         self._declare()
-        self._rx_text = ""
-        self.lines: list[str] = []
-        """Every line received from the firmware so far (consumed by ``read_lines``)."""
+        self._tx = bytearray()
+        """Bytes the firmware sent, not yet consumed by ``read_lines``/``read_bytes``."""
         self.timeline: list[Sample] = []
         """Every output change since construction (never consumed)."""
         self._lib.sim_init()
@@ -82,6 +81,8 @@ class FirmwareSim:
         lib.sim_rx_push.argtypes = [ctypes.c_char_p, ctypes.c_uint32]
         lib.sim_rx_push.restype = ctypes.c_uint32
         lib.sim_run.argtypes = [ctypes.c_uint32]
+        lib.sim_run_until_output.argtypes = [ctypes.c_uint32]
+        lib.sim_run_until_output.restype = ctypes.c_uint32
         lib.sim_set_baud.argtypes = [ctypes.c_uint32]
         lib.sim_tx_take.argtypes = [u8p, ctypes.c_uint32]
         lib.sim_tx_take.restype = ctypes.c_uint32
@@ -109,6 +110,10 @@ class FirmwareSim:
         if accepted != len(data):
             raise OverflowError("simulated wire full: run() before writing more")
 
+    def write_some(self, data: bytes) -> int:
+        """Put as much of ``data`` on the wire as fits; returns how many bytes did."""
+        return int(self._lib.sim_rx_push(data, len(data)))
+
     def set_baud(self, baud: int) -> None:
         """Deliver received bytes at ``baud`` (8N1) instead of all within one ms (0)."""
         self._lib.sim_set_baud(baud)
@@ -125,6 +130,14 @@ class FirmwareSim:
         """Advance virtual time by ``ms`` milliseconds."""
         self._lib.sim_run(ms)
         self._drain()
+
+    def run_until_output(self, limit_ms: int) -> int:
+        """Advance virtual time until the firmware has sent something, at most ``limit_ms``.
+
+        Returns the milliseconds run (0 when output was already waiting)."""
+        ran = int(self._lib.sim_run_until_output(limit_ms))
+        self._drain()
+        return ran
 
     def command(self, line: str, ms: int = 2) -> list[str]:
         """Send a line, run ``ms``, return the lines that came back."""
@@ -148,8 +161,14 @@ class FirmwareSim:
 
     # -- observation -----------------------------------------------------------
     def read_lines(self) -> list[str]:
-        """Complete lines received since the last call."""
-        out, self.lines = self.lines, []
+        """Complete lines received since the last call (a partial line stays)."""
+        *complete, rest = self._tx.split(b"\n")
+        self._tx = bytearray(rest)
+        return [line.decode("ascii", errors="replace") for line in complete]
+
+    def read_bytes(self) -> bytes:
+        """Every byte received since the last call, as sent (the link's view)."""
+        out, self._tx = bytes(self._tx), bytearray()
         return out
 
     @property
@@ -187,9 +206,7 @@ class FirmwareSim:
     def _drain(self) -> None:
         buf = (ctypes.c_uint8 * 4096)()
         while n := self._lib.sim_tx_take(buf, len(buf)):
-            self._rx_text += bytes(buf[:n]).decode("ascii", errors="replace")
-        *complete, self._rx_text = self._rx_text.split("\n")
-        self.lines.extend(complete)
+            self._tx += bytes(buf[:n])
         samples = (_Sample * 1024)()
         while n := self._lib.sim_timeline_take(samples, len(samples)):
             self.timeline.extend(

@@ -217,6 +217,16 @@ void sim_run(uint32_t ms)
     }
 }
 
+uint32_t sim_run_until_output(uint32_t max_ms)
+{
+    uint32_t ran = 0;
+    while (ran < max_ms && rig.tx_length == 0u) {
+        sim_run(1u);
+        ran++;
+    }
+    return ran;
+}
+
 uint32_t sim_tx_take(uint8_t *out, uint32_t max)
 {
     uint32_t n = rig.tx_length < max ? rig.tx_length : max;

@@ -40,6 +40,11 @@ void sim_set_baud(uint32_t baud);
 /* Advance virtual time by `ms`, polling the core every millisecond. */
 void sim_run(uint32_t ms);
 
+/* Advance virtual time 1 ms at a time until the firmware has transmitted
+ * something (bytes not yet taken), at most `max_ms`; returns the ms run.
+ * What a serial read with a timeout does, without a round trip per ms. */
+uint32_t sim_run_until_output(uint32_t max_ms);
+
 /* Move transmitted bytes out; returns the count. */
 uint32_t sim_tx_take(uint8_t *out, uint32_t max);
 
