@@ -261,19 +261,14 @@ def test_jump_refuses_a_calibration_fitted_to_other_data(
 
 def test_jump_dataset_link_force_and_match(chain: dict[str, Path], other: Path) -> None:
     """The matching dataset passes silently; --force overrides a mismatch and warns."""
-    from codegen.calibration import calibration_load
-    from codegen.render import render_tables
-    from host.board.fake import FakeBoard
-
-    gen = render_tables(calibration_load(chain["cal_a"]), "auto", None, "0.1.0")
-    with FakeBoard(gen.built.table, margin_tenths=gen.margin_tenths) as fb:
-        argv = ["jump", "100", "--port", fb.port, "--calibration", str(chain["cal_a"])]
-        status, out, err = run_cli([*argv, "--dataset", str(chain["ds"])])
-        assert status == 0, err
-        assert "warning" not in out and "DONE" in out
-        status, out, err = run_cli([*argv, "--dataset", str(other), "--force"])
-        assert status == 0, err
-        assert "warning: dataset" in out and "--force" in out
+    argv = ["jump", "100", "--sim", "host", "--sim-table", str(chain["fw_a"])]
+    argv += ["--calibration", str(chain["cal_a"])]
+    status, out, err = run_cli([*argv, "--dataset", str(chain["ds"])])
+    assert status == 0, err
+    assert "warning" not in out and "DONE" in out
+    status, out, err = run_cli([*argv, "--dataset", str(other), "--force"])
+    assert status == 0, err
+    assert "warning: dataset" in out and "--force" in out
 
 
 def test_jump_dataset_needs_a_calibration(chain: dict[str, Path]) -> None:

@@ -6,18 +6,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from device import sim_board
 
 from host.board import Board
-from host.board.fake import FakeBoard
-from host.board.generated import load_generated
 from host.errors import InputError
 from host.hil.launches import record_launches
 
 
 @pytest.fixture
 def board():
-    g = load_generated()
-    with FakeBoard(g.table, margin_tenths=g.margin_tenths) as fb, Board.open(fb.port) as b:
+    with sim_board() as b:
         yield b
 
 
@@ -84,11 +82,9 @@ def test_bad_answer_is_input_error(board: Board, tmp_path: Path) -> None:
 def test_cli_records_from_a_sensor_command(tmp_path: Path, capsys) -> None:
     from host.cli import main
 
-    g = load_generated()
-    with FakeBoard(g.table, margin_tenths=g.margin_tenths, cal_sha=g.cal_sha) as fb:
-        args = ["hil", "--port", fb.port, "-k", "info", "--record-launch", str(tmp_path)]
-        args += ["--obstacles", "80,100", "--height-command", "echo 91.25"]
-        assert main(args) == 0
+    args = ["hil", "--sim", "host", "-k", "info", "--record-launch", str(tmp_path)]
+    args += ["--obstacles", "80,100", "--height-command", "echo 91.25"]
+    assert main(args) == 0
     rows = (tmp_path / "launch.csv").read_text().splitlines()
     assert len(rows) == 3 and rows[1].split(",")[2] == "91.2"
     assert "appended 2 launches" in capsys.readouterr().out

@@ -1,8 +1,9 @@
 """Serial client for the firmware: protocol parsers, the ``Board`` class, errors.
 
-``lines`` holds pure parsers of the lines the firmware sends; ``client`` the pyserial ``Board``;
-``generated`` reads the table codegen wrote (for the CRC check before a JUMP);
-``fake`` a pty fake board used by tests when no hardware or simulator is present.
+``lines`` holds pure parsers of the lines the firmware sends; ``link`` the byte
+links (a serial port; the host-compiled firmware's is :class:`host.sim.SimLink`);
+``client`` the ``Board``; ``generated`` reads the table codegen wrote (for the CRC
+check before a JUMP).
 """
 
 from host.board.client import Board, JumpResult

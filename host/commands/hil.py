@@ -7,13 +7,15 @@ import sys
 from pathlib import Path
 
 from host.board import Board, BoardError
+from host.board.cliopts import Connection, add_port_arguments, connect
 from host.board.generated import FIRMWARE_DIR, load_generated
 from host.errors import InputError
 
 HELP = "run the hardware-in-loop conformance suite (real board or simavr rig)"
 DESCRIPTION = """\
-Runs the same conformance checks against a real board (--port) or the firmware's
-AVR build under the simavr rig (--sim): banner, INFO/ID, TABLE dump vs the
+Runs the same conformance checks against a real board (--port), the firmware's
+AVR build under the simavr rig (--sim), or the firmware core built for the host
+(--sim host: virtual clock, no pin checks): banner, INFO/ID, TABLE dump vs the
 generated table, every command and error, JUMP timing from the EVT stamps,
 BUSY, ABORT, garbage/NUL/overlong/10 kB burst; on the rig also servo pulse
 widths and valve edges in simulated time. Exit 1 if any check fails.
@@ -25,15 +27,8 @@ See docs/HIL.md.
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``host hil``."""
-    where = parser.add_mutually_exclusive_group(required=True)
-    where.add_argument("--port", help="serial port of a real board (e.g. /dev/ttyACM0)")
-    where.add_argument("--sim", action="store_true", help="build and run the simavr rig")
+    add_port_arguments(parser, timeout=False)
     parser.add_argument("--junit", type=Path, help="write JUnit XML here")
-    parser.add_argument("--no-reset", action="store_true", help="do not pulse DTR on open")
-    parser.add_argument("--elf", type=Path, help="(--sim) use this ELF instead of building")
-    parser.add_argument(
-        "--speed", type=float, default=1.0, help="(--sim) times real time (default 1)"
-    )
     parser.add_argument(
         "--firmware-dir", type=Path, default=FIRMWARE_DIR, help="where the generated table is"
     )
@@ -51,17 +46,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _suite(board: Board, args: argparse.Namespace, rig: object | None, target: str) -> int:
+def _suite(conn: Connection, args: argparse.Namespace) -> int:
     from host.hil.context import HilContext
     from host.hil.junit import write_junit
     from host.hil.runner import failed, run_checks, summary
 
-    speed = args.speed if args.sim and args.speed > 0 else 1.0
-    ctx = HilContext(board, load_generated(args.firmware_dir), rig, speed=speed)  # type: ignore[arg-type]
+    board = conn.board
+    ctx = HilContext(board, load_generated(args.firmware_dir), conn.rig, speed=conn.speed)  # type: ignore[arg-type]
     results = run_checks(ctx, select=args.select)
-    print(summary(results, target))
+    print(summary(results, conn.target))
     if args.junit:
-        write_junit(args.junit, results, "sim" if args.sim else "board")
+        write_junit(args.junit, results, {"avr": "sim", "host": "host"}.get(args.sim, "board"))
         print(f"wrote {args.junit}")
     if args.record_launch and not failed(results):
         _record(board, args)
@@ -99,23 +94,8 @@ def _sensor(command: str):
 def run(args: argparse.Namespace) -> int:
     """Run the suite; 0 all passed, 1 a check failed."""
     try:
-        if args.sim:
-            return _run_sim(args)
-        with Board.open(args.port, reset=not args.no_reset) as board:
-            return _suite(board, args, None, args.port)
+        with connect(args) as conn:
+            return _suite(conn, args)
     except BoardError as exc:
         print(f"host hil: {exc}", file=sys.stderr)
-        return 1
-
-
-def _run_sim(args: argparse.Namespace) -> int:
-    from host.simavr import Rig, RigUnavailable
-    from host.simavr.firmware import firmware_elf
-
-    try:
-        elf = args.elf or firmware_elf()
-        with Rig(elf, speed=args.speed) as rig, Board.open(rig.port) as board:
-            return _suite(board, args, rig, f"simavr rig ({elf}, speed {args.speed:g})")
-    except RigUnavailable as exc:
-        print(f"host hil: the simavr rig is unavailable: {exc}", file=sys.stderr)
         return 1

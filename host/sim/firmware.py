@@ -135,6 +135,8 @@ class FirmwareSim:
         """Advance virtual time until the firmware has sent something, at most ``limit_ms``.
 
         Returns the milliseconds run (0 when output was already waiting)."""
+        if self._tx:
+            return 0
         ran = int(self._lib.sim_run_until_output(limit_ms))
         self._drain()
         return ran

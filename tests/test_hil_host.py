@@ -1,16 +1,14 @@
-"""The conformance suite against the pty fake board: it passes on a faithful
-board and names the failure on a faulty one; JUnit XML and exit status."""
+"""The conformance suite against the real firmware core built for the host (over
+SimLink, virtual clock): it passes on the firmware, names the failure on a board
+flashed with another table; JUnit XML and exit status."""
 
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-import pytest
+from device import other_table, sim_board
 
-from codegen.lookup import table_make
-from host.board import Board
-from host.board.fake import FakeBoard
 from host.board.generated import load_generated
 from host.cli import main
 from host.hil.context import HilContext
@@ -18,45 +16,38 @@ from host.hil.junit import junit_xml
 from host.hil.runner import failed, run_checks, summary
 
 
-@pytest.fixture
-def fake():
-    g = load_generated()
-    with FakeBoard(g.table, margin_tenths=g.margin_tenths, cal_sha=g.cal_sha, model=g.model) as fb:
-        yield fb
-
-
-def test_suite_passes_on_fake(fake: FakeBoard) -> None:
-    with Board.open(fake.port) as board:
+def test_suite_passes_on_the_firmware() -> None:
+    with sim_board() as board:
         results = run_checks(HilContext(board, load_generated()))
-    text = summary(results, "fake")
+    text = summary(results, "host build")
     assert not failed(results), text
     statuses = {r.name: r.status for r in results}
     assert statuses["servo_pulses"] == "skip"  # pin checks need the rig
     assert statuses["jump_timing"] == "pass"
-    root = ET.fromstring(junit_xml(results, "fake"))
+    assert sum(s == "pass" for s in statuses.values()) == len(results) - 2
+    root = ET.fromstring(junit_xml(results, "host"))
     assert root.get("tests") == str(len(results))
     assert root.get("failures") == "0"
 
 
-def test_wrong_table_fails_by_name() -> None:
-    g = load_generated()
-    other = table_make(
-        list(g.table.apex), [a + (1 if i == 3 else 0) for i, a in enumerate(g.table.angle)]
-    )
-    with FakeBoard(other, margin_tenths=g.margin_tenths) as fb, Board.open(fb.port) as board:
+def test_wrong_table_fails_by_name(tmp_path: Path) -> None:
+    """A board flashed with another calibration's table: the dump and the banner fail."""
+    with sim_board(other_table(tmp_path / "other")) as board:
+        g = load_generated()
         results = run_checks(HilContext(board, g), select="table")
         results += run_checks(HilContext(board, g), select="banner")
     by_name = {r.name: r for r in results}
     assert by_name["table_dump"].status == "fail"
-    assert "ROW (3" in by_name["table_dump"].message
+    assert "ROW (0" in by_name["table_dump"].message
     assert by_name["banner"].status == "fail"
-    root = ET.fromstring(junit_xml(results, "fake"))
+    assert f"!= generated {g.crc:08x}" in by_name["banner"].message
+    root = ET.fromstring(junit_xml(results, "host"))
     assert root.find("testcase/failure") is not None
 
 
-def test_cli_exit_status_and_junit(fake: FakeBoard, tmp_path: Path, capsys) -> None:
+def test_cli_exit_status_and_junit(tmp_path: Path, capsys) -> None:
     out = tmp_path / "hil.xml"
-    assert main(["hil", "--port", fake.port, "--junit", str(out), "-k", "info"]) == 0
+    assert main(["hil", "--sim", "host", "--junit", str(out), "-k", "info"]) == 0
     assert "1 passed" in capsys.readouterr().out
     assert ET.parse(out).getroot().get("tests") == "1"
 
@@ -64,3 +55,4 @@ def test_cli_exit_status_and_junit(fake: FakeBoard, tmp_path: Path, capsys) -> N
 def test_cli_missing_port_is_clear(capsys) -> None:
     assert main(["hil", "--port", "/dev/nonexistent-ipam"]) == 1
     assert "vanished while opening" in capsys.readouterr().err
+
