@@ -56,3 +56,33 @@ def test_cli_missing_port_is_clear(capsys) -> None:
     assert main(["hil", "--port", "/dev/nonexistent-ipam"]) == 1
     assert "vanished while opening" in capsys.readouterr().err
 
+
+
+class _Rewrite:
+    """A link that changes what the board says: ``old`` bytes become ``new``."""
+
+    def __init__(self, link: object, old: bytes, new: bytes) -> None:
+        self._link, self._old, self._new = link, old, new
+        self._held = b""
+
+    def read(self, timeout: float) -> bytes:
+        data = self._held + self._link.read(timeout)  # type: ignore[attr-defined]
+        cut = data.rfind(b"\n") + 1  # rewrite whole lines only
+        self._held = data[cut:]
+        return data[:cut].replace(self._old, self._new)
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self._link, name)
+
+
+def test_an_error_with_the_right_code_and_the_wrong_detail_fails() -> None:
+    """The retired fake board answered a bare JUMP with ``ERR SYNTAX JUMP <obstacle_mm>``
+    and passed, because the checks compared the code only; the whole line counts now."""
+    from host.board import Board
+    from host.sim import SimLink
+
+    link = _Rewrite(SimLink(), b"ERR SYNTAX ARGS", b"ERR SYNTAX JUMP <obstacle_mm>")
+    with Board.connect(link) as board:  # type: ignore[arg-type]
+        (result,) = run_checks(HilContext(board, load_generated()), select="errors")
+    assert result.status == "fail"
+    assert "'JUMP' -> 'ERR SYNTAX JUMP <obstacle_mm>', expected 'ERR SYNTAX ARGS'" in result.message

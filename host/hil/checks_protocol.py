@@ -92,33 +92,31 @@ def check_settings(ctx: HilContext) -> str:
     ctx.ok(f"SET {key} {value}", "SET")
     ctx.ok("SAVE", "SAVE")
     for bad in ("GET nosuchkey", "SET nosuchkey 1"):
-        got_bad = ctx.reply(bad)
-        expect(isinstance(got_bad, Err), f"{bad!r} -> {got_bad.raw!r}, expected ERR")
-    ctx.err(f"SET {key} x", "SYNTAX")
+        ctx.err(bad, "UNKNOWN nosuchkey")
+    ctx.err(f"SET {key} x", "SYNTAX NUMBER")
     return ", ".join(f"{k}={ctx.settings[k]}" for k in SETTING_KEYS)
 
 
 def check_errors(ctx: HilContext) -> str:
-    """ERR UNKNOWN / SYNTAX / RANGE for the contract's bad inputs."""
-    ctx.err("FROB", "UNKNOWN")
-    for line in ("JUMP", "JUMP abc", "JUMP 1.23", "JUMP 12 13", "ANGLE", "ANGLE x"):
-        ctx.err(line, "SYNTAX")
+    """The whole error line (code and detail) for the contract's bad inputs."""
+    ctx.err("FROB", "UNKNOWN FROB")
+    for line in ("JUMP abc", "JUMP 1.23", "JUMP -5", "ANGLE x", "ANGLE -1"):
+        ctx.err(line, "SYNTAX NUMBER")
+    for line in ("JUMP", "JUMP 12 13", "ANGLE", "STATUS? now"):
+        ctx.err(line, "SYNTAX ARGS")
     g = ctx.generated
     lo, hi = format_tenths(g.min_obstacle_tenths), format_tenths(g.max_obstacle_tenths)
     for obstacle in (g.min_obstacle_tenths - 1, g.max_obstacle_tenths + 1):
-        got = ctx.err(f"JUMP {format_tenths(obstacle)}", "RANGE")
-        expect(got.detail.split() == [lo, hi], f"{got.raw!r}: expected ERR RANGE {lo} {hi}")
-    top = ctx.setting("servo_max_deg")
-    ctx.err(f"ANGLE {top + 1}", "RANGE")
-    got = ctx.reply("ANGLE -1")  # no sign in the grammar, or below the limit: both in contract
-    expect(isinstance(got, Err) and got.code in ("SYNTAX", "RANGE"), f"'ANGLE -1' -> {got.raw!r}")
-    return "UNKNOWN, SYNTAX x6, RANGE x4"
+        ctx.err(f"JUMP {format_tenths(obstacle)}", f"RANGE {lo} {hi}")
+    low, top = ctx.setting("servo_min_deg"), ctx.setting("servo_max_deg")
+    ctx.err(f"ANGLE {top + 1}", f"RANGE {format_tenths(low * 10)} {format_tenths(top * 10)}")
+    return "UNKNOWN, SYNTAX NUMBER x5, SYNTAX ARGS x4, RANGE x3"
 
 
 def check_too_long(ctx: HilContext) -> str:
     """A line over 63 characters is ERR TOO_LONG; 63 is parsed; the next line is normal."""
     ctx.err("X" * (LINE_MAX + 1), "TOO_LONG")
-    ctx.err("X" * LINE_MAX, "UNKNOWN")
+    ctx.err("X" * LINE_MAX, "UNKNOWN " + "X" * LINE_MAX)
     ctx.err("STATUS? " + "Y" * 200, "TOO_LONG")
     ctx.ok("STATUS?", "STATUS")
     return "64 -> TOO_LONG, 63 -> parsed"
@@ -168,10 +166,7 @@ def check_burst(ctx: HilContext) -> str:
     ctx.board.write(b"".join(lines))
     for i in range(len(lines)):
         got = ctx.next_reply(lines[i])
-        expect(
-            isinstance(got, Err) and got.code == "TOO_LONG",
-            f"burst line {i}: {got.raw!r}, expected ERR TOO_LONG",
-        )
+        expect(got.raw == "ERR TOO_LONG", f"burst line {i}: {got.raw!r}, expected ERR TOO_LONG")
     ctx.ok("STATUS?", "STATUS")
     return f"{size} bytes, {len(lines)} lines, {len(lines)} replies"
 

@@ -71,13 +71,14 @@ class HilContext:
         expect(got.word == want, f"{line!r} -> {got.raw!r}, expected OK {want}")
         return got
 
-    def err(self, line: str, code: str) -> Err:
-        """Send ``line``; fail the check unless the reply is ``ERR <code>``."""
+    def err(self, line: str, error: str) -> Err:
+        """Send ``line``; fail the check unless the reply is exactly ``ERR <error>``.
+
+        ``error`` is the whole error, code and detail (``"SYNTAX NUMBER"``,
+        ``"RANGE 34.4 124.6"``): a board that answers the right code with the wrong
+        detail (another range, the wrong word echoed) is out of contract too."""
         got = self.board.command(line)
-        expect(
-            isinstance(got, Err) and got.code == code,
-            f"{line!r} -> {got.raw!r}, expected ERR {code}",
-        )
+        expect(got.raw == f"ERR {error}", f"{line!r} -> {got.raw!r}, expected 'ERR {error}'")
         assert isinstance(got, Err)
         return got
 
