@@ -58,9 +58,16 @@ def test_every_seed_passes_the_invariants(harness: Path) -> None:
     assert "INVARIANT" not in proc.stderr
 
 
+SET_KEEPS_THE_GATE_INSIDE = """    } else if (servo_angle() < servo_min_angle()) {
+        servo_move(servo_min_angle()); /* keep the gate inside the new limits: every */
+    } else if (servo_angle() > servo_max_angle()) {
+        servo_move(servo_max_angle()); /* settle budget assumes travel within them */
+    }"""
+
 FIXES = [
-    # SET servo_min_deg moves the gate into the new limits; without it a manual
-    # prime's timeout vents before the gate is closed.
+    # SET servo_min_deg moves the gate into the new limits (fixed in f46bd15); without
+    # it a manual prime's timeout vents before the gate is closed. The fix is taken
+    # out of today's handler (the file has been restructured since).
     ("f46bd15", "commands_settings.c", "regress_servo_outside_new_limits"),
     # after a reset the gate may be outside the limits the reset loaded (limits SET,
     # not saved); without it a JUMP right after the reset exhausts too early.
@@ -68,11 +75,12 @@ FIXES = [
 ]
 
 
-@pytest.mark.parametrize(("commit", "source", "seed_name"), FIXES)
-def test_harness_catches_a_bug_it_found(
-    harness: Path, tmp_path: Path, commit: str, source: str, seed_name: str
-) -> None:
-    """Not vacuous: rebuilt on the firmware before a fix, that fix's regression seed fails."""
+def _before_fix(commit: str, source: str) -> str | None:
+    """``source`` as it was before ``commit``'s fix, or None without the git history."""
+    if source == "commands_settings.c":
+        text = (ROOT / "firmware" / "src" / source).read_text()
+        assert SET_KEEPS_THE_GATE_INSIDE in text
+        return text.replace(SET_KEEPS_THE_GATE_INSIDE, "    }")
     old = subprocess.run(
         ["git", "show", f"{commit}^:firmware/src/{source}"],
         cwd=ROOT,
@@ -80,11 +88,20 @@ def test_harness_catches_a_bug_it_found(
         text=True,
         check=False,
     )
-    if old.returncode != 0:
+    return old.stdout if old.returncode == 0 else None
+
+
+@pytest.mark.parametrize(("commit", "source", "seed_name"), FIXES)
+def test_harness_catches_a_bug_it_found(
+    harness: Path, tmp_path: Path, commit: str, source: str, seed_name: str
+) -> None:
+    """Not vacuous: rebuilt on the firmware before a fix, that fix's regression seed fails."""
+    old = _before_fix(commit, source)
+    if old is None:
         pytest.skip(f"git history with commit {commit} is not available")
     src = tmp_path / "src"
     shutil.copytree(ROOT / "firmware" / "src", src)
-    (src / source).write_text(old.stdout)
+    (src / source).write_text(old)
     binary = tmp_path / "fuzz_old"
     subprocess.run(
         [

@@ -1,29 +1,14 @@
-/* The command_<name> handlers the dispatch table in commands.c calls.
- * argv[0] is the command word; the dispatcher has checked argc. */
+/* The command_<name> handlers, one per row of command_list.h. argv[0] is the
+ * command word; the dispatcher has checked the word count. A handler adds its
+ * reply's fields (reply.h) and returns a status; it never prints the reply. */
 #ifndef COMMAND_HANDLERS_H
 #define COMMAND_HANDLERS_H
 
-#include <stdint.h>
+#include "command_list.h"
+#include "status.h"
 
-/* commands_motion.c: everything that moves the valve or the servo */
-void command_jump(uint8_t argc, char **argv);
-void command_angle(uint8_t argc, char **argv);
-void command_prime(uint8_t argc, char **argv);
-void command_exhaust(uint8_t argc, char **argv);
-void command_abort(uint8_t argc, char **argv);
-#ifdef FW_TEST_HOOKS
-void command_hang(uint8_t argc, char **argv);
-#endif
-
-/* commands_query.c: read-only reports */
-void command_status(uint8_t argc, char **argv);
-void command_info(uint8_t argc, char **argv);
-void command_table(uint8_t argc, char **argv);
-void command_id(uint8_t argc, char **argv);
-
-/* commands_settings.c */
-void command_set(uint8_t argc, char **argv);
-void command_get(uint8_t argc, char **argv);
-void command_save(uint8_t argc, char **argv);
+#define COMMAND_PROTOTYPE(name, words, handler, usage) status_t command_##handler(char **argv);
+COMMAND_LIST_BUILT(COMMAND_PROTOTYPE)
+#undef COMMAND_PROTOTYPE
 
 #endif /* COMMAND_HANDLERS_H */

@@ -6,6 +6,10 @@
 #include <stdint.h>
 
 void fmt_char(char c);
+/* Send what follows into `buf` (at most `size` bytes, `*length` counting them)
+ * instead of the UART, until called with a NULL `buf`: how a reply's fields are
+ * held until the whole line is known (reply.c). Past `size` bytes are dropped. */
+void fmt_capture(char *buf, uint8_t size, uint8_t *length);
 /* A string kept in flash (FSTR("...") or a FLASH_ATTR array). */
 void fmt_str(const char *flash_str);
 /* A string in RAM (for example a word echoed from the received line). */

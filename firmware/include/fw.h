@@ -14,4 +14,9 @@ void fw_init(void);
  * watchdog. Never blocks except while the UART transmit queue is full. */
 void fw_poll(void);
 
+#ifdef FW_TEST_HOOKS
+/* HANG: stop the main loop for good at the end of this pass (the watchdog must fire). */
+void fw_test_hang_request(void);
+#endif
+
 #endif /* FW_H */

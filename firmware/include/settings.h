@@ -5,16 +5,25 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+/* The settings, declared once: X(id, key, default, min, max). The enum, the key
+ * names, the defaults and bounds (settings.c), the EEPROM image's layout and the
+ * host's list of keys (host/board/dictionary.py) all come from this list. The
+ * servo limits default to the table's stamp (jump_table.h, included by settings.c). */
+#define SETTING_LIST(X)                                                                    \
+    X(PRIME_MS, "prime_ms", 1000u, 10u, 10000u)                                            \
+    X(PRIME_TIMEOUT_MS, "prime_timeout_ms", 3000u, 100u, 20000u)                           \
+    X(SETTLE_BASE_MS, "settle_base_ms", 50u, 0u, 2000u)                                    \
+    X(SETTLE_MS_PER_DEG, "settle_ms_per_deg", 3u, 0u, 50u)                                 \
+    X(EXHAUST_MS, "exhaust_ms", 500u, 10u, 10000u)                                         \
+    X(SERVO_MIN_US, "servo_min_us", 500u, 400u, 2600u)                                     \
+    X(SERVO_MAX_US, "servo_max_us", 2400u, 400u, 2600u)                                    \
+    X(SERVO_MIN_DEG, "servo_min_deg", JUMP_TABLE_SERVO_MIN_DEG, 0u, 180u)                  \
+    X(SERVO_MAX_DEG, "servo_max_deg", JUMP_TABLE_SERVO_MAX_DEG, 0u, 180u)
+
 typedef enum {
-    SETTING_PRIME_MS,
-    SETTING_PRIME_TIMEOUT_MS,
-    SETTING_SETTLE_BASE_MS,
-    SETTING_SETTLE_MS_PER_DEG,
-    SETTING_EXHAUST_MS,
-    SETTING_SERVO_MIN_US,
-    SETTING_SERVO_MAX_US,
-    SETTING_SERVO_MIN_DEG,
-    SETTING_SERVO_MAX_DEG,
+#define SETTING_ENUM(id, key, fallback, lo, hi) SETTING_##id,
+    SETTING_LIST(SETTING_ENUM)
+#undef SETTING_ENUM
     SETTING_COUNT
 } setting_t;
 

@@ -1,6 +1,8 @@
 /*
  * Dispatch of command lines: the first word picks a command_<name> handler
- * (case-insensitive) after the word count is checked. The handlers live in
+ * (case-insensitive) from the table command_list.h declares, the word count is
+ * checked, the handler returns a status, and the one reply line is printed here.
+ * Events the handler causes are held until after that line. The handlers live in
  * commands_motion.c, commands_query.c and commands_settings.c.
  */
 #include "commands.h"
@@ -8,71 +10,60 @@
 #include <stdint.h>
 
 #include "command_handlers.h"
-#include "fmt.h"
+#include "events.h"
 #include "hal_flash.h"
 #include "parse.h"
 #include "reply.h"
 
-#ifdef FW_TEST_HOOKS
-#define TEST_COMMAND_COUNT 1u
-#else
-#define TEST_COMMAND_COUNT 0u
-#endif
-
-typedef void (*handler_t)(uint8_t argc, char **argv);
+typedef status_t (*handler_t)(char **argv);
 
 typedef struct {
     const char *name;
-    uint8_t argc; /* words including the command itself */
+    uint8_t words; /* including the command itself */
     handler_t run;
 } command_t;
 
-static const char name_jump[] FLASH_ATTR = "JUMP";
-static const char name_angle[] FLASH_ATTR = "ANGLE";
-static const char name_prime[] FLASH_ATTR = "PRIME";
-static const char name_exhaust[] FLASH_ATTR = "EXHAUST";
-static const char name_abort[] FLASH_ATTR = "ABORT";
-static const char name_status[] FLASH_ATTR = "STATUS?";
-static const char name_info[] FLASH_ATTR = "INFO?";
-static const char name_table[] FLASH_ATTR = "TABLE?";
-static const char name_id[] FLASH_ATTR = "ID?";
-static const char name_set[] FLASH_ATTR = "SET";
-static const char name_get[] FLASH_ATTR = "GET";
-static const char name_save[] FLASH_ATTR = "SAVE";
-#ifdef FW_TEST_HOOKS
-static const char name_hang[] FLASH_ATTR = "HANG";
-#endif
+#define COMMAND_NAME(name, words, handler, usage)                                         \
+    static const char name_##handler[] FLASH_ATTR = name;
+COMMAND_LIST_BUILT(COMMAND_NAME)
+#undef COMMAND_NAME
 
-#define COMMAND_COUNT (12u + TEST_COMMAND_COUNT)
+#define COMMAND_ROW(name, words, handler, usage) {name_##handler, words, command_##handler},
+static const command_t commands[] FLASH_ATTR = {COMMAND_LIST_BUILT(COMMAND_ROW)};
+#undef COMMAND_ROW
 
-static const command_t commands[COMMAND_COUNT] FLASH_ATTR = {
-    {name_jump, 2u, command_jump},       {name_angle, 2u, command_angle},
-    {name_prime, 1u, command_prime},     {name_exhaust, 1u, command_exhaust},
-    {name_abort, 1u, command_abort},     {name_status, 1u, command_status},
-    {name_info, 1u, command_info},       {name_table, 1u, command_table},
-    {name_id, 1u, command_id},           {name_set, 3u, command_set},
-    {name_get, 2u, command_get},         {name_save, 1u, command_save},
-#ifdef FW_TEST_HOOKS
-    {name_hang, 1u, command_hang},
-#endif
-};
+#define COMMAND_COUNT (sizeof commands / sizeof commands[0])
+
+/* The table entry whose name is `word`, or 0. */
+static const command_t *command_find(const char *word)
+{
+    for (uint8_t i = 0; i < COMMAND_COUNT; i++) {
+        if (parse_word_is(word, flash_read_ptr(&commands[i].name))) {
+            return &commands[i];
+        }
+    }
+    return 0;
+}
 
 void commands_execute(char *line)
 {
     char *argv[PARSE_ARGS_MAX];
     uint8_t argc = parse_split(line, argv);
-    for (uint8_t i = 0; i < COMMAND_COUNT; i++) {
-        const command_t *c = &commands[i];
-        if (parse_word_is(argv[0], flash_read_ptr(&c->name))) {
-            if (argc != flash_read_u8(&c->argc)) {
-                reply_error(FSTR("SYNTAX ARGS"));
-                return;
-            }
-            ((handler_t)(uintptr_t)flash_read_ptr(&c->run))(argc, argv);
-            return;
-        }
+    const command_t *c = command_find(argv[0]);
+    const char *name = 0;
+    status_t status;
+    reply_begin();
+    events_hold();
+    if (c == 0) {
+        reply_ram(argv[0]);
+        status = STATUS_UNKNOWN;
+    } else if (argc != flash_read_u8(&c->words)) {
+        name = flash_read_ptr(&c->name);
+        status = STATUS_SYNTAX_ARGS;
+    } else {
+        name = flash_read_ptr(&c->name);
+        status = ((handler_t)(uintptr_t)flash_read_ptr(&c->run))(argv);
     }
-    fmt_str(FSTR("ERR UNKNOWN "));
-    fmt_ram(argv[0]);
-    fmt_eol();
+    reply_print(status, name);
+    events_release();
 }

@@ -1,8 +1,7 @@
 /* Handlers of the commands that move hardware: JUMP, ANGLE, PRIME, EXHAUST,
  * ABORT (and HANG in test builds). */
 #include "command_handlers.h"
-#include "fmt.h"
-#include "hal.h"
+#include "fw.h"
 #include "hal_flash.h"
 #include "jump_table.h"
 #include "parse.h"
@@ -11,107 +10,89 @@
 #include "servo.h"
 #include "table_lookup.h"
 
-void command_jump(uint8_t argc, char **argv)
+status_t command_jump(char **argv)
 {
-    (void)argc;
     uint32_t obstacle;
     if (!parse_tenths(argv[1], &obstacle)) {
-        reply_error(FSTR("SYNTAX NUMBER"));
-        return;
+        return STATUS_SYNTAX_NUMBER;
     }
-    if (reply_if_busy()) {
-        return;
+    if (sequencer_busy()) {
+        return STATUS_BUSY;
     }
     if (!table_ok()) {
-        reply_error(FSTR("TABLE CRC"));
-        return;
+        return STATUS_TABLE_CRC;
     }
     const uint32_t lowest = JUMP_TABLE_MIN_OBSTACLE_TENTHS; /* may be 0: no constant compare */
     if (obstacle < lowest || obstacle > JUMP_TABLE_MAX_OBSTACLE_TENTHS) {
-        reply_range(lowest, JUMP_TABLE_MAX_OBSTACLE_TENTHS, true);
-        return;
+        return reply_range(lowest, JUMP_TABLE_MAX_OBSTACLE_TENTHS, true);
     }
     if (sequencer_state() != SEQ_IDLE) {
-        reply_error(FSTR("BUSY")); /* a manual prime is running */
-        return;
+        return STATUS_BUSY; /* a manual prime is running */
     }
     uint16_t target = (uint16_t)(obstacle + JUMP_TABLE_MARGIN_TENTHS);
     uint16_t angle = table_lookup(target);
     if (angle < servo_min_angle() || angle > servo_max_angle()) {
-        fmt_str(FSTR("ERR LIMIT "));
-        fmt_tenths(angle);
-        fmt_eol();
-        return;
+        reply_tenths(angle);
+        return STATUS_LIMIT;
     }
-    reply_ok(FSTR("JUMP "));
-    fmt_tenths(obstacle);
-    fmt_str(FSTR(" TARGET "));
-    fmt_tenths(target);
-    fmt_str(FSTR(" ANGLE "));
-    fmt_tenths(angle);
-    fmt_eol();
+    reply_tenths(obstacle);
+    reply_str(FSTR("TARGET"));
+    reply_tenths(target);
+    reply_str(FSTR("ANGLE"));
+    reply_tenths(angle);
     sequencer_jump(angle);
+    return STATUS_OK;
 }
 
-void command_angle(uint8_t argc, char **argv)
+status_t command_angle(char **argv)
 {
-    (void)argc;
     uint32_t angle;
     if (!parse_tenths(argv[1], &angle)) {
-        reply_error(FSTR("SYNTAX NUMBER"));
-        return;
+        return STATUS_SYNTAX_NUMBER;
     }
-    if (reply_if_busy()) {
-        return;
+    if (sequencer_busy()) {
+        return STATUS_BUSY;
     }
     if (angle < servo_min_angle() || angle > servo_max_angle()) {
-        reply_range(servo_min_angle(), servo_max_angle(), true);
-        return;
+        return reply_range(servo_min_angle(), servo_max_angle(), true);
     }
     servo_move((uint16_t)angle);
-    reply_ok(FSTR("ANGLE "));
-    fmt_tenths(angle);
-    fmt_eol();
+    reply_tenths(angle);
+    return STATUS_OK;
 }
 
-void command_prime(uint8_t argc, char **argv)
+status_t command_prime(char **argv)
 {
-    (void)argc;
     (void)argv;
-    if (!reply_if_busy()) {
-        reply_ok(FSTR("PRIME"));
-        fmt_eol();
-        sequencer_prime();
+    if (sequencer_busy()) {
+        return STATUS_BUSY;
     }
+    sequencer_prime();
+    return STATUS_OK;
 }
 
-void command_exhaust(uint8_t argc, char **argv)
+status_t command_exhaust(char **argv)
 {
-    (void)argc;
     (void)argv;
-    if (!reply_if_busy()) {
-        reply_ok(FSTR("EXHAUST"));
-        fmt_eol();
-        sequencer_exhaust();
+    if (sequencer_busy()) {
+        return STATUS_BUSY;
     }
+    sequencer_exhaust();
+    return STATUS_OK;
 }
 
-void command_abort(uint8_t argc, char **argv)
+status_t command_abort(char **argv)
 {
-    (void)argc;
     (void)argv;
-    reply_ok(FSTR("ABORT"));
-    fmt_eol();
     sequencer_abort();
+    return STATUS_OK;
 }
 
 #ifdef FW_TEST_HOOKS
-void command_hang(uint8_t argc, char **argv)
+status_t command_hang(char **argv)
 {
-    (void)argc;
     (void)argv;
-    reply_ok(FSTR("HANG"));
-    fmt_eol();
-    hal_test_hang();
+    fw_test_hang_request();
+    return STATUS_OK;
 }
 #endif

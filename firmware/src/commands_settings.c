@@ -1,7 +1,6 @@
 /* Handlers of SET, GET and SAVE. Settings change only when idle, so the
  * timing rules hold for any running sequence. */
 #include "command_handlers.h"
-#include "fmt.h"
 #include "hal_flash.h"
 #include "parse.h"
 #include "reply.h"
@@ -9,90 +8,68 @@
 #include "servo.h"
 #include "settings.h"
 
-static void reply_setting(const char *flash_verb, setting_t key)
+static status_t reply_setting(setting_t key)
 {
-    reply_ok(flash_verb);
-    fmt_str(settings_name(key));
-    fmt_char(' ');
-    fmt_u32(settings_get(key));
-    fmt_eol();
+    reply_str(settings_name(key));
+    reply_u32(settings_get(key));
+    return STATUS_OK;
 }
 
-/* The key named by argv[1], or SETTING_COUNT after replying ERR UNKNOWN. */
+/* The key named by argv[1], or SETTING_COUNT after adding the unknown word to the reply. */
 static setting_t key_find(char **argv)
 {
     setting_t key = settings_find(argv[1]);
     if (key == SETTING_COUNT) {
-        fmt_str(FSTR("ERR UNKNOWN "));
-        fmt_ram(argv[1]);
-        fmt_eol();
+        reply_ram(argv[1]);
     }
     return key;
 }
 
-static bool refuse_unless_idle(void)
+status_t command_set(char **argv)
 {
-    if (sequencer_state() != SEQ_IDLE) {
-        reply_error(FSTR("BUSY"));
-        return true;
-    }
-    return false;
-}
-
-void command_set(uint8_t argc, char **argv)
-{
-    (void)argc;
     setting_t key = key_find(argv);
     uint32_t value;
     if (key == SETTING_COUNT) {
-        return;
+        return STATUS_UNKNOWN;
     }
     if (!parse_uint(argv[2], &value)) {
-        reply_error(FSTR("SYNTAX NUMBER"));
-        return;
+        return STATUS_SYNTAX_NUMBER;
     }
-    if (refuse_unless_idle()) {
-        return;
+    if (sequencer_state() != SEQ_IDLE) {
+        return STATUS_BUSY;
     }
     switch (settings_set(key, value)) {
     case SETTINGS_OK:
-        if (key == SETTING_SERVO_MIN_US || key == SETTING_SERVO_MAX_US) {
-            servo_move(servo_angle()); /* new pulse scale applies now */
-        } else if (servo_angle() < servo_min_angle()) {
-            servo_move(servo_min_angle()); /* keep the gate inside the new limits: every */
-        } else if (servo_angle() > servo_max_angle()) {
-            servo_move(servo_max_angle()); /* settle budget assumes travel within them */
-        }
-        reply_setting(FSTR("SET "), key);
         break;
     case SETTINGS_RANGE:
-        reply_range(settings_min(key), settings_max(key), false);
-        break;
+        return reply_range(settings_min(key), settings_max(key), false);
     case SETTINGS_ORDER:
-        reply_error(FSTR("CONFLICT ORDER"));
-        break;
+        return STATUS_CONFLICT_ORDER;
     case SETTINGS_TIMING:
-        reply_error(FSTR("CONFLICT TIMING"));
-        break;
+        return STATUS_CONFLICT_TIMING;
     }
+    if (key == SETTING_SERVO_MIN_US || key == SETTING_SERVO_MAX_US) {
+        servo_move(servo_angle()); /* new pulse scale applies now */
+    } else if (servo_angle() < servo_min_angle()) {
+        servo_move(servo_min_angle()); /* keep the gate inside the new limits: every */
+    } else if (servo_angle() > servo_max_angle()) {
+        servo_move(servo_max_angle()); /* settle budget assumes travel within them */
+    }
+    return reply_setting(key);
 }
 
-void command_get(uint8_t argc, char **argv)
+status_t command_get(char **argv)
 {
-    (void)argc;
     setting_t key = key_find(argv);
-    if (key != SETTING_COUNT) {
-        reply_setting(FSTR("GET "), key);
-    }
+    return key == SETTING_COUNT ? STATUS_UNKNOWN : reply_setting(key);
 }
 
-void command_save(uint8_t argc, char **argv)
+status_t command_save(char **argv)
 {
-    (void)argc;
     (void)argv;
-    if (!refuse_unless_idle()) {
-        settings_save();
-        reply_ok(FSTR("SAVE"));
-        fmt_eol();
+    if (sequencer_state() != SEQ_IDLE) {
+        return STATUS_BUSY;
     }
+    settings_save();
+    return STATUS_OK;
 }

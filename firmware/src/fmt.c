@@ -3,7 +3,25 @@
 #include "hal.h"
 #include "hal_flash.h"
 
-void fmt_char(char c) { hal_uart_write((uint8_t)c); }
+static char *capture;
+static uint8_t capture_size;
+static uint8_t *capture_length;
+
+void fmt_capture(char *buf, uint8_t size, uint8_t *length)
+{
+    capture = buf;
+    capture_size = size;
+    capture_length = length;
+}
+
+void fmt_char(char c)
+{
+    if (capture == 0) {
+        hal_uart_write((uint8_t)c);
+    } else if (*capture_length < capture_size) {
+        capture[(*capture_length)++] = c;
+    }
+}
 
 void fmt_str(const char *flash_str)
 {

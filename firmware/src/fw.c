@@ -5,22 +5,18 @@
 #include "fw.h"
 
 #include "commands.h"
+#include "events.h"
 #include "fmt.h"
 #include "hal.h"
 #include "hal_flash.h"
 #include "protocol.h"
+#include "reply.h"
 #include "sequencer.h"
 #include "settings.h"
 #include "table_lookup.h"
 
 #define LED_IDLE_HALF_PERIOD_MS 500u
 #define LED_FAULT_HALF_PERIOD_MS 100u
-
-static void boot_event(const char *flash_text)
-{
-    fmt_event(hal_millis(), flash_text);
-    fmt_eol();
-}
 
 void fw_init(void)
 {
@@ -32,13 +28,13 @@ void fw_init(void)
     fmt_hex8(table_crc_at_boot());
     fmt_eol();
     if (hal_reset_was_watchdog()) {
-        boot_event(FSTR("RESET WATCHDOG"));
+        event_emit(hal_millis(), FSTR("RESET WATCHDOG"));
     }
     if (!settings_valid) {
-        boot_event(FSTR("SETTINGS DEFAULTS"));
+        event_emit(hal_millis(), FSTR("SETTINGS DEFAULTS"));
     }
     if (!table_valid) {
-        boot_event(FSTR("TABLE BAD"));
+        event_emit(hal_millis(), FSTR("TABLE BAD"));
     }
 }
 
@@ -63,14 +59,20 @@ static void input_take(void)
             commands_execute(protocol_line());
             return; /* one line per pass keeps the sequencer polled */
         case PROTOCOL_TOO_LONG:
-            fmt_str(FSTR("ERR TOO_LONG"));
-            fmt_eol();
+            reply_begin();
+            reply_print(STATUS_TOO_LONG, 0);
             return;
         case PROTOCOL_PENDING:
             break;
         }
     }
 }
+
+#ifdef FW_TEST_HOOKS
+static bool hang_requested;
+
+void fw_test_hang_request(void) { hang_requested = true; }
+#endif
 
 void fw_poll(void)
 {
@@ -81,4 +83,10 @@ void fw_poll(void)
     sequencer_poll();
     led_update();
     hal_watchdog_kick();
+#ifdef FW_TEST_HOOKS
+    if (hang_requested) { /* after the pass, so OK HANG went out first */
+        hang_requested = false;
+        hal_test_hang();
+    }
+#endif
 }

@@ -1,6 +1,6 @@
 #include "sequencer.h"
 
-#include "fmt.h"
+#include "events.h"
 #include "hal.h"
 #include "hal_flash.h"
 #include "servo.h"
@@ -32,28 +32,11 @@ static void valve_set(bool to_supply, uint32_t now)
     }
 }
 
-/* Events carry the ms of the action they report, taken once per action, so
- * actions of the same instant (PRIME and SERVO) share a stamp however long
- * the printing takes. */
-static void event_angle(uint32_t now, const char *flash_name, uint16_t angle)
-{
-    fmt_event(now, flash_name);
-    fmt_char(' ');
-    fmt_tenths(angle);
-    fmt_eol();
-}
-
-static void event(uint32_t now, const char *flash_name)
-{
-    fmt_event(now, flash_name);
-    fmt_eol();
-}
-
 static void vent_and_finish(uint32_t now)
 {
     valve_set(false, now);
     mode = MODE_IDLE;
-    event(now, FSTR("ABORTED"));
+    event_emit(now, FSTR("ABORTED"));
 }
 
 void sequencer_init(void)
@@ -77,8 +60,8 @@ void sequencer_jump(uint16_t angle)
     prime_end = now + prime;
     deadline = now + (prime > settle ? prime : settle);
     mode = MODE_JUMP_PRIME;
-    event(now, FSTR("PRIME"));
-    event_angle(now, FSTR("SERVO"), angle);
+    event_emit(now, FSTR("PRIME"));
+    event_emit_angle(now, FSTR("SERVO"), angle);
 }
 
 void sequencer_prime(void)
@@ -89,7 +72,7 @@ void sequencer_prime(void)
     uint32_t now = hal_millis();
     valve_set(true, now);
     mode = MODE_MANUAL_PRIME;
-    event(now, FSTR("PRIME"));
+    event_emit(now, FSTR("PRIME"));
 }
 
 void sequencer_exhaust(void)
@@ -98,7 +81,7 @@ void sequencer_exhaust(void)
         uint32_t now = hal_millis();
         valve_set(false, now);
         mode = MODE_IDLE;
-        event(now, FSTR("EXHAUST"));
+        event_emit(now, FSTR("EXHAUST"));
     }
 }
 
@@ -123,7 +106,7 @@ void sequencer_poll(void)
     if (supply && reached(now, supply_since + settings_get(SETTING_PRIME_TIMEOUT_MS))) {
         valve_set(false, now); /* last line of defence; the settings rules make it unreachable */
         mode = MODE_IDLE;
-        event(now, FSTR("TIMEOUT"));
+        event_emit(now, FSTR("TIMEOUT"));
         return;
     }
     switch (mode) {
@@ -132,19 +115,19 @@ void sequencer_poll(void)
             valve_set(false, now);
             deadline = now + settings_get(SETTING_EXHAUST_MS);
             mode = MODE_JUMP_EXHAUST;
-            event(now, FSTR("EXHAUST"));
+            event_emit(now, FSTR("EXHAUST"));
         }
         break;
     case MODE_JUMP_EXHAUST:
         if (reached(now, deadline)) {
             mode = MODE_IDLE;
-            event(now, FSTR("DONE"));
+            event_emit(now, FSTR("DONE"));
         }
         break;
     case MODE_MANUAL_PRIME:
         if (reached(now, supply_since + settings_get(SETTING_PRIME_TIMEOUT_MS) -
                              settings_settle_max_ms())) {
-            event(now, FSTR("TIMEOUT"));
+            event_emit(now, FSTR("TIMEOUT"));
             sequencer_abort();
         }
         break;

@@ -18,27 +18,13 @@ typedef struct {
     uint16_t hi;
 } setting_info_t;
 
-static const char name_prime[] FLASH_ATTR = "prime_ms";
-static const char name_timeout[] FLASH_ATTR = "prime_timeout_ms";
-static const char name_settle_base[] FLASH_ATTR = "settle_base_ms";
-static const char name_settle_deg[] FLASH_ATTR = "settle_ms_per_deg";
-static const char name_exhaust[] FLASH_ATTR = "exhaust_ms";
-static const char name_min_us[] FLASH_ATTR = "servo_min_us";
-static const char name_max_us[] FLASH_ATTR = "servo_max_us";
-static const char name_min_deg[] FLASH_ATTR = "servo_min_deg";
-static const char name_max_deg[] FLASH_ATTR = "servo_max_deg";
+#define SETTING_NAME(id, key, fallback, lo, hi) static const char name_##id[] FLASH_ATTR = key;
+SETTING_LIST(SETTING_NAME)
+#undef SETTING_NAME
 
-static const setting_info_t info[SETTING_COUNT] FLASH_ATTR = {
-    {name_prime, 1000u, 10u, 10000u},
-    {name_timeout, 3000u, 100u, 20000u},
-    {name_settle_base, 50u, 0u, 2000u},
-    {name_settle_deg, 3u, 0u, 50u},
-    {name_exhaust, 500u, 10u, 10000u},
-    {name_min_us, 500u, 400u, 2600u},
-    {name_max_us, 2400u, 400u, 2600u},
-    {name_min_deg, JUMP_TABLE_SERVO_MIN_DEG, 0u, 180u},
-    {name_max_deg, JUMP_TABLE_SERVO_MAX_DEG, 0u, 180u},
-};
+#define SETTING_ROW(id, key, fallback, lo, hi) {name_##id, fallback, lo, hi},
+static const setting_info_t info[SETTING_COUNT] FLASH_ATTR = {SETTING_LIST(SETTING_ROW)};
+#undef SETTING_ROW
 
 #define IMAGE_VALUES 2u
 #define IMAGE_CRC (IMAGE_VALUES + 2u * SETTING_COUNT)
