@@ -5,9 +5,9 @@
 #   firmware/fuzz/build.sh [OUT]        -> OUT (default build/fuzz/fuzz_protocol)
 #   CC=clang-14 firmware/fuzz/build.sh  to pick the compiler
 #
-# Then run it, e.g. (what benchmarks/fuzz_firmware.py does):
-#   build/fuzz/fuzz_protocol -runs=1000000 -max_total_time=1200 -timeout=10 \
-#       -dict=firmware/fuzz/protocol.dict build/fuzz/corpus firmware/fuzz/corpus
+# Then run it with benchmarks/fuzz_firmware.py, which also writes the dictionary
+# (the firmware's declared command words and setting keys plus extra.dict), e.g.
+#   python benchmarks/fuzz_firmware.py --runs 1000000 --keep build/fuzz/work
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 out=${1:-$root/build/fuzz/fuzz_protocol}

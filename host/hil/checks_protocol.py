@@ -8,7 +8,7 @@ import random
 
 from codegen.lookup import table_crc32
 from host.board.lines import Err, Ok, format_tenths, parse_info, parse_status
-from host.hil.context import SETTING_KEYS, HilContext, Skip, expect
+from host.hil.context import HilContext, Skip, expect
 
 FIRMWARE_NAME = "ipam-sofd"
 LINE_MAX = 63
@@ -81,8 +81,9 @@ def check_status_idle(ctx: HilContext) -> str:
 
 
 def check_settings(ctx: HilContext) -> str:
-    """GET every key, SET round trip, SAVE, and the errors of bad SET/GET."""
-    for key in SETTING_KEYS:
+    """GET every declared key, SET round trip, SAVE, and the errors of bad SET/GET."""
+    keys = ctx.declared.setting_keys
+    for key in keys:
         ctx.setting(key)
     key = "exhaust_ms"
     value = ctx.setting(key)
@@ -94,7 +95,25 @@ def check_settings(ctx: HilContext) -> str:
     for bad in ("GET nosuchkey", "SET nosuchkey 1"):
         ctx.err(bad, "UNKNOWN nosuchkey")
     ctx.err(f"SET {key} x", "SYNTAX NUMBER")
-    return ", ".join(f"{k}={ctx.settings[k]}" for k in SETTING_KEYS)
+    bounds = next(s for s in ctx.declared.settings if s.key == key)
+    ctx.err(f"SET {key} {bounds.hi + 1}", f"RANGE {bounds.lo} {bounds.hi}")
+    return ", ".join(f"{k}={ctx.settings[k]}" for k in keys)
+
+
+def check_arity(ctx: HilContext) -> str:
+    """Every declared command answers ERR SYNTAX ARGS to a wrong word count, never acts."""
+    checked = []
+    for command in ctx.declared.commands:
+        if command.test_only:
+            continue
+        short = " ".join([command.name, *["1"] * (command.words - 2)])
+        long = " ".join([command.name, *["1"] * command.words])
+        for line in ([short] if command.words > 1 else []) + [long]:
+            ctx.err(line, "SYNTAX ARGS")
+        checked.append(command.name)
+    st = parse_status(ctx.ok("STATUS?", "STATUS"))
+    expect(st.state == "IDLE" and st.valve == "EXHAUST", f"after the wrong word counts: {st}")
+    return f"{len(checked)} commands: {' '.join(checked)}"
 
 
 def check_errors(ctx: HilContext) -> str:
@@ -178,6 +197,7 @@ CHECKS = [
     ("table_dump", check_table_dump),
     ("status_idle", check_status_idle),
     ("settings", check_settings),
+    ("arity", check_arity),
     ("errors", check_errors),
     ("too_long", check_too_long),
     ("line_endings", check_line_endings),

@@ -13,21 +13,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from host.board import Board
+from host.board.dictionary import Dictionary, read_dictionary
 from host.board.generated import GeneratedTable
 from host.board.lines import Err, Ok, Ready
 from host.simavr import Rig, RigTrace
 
-SETTING_KEYS = (
-    "prime_ms",
-    "prime_timeout_ms",
-    "settle_base_ms",
-    "settle_ms_per_deg",
-    "exhaust_ms",
-    "servo_min_us",
-    "servo_max_us",
-    "servo_min_deg",
-    "servo_max_deg",
-)
 TIMING_TOL_MS = 1
 """EVT stamps are whole ms; a deadline met on the next tick is one ms late."""
 EDGE_TOL_MS = 1.0
@@ -58,6 +48,9 @@ class HilContext:
     settings: dict[str, int] = field(default_factory=dict)
     speed: float = 1.0
     """Firmware ms per wall ms (the rig's --speed; 1 for a real board)."""
+    declared: Dictionary = field(default_factory=read_dictionary)
+    """What the firmware sources declare (commands, errors, settings): the contract
+    the board is checked against, so a command added there is checked too."""
 
     def reply(self, line: str, timeout: float | None = None) -> Ok | Err:
         return self.board.command(line, timeout)

@@ -28,17 +28,17 @@ class BuildError(RuntimeError):
     """The host compiler is missing or rejected the firmware sources."""
 
 
-def _sources(table_dir: Path | None) -> tuple[list[Path], list[Path]]:
+def _sources(table_dir: Path | None, firmware: Path) -> tuple[list[Path], list[Path]]:
     """(C files, include dirs): the core, the host HAL, and the chosen table."""
-    core = sorted(p for p in (FIRMWARE / "src").glob("*.c") if p.name != "jump_table.c")
-    includes = [FIRMWARE / "include", FIRMWARE / "hal" / "host"]
+    core = sorted(p for p in (firmware / "src").glob("*.c") if p.name != "jump_table.c")
+    includes = [firmware / "include", firmware / "hal" / "host"]
     if table_dir is None:
-        core.append(FIRMWARE / "src" / "jump_table.c")
+        core.append(firmware / "src" / "jump_table.c")
     else:
         c_file, h_dir = _table_pair(Path(table_dir))
         core.append(c_file)
         includes.insert(0, h_dir)  # its jump_table.h shadows the shipped one
-    return core + sorted((FIRMWARE / "hal" / "host").glob("*.c")), includes
+    return core + sorted((firmware / "hal" / "host").glob("*.c")), includes
 
 
 def _table_pair(table_dir: Path) -> tuple[Path, Path]:
@@ -49,13 +49,18 @@ def _table_pair(table_dir: Path) -> tuple[Path, Path]:
     raise BuildError(f"{table_dir} holds no jump_table.c/jump_table.h pair")
 
 
-def library_build(table_dir: str | Path | None = None, extra_flags: tuple[str, ...] = ()) -> Path:
+def library_build(
+    table_dir: str | Path | None = None,
+    extra_flags: tuple[str, ...] = (),
+    firmware: Path = FIRMWARE,
+) -> Path:
     """Path of the shared library for the shipped table or the one in ``table_dir``.
 
     ``table_dir`` holds ``jump_table.c`` and ``jump_table.h`` side by side, or is
     a ``host codegen -o`` output dir (``src/jump_table.c``, ``include/jump_table.h``).
+    ``firmware`` is the firmware source tree (another one: a test's modified copy).
     """
-    sources, includes = _sources(None if table_dir is None else Path(table_dir))
+    sources, includes = _sources(None if table_dir is None else Path(table_dir), firmware)
     try:
         return build(
             "firmware-host",
