@@ -20,13 +20,15 @@ def sim_board(table_dir: Path | None = None) -> Board:
     return Board.connect(SimLink(FirmwareSim(table_dir=table_dir)))
 
 
-def other_table(out: Path, calibration: Path = OTHER_CALIBRATION) -> Path:
-    """``host codegen calibration -o out``: a generated table other than the shipped one."""
+def other_table(
+    out: Path, calibration: Path = OTHER_CALIBRATION, points: int | None = None
+) -> Path:
+    """``host codegen calibration -o out [--points N]``: a table other than the shipped one."""
     from codegen.calibration import calibration_load
     from codegen.render import render_tables
     from host.atomic import write_text
 
-    gen = render_tables(calibration_load(calibration), "auto", None, "0.1.0")
+    gen = render_tables(calibration_load(calibration), "auto", points, "0.1.0")
     for rel, text in gen.files.items():
         write_text(out / rel, text)
     return out

@@ -44,7 +44,7 @@ def test_jump_bad_obstacle_is_input_error(capsys) -> None:
 
 def test_info(stale: Path, capsys) -> None:
     assert main(["info", "--sim", "host"]) == 0
-    assert "generated table matches" in capsys.readouterr().out
+    assert "runs the expected table" in capsys.readouterr().out
     assert main(["info", "--sim", "host", "--firmware-dir", str(stale)]) == 1
     assert "DIFFERS" in capsys.readouterr().out
 
@@ -52,7 +52,7 @@ def test_info(stale: Path, capsys) -> None:
 def test_the_simulated_board_runs_the_table_it_is_given(stale: Path, capsys) -> None:
     argv = ["info", "--sim", "host", "--sim-table", str(stale), "--firmware-dir", str(stale)]
     assert main(argv) == 0
-    assert "generated table matches" in capsys.readouterr().out
+    assert "runs the expected table" in capsys.readouterr().out
 
 
 def test_send(capsys) -> None:
@@ -70,3 +70,41 @@ def test_send_jump_checks_crc(stale: Path, capsys) -> None:
 def test_port_missing(capsys) -> None:
     assert main(["info", "--port", "/dev/does-not-exist-ipam"]) == 1
     assert "vanished while opening" in capsys.readouterr().err
+
+
+REFERENCE_CALIBRATION = Path(__file__).resolve().parents[1] / "data" / "reference_calibration.json"
+
+
+@pytest.fixture(scope="module")
+def points20(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The shipped calibration's table generated with ``host codegen --points 20``."""
+    return other_table(tmp_path_factory.mktemp("points20"), REFERENCE_CALIBRATION, points=20)
+
+
+def test_calibration_check_accepts_its_table_whatever_the_codegen_options(
+    points20: Path, capsys
+) -> None:
+    """Issue 16 item 6: a --points 20 table (CRC c07c95de) flashed from the reference
+    calibration was refused, because the check re-rendered the calibration with the
+    default options (CRC 336d81a6); the board's ID? stamp is what proves the source."""
+    assert "0xc07c95de" in (points20 / "include" / "jump_table.h").read_text()
+    argv = ["--sim", "host", "--sim-table", str(points20)]
+    argv += ["--calibration", str(REFERENCE_CALIBRATION)]
+    assert main(["jump", "100", *argv]) == 0
+    out = capsys.readouterr().out
+    assert "DONE" in out and "warning" not in out
+    assert main(["info", *argv]) == 0
+    assert "runs the expected table: calibration sha256 7aa458d9ea7c" in capsys.readouterr().out
+
+
+def test_calibration_check_refuses_another_calibrations_table(capsys) -> None:
+    from device import OTHER_CALIBRATION
+
+    argv = ["jump", "100", "--sim", "host", "--calibration", str(OTHER_CALIBRATION)]
+    assert main(argv) == 1
+    err = capsys.readouterr().err.strip()
+    assert "7aa458d9ea7c" in err and "paper_shaped_calibration.json" in err and "--force" in err
+    assert len(err.splitlines()) == 1
+    assert main([*argv, "--force"]) == 0
+    out = capsys.readouterr().out
+    assert "warning: board table comes from calibration sha256 7aa458d9ea7c" in out

@@ -207,13 +207,15 @@ def test_jump_refused_when_the_board_runs_another_table(
 @pytest.mark.avr
 @pytest.mark.slow
 def test_jump_refused_against_another_calibration(chain: dict[str, Path], board_b: Path) -> None:
-    """``--calibration A`` against board B: the CRC A's calibration generates is named."""
+    """``--calibration A`` against board B: both calibration stamps (the board's ID?
+    and A's sha256 prefix) are named."""
     with rig(board_b) as r:
         status, _, err = run_cli(
             ["jump", "100", "--port", r.port, "--calibration", str(chain["cal_a"])]  # type: ignore[attr-defined]
         )
         assert status == 1
-        assert define(chain["fw_a"], "JUMP_TABLE_CRC32")[2:] in err, err
+        assert define(chain["fw_a"], "JUMP_TABLE_CAL_SHA256") in err, err
+        assert define(chain["fw_b"], "JUMP_TABLE_CAL_SHA256") in err, err
         assert str(chain["cal_a"]) in err
         assert _supply_edges(r) == []
 

@@ -49,12 +49,25 @@ class TableMismatch(BoardError):
     """The board's table CRC is not the CRC of the table the host generated."""
 
     def __init__(self, board_crc: int, expected_crc: int, source: str) -> None:
-        super().__init__(
-            f"board table CRC {board_crc:08x} != {expected_crc:08x} generated from {source}; "
-            "flash the current firmware or pass --force"
+        self.summary = (
+            f"board table CRC {board_crc:08x} != {expected_crc:08x} generated from {source}"
         )
+        super().__init__(f"{self.summary}; flash the current firmware or pass --force")
         self.board_crc = board_crc
         self.expected_crc = expected_crc
+
+
+class CalibrationMismatch(BoardError):
+    """The board's table was generated from another calibration than the given one."""
+
+    def __init__(self, board_sha: str, expected_sha: str, calibration: str) -> None:
+        self.summary = (
+            f"board table comes from calibration sha256 {board_sha}..., not "
+            f"{expected_sha}... of {calibration}"
+        )
+        super().__init__(f"{self.summary}; flash that calibration's table or pass --force")
+        self.board_sha = board_sha
+        self.expected_sha = expected_sha
 
 
 class DatasetMismatch(BoardError):

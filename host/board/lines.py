@@ -232,6 +232,24 @@ def parse_jump(reply: Ok) -> JumpReply:
 
 
 @dataclass(frozen=True)
+class Identity:
+    """The ``ID?`` reply: where the board's table came from."""
+
+    model: str
+    cal_sha: str
+    """The calibration's sha256 prefix the table was stamped with."""
+    host_version: str
+
+
+def parse_id(reply: Ok) -> Identity:
+    """``OK ID MODEL <model> CAL <sha256-prefix> HOST <version>``."""
+    if reply.word != "ID":
+        raise ProtocolError(f"not an ID reply: {reply.raw!r}")
+    kv = _pairs(reply.args, ("MODEL", "CAL", "HOST"), "ID")
+    return Identity(kv["MODEL"], kv["CAL"], kv["HOST"])
+
+
+@dataclass(frozen=True)
 class TableDump:
     """Rows of a ``TABLE?`` dump plus the count and CRC of its closing ``OK TABLE``."""
 

@@ -1,34 +1,81 @@
-"""Refuse to fire a board whose table is not the one the host generated.
+"""Refuse to fire a board whose table is not the one the host means.
 
 A board flashed last week with another calibration answers every command
 correctly and jumps to the wrong height, so before a JUMP the client compares
-the board's ``INFO?`` CRC with the generated table's (or a calibration's) and
-stops, naming both CRCs, unless the operator passes ``--force``.
+what the board reports with what the host holds, and stops, naming both,
+unless the operator passes ``--force``:
+
+* the generated files (``firmware/`` or ``--firmware-dir``): the board's
+  ``INFO?`` table CRC must be the CRC stamped in ``jump_table.h``;
+* a calibration (``--calibration``): the board's ``ID?`` must carry that file's
+  sha256 prefix, which codegen stamps into every table it generates from it,
+  whatever the codegen options (``--points``, ``--margin-mm``) were. The table
+  itself is proven by the board: it checks the table against its own stamped
+  CRC at boot and refuses JUMP otherwise (``ERR TABLE CRC``).
 """
 
 from __future__ import annotations
 
+import hashlib
+from dataclasses import dataclass
 from pathlib import Path
 
 from host.board.client import Board
-from host.board.errors import DatasetMismatch, TableMismatch
+from host.board.errors import CalibrationMismatch, DatasetMismatch, TableMismatch
 from host.board.generated import FIRMWARE_DIR, load_generated
+from host.board.lines import parse_id
+from host.errors import InputError
 
 
-def expected_crc(
-    calibration: Path | None = None, firmware_dir: Path = FIRMWARE_DIR
-) -> tuple[int, str]:
-    """(crc, source): from a calibration.json via codegen, else the generated header."""
+@dataclass(frozen=True)
+class Expected:
+    """What the board must report: a table CRC, or a calibration stamp."""
+
+    source: str
+    crc: int | None = None
+    cal_sha: str | None = None
+
+    def describe(self) -> str:
+        if self.cal_sha is not None:
+            return f"calibration sha256 {self.cal_sha}... ({self.source})"
+        return f"table CRC {self.crc:08x} ({self.source})"
+
+
+def expected_table(calibration: Path | None = None, firmware_dir: Path = FIRMWARE_DIR) -> Expected:
+    """The stamp a calibration file gives its tables, else the generated header's CRC."""
     if calibration is not None:
-        from codegen.calibration import calibration_load
-        from codegen.render import render_tables
-        from host import __version__
+        from codegen.render import SHA_PREFIX
 
-        cal = calibration_load(calibration)
-        gen = render_tables(cal, "auto", None, __version__)
-        return gen.crc32, str(calibration)
+        try:
+            digest = hashlib.sha256(calibration.read_bytes()).hexdigest()
+        except OSError as exc:
+            raise InputError(f"cannot read calibration: {exc.strerror}", file=calibration) from None
+        return Expected(str(calibration), cal_sha=digest[:SHA_PREFIX])
     generated = load_generated(firmware_dir)
-    return generated.crc, generated.source
+    return Expected(generated.source, crc=generated.crc)
+
+
+def compare_table(board: Board, expected: Expected) -> TableMismatch | CalibrationMismatch | None:
+    """None when the board runs the expected table, else the mismatch (not raised)."""
+    if expected.cal_sha is not None:
+        got = parse_id(board.require("ID?")).cal_sha
+        if got == expected.cal_sha:
+            return None
+        return CalibrationMismatch(got, expected.cal_sha, expected.source)
+    crc = board.info().crc
+    if crc == expected.crc:
+        return None
+    return TableMismatch(crc, expected.crc or 0, expected.source)
+
+
+def check_table(board: Board, expected: Expected, force: bool) -> str | None:
+    """Raise the mismatch, which names both sides, unless ``force``; then it is a warning."""
+    mismatch = compare_table(board, expected)
+    if mismatch is None:
+        return None
+    if not force:
+        raise mismatch
+    return f"warning: {mismatch.summary} (--force)"
 
 
 def check_dataset(calibration: Path, dataset: Path, force: bool) -> str | None:
@@ -39,7 +86,6 @@ def check_dataset(calibration: Path, dataset: Path, force: bool) -> str | None:
     when ``force`` overrides a mismatch.
     """
     from host.dataset import dataset_sha256
-    from host.errors import InputError
     from host.report.inputs import read_calibration
 
     if not dataset.is_dir():
@@ -54,13 +100,3 @@ def check_dataset(calibration: Path, dataset: Path, force: bool) -> str | None:
     if not force:
         raise DatasetMismatch(str(calibration), recorded, str(dataset), actual)
     return f"warning: dataset {dataset} sha256 {actual} != {recorded} in {calibration} (--force)"
-
-
-def check_table(board: Board, crc: int, source: str, force: bool) -> str | None:
-    """Raise :class:`TableMismatch` on a CRC mismatch unless ``force``; returns a warning."""
-    info = board.info()
-    if info.crc == crc:
-        return None
-    if not force:
-        raise TableMismatch(info.crc, crc, source)
-    return f"warning: board table CRC {info.crc:08x} != {crc:08x} from {source} (--force)"

@@ -9,7 +9,7 @@ from host.board import Board
 from host.board.cliopts import add_port_arguments, with_board
 from host.board.generated import FIRMWARE_DIR
 from host.board.lines import format_tenths
-from host.board.tablecheck import expected_crc
+from host.board.tablecheck import compare_table, expected_table
 
 HELP = "show the board's firmware, table and settings; compare its CRC with the generated table"
 
@@ -17,13 +17,22 @@ HELP = "show the board's firmware, table and settings; compare its CRC with the 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``host info``."""
     add_port_arguments(parser)
-    parser.add_argument("--firmware-dir", type=Path, default=FIRMWARE_DIR)
-    parser.add_argument("--calibration", type=Path)
+    parser.add_argument(
+        "--firmware-dir",
+        type=Path,
+        default=FIRMWARE_DIR,
+        help="compare the board's table CRC with the table generated here (default firmware/)",
+    )
+    parser.add_argument(
+        "--calibration",
+        type=Path,
+        help="instead, check that the board's table was generated from this calibration",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """Print INFO?, ID? and STATUS?; exit 1 if the table CRC differs."""
-    crc, source = expected_crc(args.calibration, args.firmware_dir)
+    expected = expected_table(args.calibration, args.firmware_dir)
 
     def body(board: Board) -> int:
         if board.ready is not None:
@@ -42,9 +51,11 @@ def run(args: argparse.Namespace) -> int:
         ident = board.command("ID?")
         print(f"identity  {ident.raw}")
         print(f"status    {board.command('STATUS?').raw}")
-        same = info.crc == crc
-        verdict = "matches" if same else f"DIFFERS from {crc:08x}"
-        print(f"generated table {verdict} ({source})")
-        return 0 if same else 1
+        mismatch = compare_table(board, expected)
+        if mismatch is None:
+            print(f"the board runs the expected table: {expected.describe()}")
+            return 0
+        print(f"the board DIFFERS: {mismatch.summary}")
+        return 1
 
     return with_board(args, "info", body)

@@ -10,7 +10,7 @@ from host.board import Board
 from host.board.cliopts import add_port_arguments, add_table_arguments, with_board
 from host.board.errors import DatasetMismatch
 from host.board.lines import ProtocolError, format_tenths, parse_tenths
-from host.board.tablecheck import check_dataset, check_table, expected_crc
+from host.board.tablecheck import check_dataset, check_table, expected_table
 from host.errors import InputError
 
 HELP = "JUMP over an obstacle on the board: CRC check, then the event timeline"
@@ -61,12 +61,12 @@ def run(args: argparse.Namespace) -> int:
         except DatasetMismatch as exc:
             print(f"host jump: {exc}", file=sys.stderr)
             return 1
-    crc, source = expected_crc(args.calibration, args.firmware_dir)
+    expected = expected_table(args.calibration, args.firmware_dir)
 
     def body(board: Board) -> int:
         if dataset_warning:
             print(dataset_warning)
-        warning = check_table(board, crc, source, args.force)
+        warning = check_table(board, expected, args.force)
         if warning:
             print(warning)
         result = board.jump(format_tenths(obstacle), timeout=args.sequence_timeout)

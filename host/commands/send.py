@@ -8,7 +8,7 @@ import time
 from host.board import Board
 from host.board.cliopts import add_port_arguments, add_table_arguments, with_board
 from host.board.lines import Evt
-from host.board.tablecheck import check_table, expected_crc
+from host.board.tablecheck import check_table, expected_table
 
 HELP = "send protocol lines to the board and print each reply (and events)"
 
@@ -30,8 +30,8 @@ def run(args: argparse.Namespace) -> int:
         status = 0
         for line in args.lines:
             if line.strip().upper().startswith("JUMP"):
-                crc, source = expected_crc(args.calibration, args.firmware_dir)
-                warning = check_table(board, crc, source, args.force)
+                expected = expected_table(args.calibration, args.firmware_dir)
+                warning = check_table(board, expected, args.force)
                 if warning:
                     print(warning)
             reply = board.command(line)
