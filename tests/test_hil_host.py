@@ -7,13 +7,14 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import pytest
 from device import other_table, sim_board
 
 from host.board.generated import load_generated
 from host.cli import main
 from host.hil.context import HilContext
 from host.hil.junit import junit_xml
-from host.hil.runner import failed, run_checks, summary
+from host.hil.runner import ALL_CHECKS, failed, run_checks, summary
 
 
 def test_suite_passes_on_the_firmware() -> None:
@@ -86,3 +87,21 @@ def test_an_error_with_the_right_code_and_the_wrong_detail_fails() -> None:
         (result,) = run_checks(HilContext(board, load_generated()), select="errors")
     assert result.status == "fail"
     assert "'JUMP' -> 'ERR SYNTAX JUMP <obstacle_mm>', expected 'ERR SYNTAX ARGS'" in result.message
+
+
+@pytest.mark.parametrize("name", [name for name, _ in ALL_CHECKS])
+def test_each_check_passes_alone_on_a_fresh_board(name: str) -> None:
+    """Issue 16 item 7: a check run alone (``-k NAME``, right after the reset) sets up
+    its own preconditions; abort_line/abort_realtime failed so ("ABORTED 603 ms
+    after PRIME; expected <= 480 ms") because the bound assumed a settled servo."""
+    with sim_board() as board:
+        results = run_checks(HilContext(board, load_generated()), select=name)
+    assert [r.name for r in results if r.name == name] == [name]
+    for r in results:
+        assert r.status in ("pass", "skip"), f"{r.name}: {r.message}"
+
+
+def test_a_selection_that_matches_no_check_is_an_error(capsys) -> None:
+    assert main(["hil", "--sim", "host", "-k", "nosuch"]) == 2
+    err = capsys.readouterr().err
+    assert "-k 'nosuch' selects no check" in err and "abort_line" in err

@@ -92,7 +92,12 @@ def _sensor(command: str):
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the suite; 0 all passed, 1 a check failed."""
+    """Run the suite; 0 all passed, 1 a check failed, 2 ``-k`` selects no check."""
+    from host.hil.runner import ALL_CHECKS, selected
+
+    if not selected(ALL_CHECKS, args.select):
+        names = " ".join(name for name, _ in ALL_CHECKS)
+        raise InputError(f"-k {args.select!r} selects no check; the checks are: {names}")
     try:
         with connect(args) as conn:
             return _suite(conn, args)

@@ -18,10 +18,6 @@ from host.hil.context import (
 from host.simavr import RigTrace
 
 
-def _angle_now(ctx: HilContext) -> int:
-    return parse_status(ctx.ok("STATUS?", "STATUS")).angle_tenths
-
-
 def _safe(ctx: HilContext, where: str) -> None:
     st = parse_status(ctx.ok("STATUS?", "STATUS"))
     expect(st.state == "IDLE" and st.valve == "EXHAUST", f"{where}: not in the safe state: {st}")
@@ -79,10 +75,9 @@ def _check_pins(ctx: HilContext, prime: Evt, exhaust: Evt, angle: int) -> str:
 
 
 def _one_jump(ctx: HilContext, obstacle: int) -> str:
-    # Let any earlier servo move finish first: the contract's hold time assumes a
-    # settled servo (the firmware may wait longer for a move still under way).
-    ctx.board.sleep(ctx.settle_ms(ctx.setting("servo_max_deg") * 10) / 1000 / max(ctx.speed, 1e-3))
-    before = _angle_now(ctx)
+    # The contract's hold time assumes a settled servo (the firmware may wait
+    # longer for a move still under way, or right after a reset).
+    before = ctx.rest_servo()
     result: JumpResult = ctx.board.jump(format_tenths(obstacle))
     expect(result.ok, f"JUMP {format_tenths(obstacle)} -> {result.reply.raw!r}")
     chosen = result.chosen
@@ -149,6 +144,7 @@ def check_busy(ctx: HilContext) -> str:
 def _abort(ctx: HilContext, how: bytes) -> str:
     g = ctx.generated
     travel_from = table_lookup(g.table, g.max_obstacle_tenths + g.margin_tenths)
+    ctx.rest_servo()  # the bound below is the settle time of travel_from -> min alone
     ctx.board.forget_events()
     reply = ctx.reply(f"JUMP {format_tenths(g.max_obstacle_tenths)}")
     expect(isinstance(reply, Ok), f"JUMP -> {reply.raw!r}")

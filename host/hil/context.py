@@ -97,6 +97,18 @@ class HilContext:
         per_deg = self.setting("settle_ms_per_deg")
         return self.setting("settle_base_ms") + (per_deg * travel_tenths + 9) // 10
 
+    def rest_servo(self) -> int:
+        """Precondition of every timing bound: the gate settled at its minimum-flow angle.
+
+        Commands ``ANGLE <servo_min_deg>`` and lets one full travel's settle time pass
+        (0..180 deg, the farthest the firmware may assume the servo is, e.g. right
+        after a reset), so the next move's settle time is that of its own travel,
+        whatever ran before. Returns the angle (tenths)."""
+        low = self.setting("servo_min_deg") * 10
+        self.ok(f"ANGLE {low // 10}", "ANGLE")
+        self.board.sleep(self.settle_ms(1800) / 1000 / max(self.speed, 1e-3))
+        return low
+
     def pulse_us(self, angle_tenths: int) -> float:
         """Expected servo pulse: servo_min_us at 0 deg to servo_max_us at 180 deg."""
         lo, hi = self.setting("servo_min_us"), self.setting("servo_max_us")

@@ -44,14 +44,19 @@ def _recover(ctx: HilContext) -> None:
         pass
 
 
+def selected(
+    checks: Sequence[tuple[str, Check]], select: str | None
+) -> list[tuple[str, Check]]:
+    """The checks whose name contains ``select`` (all of them without one)."""
+    return [(name, check) for name, check in checks if not select or select in name]
+
+
 def run_checks(
     ctx: HilContext, checks: Sequence[tuple[str, Check]] = ALL_CHECKS, select: str | None = None
 ) -> list[Result]:
     """Run ``checks`` (or those whose name contains ``select``) and return the results."""
     results = []
-    for name, check in checks:
-        if select and select not in name:
-            continue
+    for name, check in selected(checks, select):
         doc = (check.__doc__ or "").strip().splitlines()[0] if check.__doc__ else ""
         start = time.monotonic()
         try:
