@@ -108,3 +108,13 @@ def test_calibration_check_refuses_another_calibrations_table(capsys) -> None:
     assert main([*argv, "--force"]) == 0
     out = capsys.readouterr().out
     assert "warning: board table comes from calibration sha256 7aa458d9ea7c" in out
+
+
+@pytest.mark.parametrize("obstacle", ["-5", "+5", ".5", "5.", "1e2", "abc", "12.34"])
+def test_an_obstacle_the_firmware_would_refuse_is_refused_here(obstacle: str, capsys) -> None:
+    """Issue 16 item 14: ``host jump -5`` was sent (ERR SYNTAX NUMBER from the board)
+    while ``host jump abc`` was refused locally; both are refused before any port."""
+    assert main(["jump", obstacle, "--port", "/dev/does-not-exist-ipam"]) == 2
+    err = capsys.readouterr().err
+    assert f"obstacle {obstacle!r}: a height in mm, unsigned" in err
+    assert "vanished" not in err

@@ -15,6 +15,7 @@ from host.board.lines import (
     Ready,
     Row,
     format_tenths,
+    parse_argument_tenths,
     parse_info,
     parse_jump,
     parse_line,
@@ -84,3 +85,33 @@ def test_evt_round_trip(ms: int, name: str, args: list[int]) -> None:
     evt = parse_line(text)
     assert isinstance(evt, Evt)
     assert (evt.ms, evt.name, tuple(map(parse_tenths, evt.args))) == (ms, name, tuple(args))
+
+
+_NUMBERISH = st.text(alphabet="0123456789.-+e ", min_size=1, max_size=9).map(str.strip).filter(
+    lambda t: t != "" and " " not in t
+)
+
+
+@pytest.fixture(scope="module")
+def board_sim(library):
+    from host.sim import FirmwareSim
+
+    sim = FirmwareSim(library=library)
+    sim.read_lines()
+    return sim
+
+
+@given(text=_NUMBERISH)
+def test_the_host_reads_an_argument_exactly_as_the_firmware_does(board_sim, text: str) -> None:
+    """parse_argument_tenths accepts what the firmware's JUMP/ANGLE accept, nothing else
+    (the firmware itself answers here: ERR SYNTAX NUMBER or not)."""
+    (reply,) = [ln for ln in board_sim.command(f"ANGLE {text}") if not ln.startswith("EVT")]
+    firmware_accepts = reply != "ERR SYNTAX NUMBER"
+    try:
+        value = parse_argument_tenths(text)
+        host_accepts = True
+    except ProtocolError:
+        host_accepts = False
+    assert host_accepts == firmware_accepts, (text, reply)
+    if host_accepts and reply.startswith("OK ANGLE"):
+        assert reply == f"OK ANGLE {format_tenths(value)}"

@@ -105,3 +105,33 @@ def test_a_selection_that_matches_no_check_is_an_error(capsys) -> None:
     assert main(["hil", "--sim", "host", "-k", "nosuch"]) == 2
     err = capsys.readouterr().err
     assert "-k 'nosuch' selects no check" in err and "abort_line" in err
+
+
+def test_each_result_is_reported_as_its_check_finishes() -> None:
+    """Issue 16 item 14: ``host hil`` said nothing for ~20 s, then everything."""
+    from host.hil.runner import Result
+
+    seen: list[str] = []
+
+    def first(ctx: HilContext) -> str:
+        return "one"
+
+    def second(ctx: HilContext) -> str:
+        assert seen == ["first"], "the first result was not reported before the second ran"
+        return "two"
+
+    def report(r: Result) -> None:
+        seen.append(r.name)
+
+    with sim_board() as board:
+        ctx = HilContext(board, load_generated())
+        results = run_checks(ctx, [("first", first), ("second", second)], on_result=report)
+    assert [r.status for r in results] == ["pass", "pass"] and seen == ["first", "second"]
+
+
+def test_the_cli_prints_the_lines_in_order(capsys) -> None:
+    assert main(["hil", "--sim", "host", "-k", "abort"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "HIL conformance against the firmware core built for the host"
+    assert [ln.split()[1] for ln in lines[1:-1]] == ["abort_idle", "abort_line", "abort_realtime"]
+    assert lines[-1].startswith("3 passed")

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from host.board import Board, BoardError
 from host.board.generated import FIRMWARE_DIR
+from host.board.lines import ProtocolError, parse_argument_tenths
 from host.errors import InputError
 
 SIM_TARGETS = ("avr", "host")
@@ -73,6 +74,17 @@ def add_table_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--force", action="store_true", help="JUMP even if the board's table CRC differs"
     )
+
+
+def obstacle_tenths(text: str, what: str = "obstacle") -> int:
+    """An obstacle height from the command line, validated as the firmware's JUMP reads
+    it, so what the board would refuse is refused here (exit 2) and never sent."""
+    try:
+        return parse_argument_tenths(text)
+    except ProtocolError:
+        raise InputError(
+            f"{what} {text!r}: a height in mm, unsigned, one decimal at most (as JUMP reads it)"
+        ) from None
 
 
 class DeviceUnavailable(BoardError):

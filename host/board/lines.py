@@ -42,6 +42,15 @@ def parse_tenths(text: str) -> int:
     return -value if sign else value
 
 
+def parse_argument_tenths(text: str) -> int:
+    """A number as the firmware reads a command's argument (``JUMP 87.5``): unsigned,
+    at most one fractional digit. ``-5``, ``+5``, ``.5``, ``5.``, ``1e2`` are refused
+    here exactly as the firmware answers them (``ERR SYNTAX NUMBER``)."""
+    if not re.fullmatch(r"\d+(?:\.\d)?", text):
+        raise ProtocolError(f"not an unsigned decimal with at most one fractional digit: {text!r}")
+    return parse_tenths(text)
+
+
 def format_tenths(value: int) -> str:
     """123 -> ``"12.3"``: the exact inverse of :func:`parse_tenths` for printing commands."""
     sign = "-" if value < 0 else ""

@@ -7,8 +7,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from host.board.lines import ProtocolError, format_tenths, parse_tenths
-from host.errors import InputError
+from host.board.cliopts import obstacle_tenths
+from host.board.lines import format_tenths
 
 HELP = "calibrate the reference data, generate the table, simulate JUMP 120 on the bench"
 DESCRIPTION = """\
@@ -50,10 +50,7 @@ def run(args: argparse.Namespace) -> int:
     from host.hil.closed_loop import apply_settings, parse_settings
     from host.hil.sil import build_chain, describe_flight, fly, jump_on_sim
 
-    try:
-        obstacle = parse_tenths(args.jump)
-    except ProtocolError:
-        raise InputError(f"--jump {args.jump!r}: a height in mm, one decimal at most") from None
+    obstacle = obstacle_tenths(args.jump, "--jump")
     start = time.monotonic()
     with tempfile.TemporaryDirectory(prefix="ipam-demo-") as tmp:
         scratch = args.keep or Path(tmp)

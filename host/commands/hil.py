@@ -49,12 +49,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _suite(conn: Connection, args: argparse.Namespace) -> int:
     from host.hil.context import HilContext
     from host.hil.junit import write_junit
-    from host.hil.runner import failed, run_checks, summary
+    from host.hil.runner import failed, heading, result_line, run_checks, totals
 
     board = conn.board
     ctx = HilContext(board, load_generated(args.firmware_dir), conn.rig, speed=conn.speed)  # type: ignore[arg-type]
-    results = run_checks(ctx, select=args.select)
-    print(summary(results, conn.target))
+    print(heading(conn.target), flush=True)
+    results = run_checks(
+        ctx, select=args.select, on_result=lambda r: print(result_line(r), flush=True)
+    )
+    print(totals(results))
     if args.junit:
         write_junit(args.junit, results, {"avr": "sim", "host": "host"}.get(args.sim, "board"))
         print(f"wrote {args.junit}")
@@ -64,13 +67,12 @@ def _suite(conn: Connection, args: argparse.Namespace) -> int:
 
 
 def _record(board: Board, args: argparse.Namespace) -> None:
-    from host.board.lines import ProtocolError, parse_tenths
+    from host.board.cliopts import obstacle_tenths
     from host.hil.launches import record_launches
 
-    try:
-        obstacles = [parse_tenths(x.strip()) for x in args.obstacles.split(",") if x.strip()]
-    except ProtocolError as exc:
-        raise InputError(f"--obstacles: {exc}") from None
+    obstacles = [
+        obstacle_tenths(x.strip(), "--obstacles") for x in args.obstacles.split(",") if x.strip()
+    ]
     if not obstacles:
         raise InputError("--record-launch needs --obstacles, e.g. --obstacles 40,80,120")
     ask = input if not args.height_command else _sensor(args.height_command)

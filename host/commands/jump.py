@@ -7,9 +7,14 @@ import sys
 from pathlib import Path
 
 from host.board import Board
-from host.board.cliopts import add_port_arguments, add_table_arguments, with_board
+from host.board.cliopts import (
+    add_port_arguments,
+    add_table_arguments,
+    obstacle_tenths,
+    with_board,
+)
 from host.board.errors import DatasetMismatch
-from host.board.lines import ProtocolError, format_tenths, parse_tenths
+from host.board.lines import format_tenths
 from host.board.tablecheck import check_dataset, check_table, expected_table
 from host.errors import InputError
 
@@ -46,12 +51,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Check the table, jump, print the timeline."""
-    try:
-        obstacle = parse_tenths(args.obstacle)
-    except ProtocolError:
-        raise InputError(
-            f"obstacle {args.obstacle!r}: a height in mm, one decimal at most"
-        ) from None
+    obstacle = obstacle_tenths(args.obstacle)
     dataset_warning = None
     if args.dataset is not None:
         if args.calibration is None:

@@ -6,7 +6,7 @@ import argparse
 import tempfile
 from pathlib import Path
 
-from host.board.lines import ProtocolError, parse_tenths
+from host.board.cliopts import obstacle_tenths
 from host.errors import InputError
 
 HELP = "run a JUMP on the host-compiled firmware and fly its timeline on the virtual bench"
@@ -44,10 +44,7 @@ def run(args: argparse.Namespace) -> int:
     from host.hil.sil import build_chain, describe_flight, fly, jump_on_sim, stderr_progress
     from host.sim import FirmwareSim
 
-    try:
-        obstacle = parse_tenths(args.jump)
-    except ProtocolError:
-        raise InputError(f"--jump {args.jump!r}: a height in mm, one decimal at most") from None
+    obstacle = obstacle_tenths(args.jump, "--jump")
     with tempfile.TemporaryDirectory(prefix="ipam-simulate-") as tmp:
         scratch = args.keep or Path(tmp)
         progress = stderr_progress("simulate")

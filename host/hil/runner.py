@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import time
 import traceback
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from host.board import BoardError
@@ -52,9 +52,13 @@ def selected(
 
 
 def run_checks(
-    ctx: HilContext, checks: Sequence[tuple[str, Check]] = ALL_CHECKS, select: str | None = None
+    ctx: HilContext,
+    checks: Sequence[tuple[str, Check]] = ALL_CHECKS,
+    select: str | None = None,
+    on_result: Callable[[Result], None] | None = None,
 ) -> list[Result]:
-    """Run ``checks`` (or those whose name contains ``select``) and return the results."""
+    """Run ``checks`` (or those whose name contains ``select``) and return the results;
+    ``on_result`` sees each one as soon as its check has finished (``host hil`` prints it)."""
     results = []
     for name, check in selected(checks, select):
         doc = (check.__doc__ or "").strip().splitlines()[0] if check.__doc__ else ""
@@ -74,22 +78,33 @@ def run_checks(
         if status in ("fail", "error"):
             _recover(ctx)
         results.append(Result(name, status, note, time.monotonic() - start, doc))
+        if on_result is not None:
+            on_result(results[-1])
     return results
 
 
-def summary(results: Sequence[Result], target: str) -> str:
-    """Readable report: one line per check, then the totals."""
-    lines = [f"HIL conformance against {target}"]
-    for r in results:
-        mark = {"pass": "PASS", "fail": "FAIL", "error": "ERROR", "skip": "skip"}[r.status]
-        first = r.message.splitlines()[0] if r.message else ""
-        lines.append(f"  {mark:5} {r.name:18} {r.seconds:6.2f} s  {first}")
+def heading(target: str) -> str:
+    return f"HIL conformance against {target}"
+
+
+def result_line(r: Result) -> str:
+    """One check's line of the report."""
+    mark = {"pass": "PASS", "fail": "FAIL", "error": "ERROR", "skip": "skip"}[r.status]
+    first = r.message.splitlines()[0] if r.message else ""
+    return f"  {mark:5} {r.name:18} {r.seconds:6.2f} s  {first}"
+
+
+def totals(results: Sequence[Result]) -> str:
     counts = {s: sum(r.status == s for r in results) for s in ("pass", "fail", "error", "skip")}
-    lines.append(
+    return (
         f"{counts['pass']} passed, {counts['fail']} failed, {counts['error']} errors, "
         f"{counts['skip']} skipped"
     )
-    return "\n".join(lines)
+
+
+def summary(results: Sequence[Result], target: str) -> str:
+    """Readable report: the heading, one line per check, then the totals."""
+    return "\n".join([heading(target), *map(result_line, results), totals(results)])
 
 
 def failed(results: Sequence[Result]) -> bool:
