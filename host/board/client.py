@@ -51,8 +51,8 @@ OnLine = Callable[[Line], None]
 """Called with every line as it arrives (``host send`` prints them in order)."""
 
 
-def _ignore(_: Line) -> None:
-    pass
+def ignore_line(_: Line) -> None:
+    """The default :data:`OnLine`: lines are only classified and recorded."""
 
 
 class SequenceInterrupted(KeyboardInterrupt):
@@ -180,7 +180,7 @@ class Board:
             except OSError as exc:
                 raise PortVanished(self.port, f"awaiting {awaited}", exc) from None
 
-    def next_line(self, timeout: float, awaited: str, on_line: OnLine = _ignore) -> Line:
+    def next_line(self, timeout: float, awaited: str, on_line: OnLine = ignore_line) -> Line:
         """Read and classify one line; EVT/READY/noise are also recorded on the side."""
         line = parse_line(self._read_line(timeout, awaited))
         if isinstance(line, Evt):
@@ -193,7 +193,7 @@ class Board:
         on_line(line)
         return line
 
-    def drain(self, quiet: float = 0.1, on_line: OnLine = _ignore) -> list[Line]:
+    def drain(self, quiet: float = 0.1, on_line: OnLine = ignore_line) -> list[Line]:
         """Read whatever arrives until ``quiet`` seconds pass with nothing (best effort)."""
         out: list[Line] = []
         while True:
@@ -219,14 +219,14 @@ class Board:
 
     # --- commands ------------------------------------------------------------
     def command(
-        self, line: str, timeout: float | None = None, on_line: OnLine = _ignore
+        self, line: str, timeout: float | None = None, on_line: OnLine = ignore_line
     ) -> Ok | Err:
         """Send one line, return its single ``OK``/``ERR`` reply; events go aside."""
         reply, _ = self._exchange(line, timeout, on_line)
         return reply
 
     def _exchange(
-        self, line: str, timeout: float | None, on_line: OnLine = _ignore
+        self, line: str, timeout: float | None, on_line: OnLine = ignore_line
     ) -> tuple[Ok | Err, list[Row]]:
         awaited = f"the reply to {line.strip()[:40]!r}"
         self.write(line.encode("ascii", "replace") + b"\n")
@@ -247,9 +247,11 @@ class Board:
             elif isinstance(got, Ready):
                 raise BoardReset(awaited)
 
-    def require(self, line: str, timeout: float | None = None) -> Ok:
+    def require(
+        self, line: str, timeout: float | None = None, on_line: OnLine = ignore_line
+    ) -> Ok:
         """Like :meth:`command` but an ``ERR`` reply raises :class:`CommandFailed`."""
-        reply = self.command(line, timeout)
+        reply = self.command(line, timeout, on_line)
         if isinstance(reply, Err):
             raise CommandFailed(line, reply.raw)
         return reply
@@ -259,7 +261,7 @@ class Board:
         self._pending.clear()
 
     def wait_event(
-        self, names: Iterable[str], timeout: float = JUMP_TIMEOUT_S, on_line: OnLine = _ignore
+        self, names: Iterable[str], timeout: float = JUMP_TIMEOUT_S, on_line: OnLine = ignore_line
     ) -> Evt:
         """Next event whose name is in ``names`` (earlier other events are skipped)."""
         wanted = tuple(names)
@@ -280,7 +282,7 @@ class Board:
                 raise BoardReset(awaited)
 
     def follow(
-        self, command: str, timeout: float = JUMP_TIMEOUT_S, on_line: OnLine = _ignore
+        self, command: str, timeout: float = JUMP_TIMEOUT_S, on_line: OnLine = ignore_line
     ) -> Evt:
         """Wait for the end of the sequence ``command`` (``JUMP``...) started; see
         :data:`~host.board.lines.SEQUENCE_ENDS`. Ctrl-C meanwhile sends the realtime
@@ -288,18 +290,27 @@ class Board:
         try:
             return self.wait_event(SEQUENCE_ENDS[command], timeout, on_line)
         except KeyboardInterrupt:
-            self.write(REALTIME_ABORT)
-            try:
-                end = self.wait_event(("ABORTED",), ABORT_TIMEOUT_S, on_line)
-                told = f"the board answered {end.raw}"
-            except (BoardTimeout, BoardReset) as exc:
-                told = f"but {exc}"
-            raise SequenceInterrupted(
-                f"interrupted during {command}: sent the realtime abort (0x18); {told}"
-            ) from None
+            raise self.interrupted(command) from None
 
-    def info(self) -> Info:
-        return parse_info(self.require("INFO?"))
+    def interrupted(self, during: str) -> SequenceInterrupted:
+        """After Ctrl-C: send the realtime abort, await ``ABORTED``; the error to raise.
+
+        A sequence may be running whenever the operator gives up waiting (a JUMP
+        sent, its reply not yet read), and an abort at rest is harmless, so the
+        abort is sent whatever was being waited for."""
+        self.forget_events()
+        try:
+            self.write(REALTIME_ABORT)
+            end = self.wait_event(("ABORTED",), ABORT_TIMEOUT_S)
+            told = f"the board answered {end.raw}"
+        except (BoardTimeout, BoardReset, PortVanished) as exc:
+            told = f"but {exc}"
+        return SequenceInterrupted(
+            f"interrupted during {during}: sent the realtime abort (0x18); {told}"
+        )
+
+    def info(self, on_line: OnLine = ignore_line) -> Info:
+        return parse_info(self.require("INFO?", on_line=on_line))
 
     def status(self) -> Status:
         return parse_status(self.require("STATUS?"))
@@ -313,7 +324,7 @@ class Board:
         return TableDump(tuple(rows), count, crc)
 
     def jump(
-        self, obstacle: str, timeout: float = JUMP_TIMEOUT_S, on_line: OnLine = _ignore
+        self, obstacle: str, timeout: float = JUMP_TIMEOUT_S, on_line: OnLine = ignore_line
     ) -> JumpResult:
         """Send ``JUMP <obstacle>`` once and follow its events to the sequence's end.
 

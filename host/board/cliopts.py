@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from host.board import Board, BoardError
+from host.board.client import SequenceInterrupted
 from host.board.generated import FIRMWARE_DIR
 from host.board.lines import ProtocolError, parse_argument_tenths
 from host.errors import InputError
@@ -140,10 +141,19 @@ def connect(args: argparse.Namespace) -> Iterator[Connection]:
 
 
 def with_board(args: argparse.Namespace, name: str, body: Callable[[Board], int]) -> int:
-    """Open the board, run ``body``; a board/port problem is one line on stderr, exit 1."""
+    """Open the board, run ``body``; a board/port problem is one line on stderr, exit 1;
+    Ctrl-C during a sequence (the client aborted it) says how it ended, exit 130."""
     try:
         with connect(args) as conn:
-            return body(conn.board)
+            try:
+                return body(conn.board)
+            except SequenceInterrupted:
+                raise
+            except KeyboardInterrupt:
+                raise conn.board.interrupted(f"host {name}") from None
     except BoardError as exc:
         print(f"host {name}: {exc}", file=sys.stderr)
         return 1
+    except SequenceInterrupted as exc:
+        print(f"host {name}: {exc}", file=sys.stderr)
+        return 130

@@ -12,7 +12,7 @@ and the harness compares against the table's integers bit for bit.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 _DECIMAL = re.compile(r"^(-?)(\d+)(?:\.(\d))?$")
 
@@ -72,6 +72,7 @@ class Ready:
     name: str
     version: str
     crc: int
+    raw: str = field(default="", compare=False)
 
 
 @dataclass(frozen=True)
@@ -109,6 +110,7 @@ class Row:
     index: int
     apex_tenths: int
     angle_tenths: int
+    raw: str = field(default="", compare=False)
 
 
 @dataclass(frozen=True)
@@ -134,7 +136,7 @@ def parse_line(text: str) -> Line:
     head = words[0]
     try:
         if head == "READY" and len(words) == 5 and words[3] == "TABLE":
-            return Ready(words[1], words[2], parse_crc(words[4]))
+            return Ready(words[1], words[2], parse_crc(words[4]), raw)
         if head == "OK" and len(words) >= 2:
             return Ok(words[1], tuple(words[2:]), raw)
         if head == "ERR" and len(words) >= 2:
@@ -142,7 +144,7 @@ def parse_line(text: str) -> Line:
         if head == "EVT" and len(words) >= 3 and words[1].isdigit():
             return Evt(int(words[1]), words[2], tuple(words[3:]), raw)
         if head == "ROW" and len(words) == 4 and words[1].isdigit():
-            return Row(int(words[1]), parse_tenths(words[2]), parse_tenths(words[3]))
+            return Row(int(words[1]), parse_tenths(words[2]), parse_tenths(words[3]), raw)
     except ProtocolError:
         return Other(raw)
     return Other(raw)

@@ -20,7 +20,7 @@ import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 
-from host.board.client import Board
+from host.board.client import Board, OnLine, ignore_line
 from host.board.errors import CalibrationMismatch, DatasetMismatch, TableMismatch
 from host.board.generated import FIRMWARE_DIR, load_generated
 from host.board.lines import parse_id
@@ -55,22 +55,27 @@ def expected_table(calibration: Path | None = None, firmware_dir: Path = FIRMWAR
     return Expected(generated.source, crc=generated.crc)
 
 
-def compare_table(board: Board, expected: Expected) -> TableMismatch | CalibrationMismatch | None:
-    """None when the board runs the expected table, else the mismatch (not raised)."""
+def compare_table(
+    board: Board, expected: Expected, on_line: OnLine = ignore_line
+) -> TableMismatch | CalibrationMismatch | None:
+    """None when the board runs the expected table, else the mismatch (not raised).
+    ``on_line`` sees every line read meanwhile (``host send`` prints the events)."""
     if expected.cal_sha is not None:
-        got = parse_id(board.require("ID?")).cal_sha
+        got = parse_id(board.require("ID?", on_line=on_line)).cal_sha
         if got == expected.cal_sha:
             return None
         return CalibrationMismatch(got, expected.cal_sha, expected.source)
-    crc = board.info().crc
+    crc = board.info(on_line).crc
     if crc == expected.crc:
         return None
     return TableMismatch(crc, expected.crc or 0, expected.source)
 
 
-def check_table(board: Board, expected: Expected, force: bool) -> str | None:
+def check_table(
+    board: Board, expected: Expected, force: bool, on_line: OnLine = ignore_line
+) -> str | None:
     """Raise the mismatch, which names both sides, unless ``force``; then it is a warning."""
-    mismatch = compare_table(board, expected)
+    mismatch = compare_table(board, expected, on_line)
     if mismatch is None:
         return None
     if not force:
