@@ -37,6 +37,7 @@ COMMANDS: dict[str, str] = {
     "info": "info",
     "send": "send",
     "hil": "hil",
+    "rig": "rig",
 }
 
 

@@ -25,7 +25,9 @@ START_TIMEOUT_S = 10.0
 class Rig:
     """A running rig: ``port`` to open, ``trace()`` for what the pins did."""
 
-    def __init__(self, elf: Path, *, speed: float = 1.0, log: Path | None = None) -> None:
+    def __init__(
+        self, elf: Path, *, speed: float = 1.0, log: Path | None = None, link: Path | None = None
+    ) -> None:
         self.elf = Path(elf)
         if not self.elf.is_file():
             raise RigUnavailable(f"firmware ELF not found: {self.elf}")
@@ -35,6 +37,8 @@ class Rig:
             self._tmp = tempfile.TemporaryDirectory(prefix="ipam-rig-")
             log = Path(self._tmp.name) / "rig.log"
         self.log_path = Path(log)
+        self.link = Path(link) if link is not None else None
+        """A stable path to the pty (a symlink), made on start and removed on close."""
         self.port = ""
         self.proc: subprocess.Popen[bytes] | None = None
 
@@ -57,7 +61,21 @@ class Rig:
                 if line.startswith("PTY ") and line.endswith("\n"):
                     self.port = line[4:].strip()
             time.sleep(0.01)
+        if self.link is not None:
+            self._link_make(self.link)
         return self
+
+    def _link_make(self, link: Path) -> None:
+        """Point ``link`` at our pty; another rig's live link is refused, a stale one replaced."""
+        if link.is_symlink() and link.exists() and os.readlink(link) != self.port:
+            target = os.readlink(link)
+            self.stop()
+            raise RigUnavailable(f"{link} already points at a running rig ({target}); pick another")
+        if link.exists() and not link.is_symlink():
+            self.stop()
+            raise RigUnavailable(f"{link} exists and is not a link to a rig; pick another path")
+        link.unlink(missing_ok=True)
+        link.symlink_to(self.port)
 
     def trace(self) -> RigTrace:
         """Parse the log as written so far (the rig flushes every line)."""
@@ -79,6 +97,8 @@ class Rig:
 
     def close(self) -> None:
         self.stop()
+        if self.link is not None and self.link.is_symlink() and os.readlink(self.link) == self.port:
+            self.link.unlink(missing_ok=True)
         if self._tmp is not None:
             self._tmp.cleanup()
             self._tmp = None

@@ -1,0 +1,80 @@
+"""No hardware, every serial command (issue 16 item 9): `host rig` serves the AVR
+firmware under simavr on a pty (and a stable link) until Ctrl-C; `--sim` runs a
+serial command against a rig of its own."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from host.cli import main
+
+pytestmark = [pytest.mark.avr, pytest.mark.slow]
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def elf() -> Path:
+    from host.simavr import RigUnavailable, rig_binary
+    from host.simavr.firmware import firmware_elf
+
+    if shutil.which("avr-gcc") is None:
+        pytest.skip("avr-gcc not installed (apt-get install gcc-avr avr-libc)")
+    try:
+        rig_binary()
+        return firmware_elf()
+    except RigUnavailable as exc:
+        pytest.skip(str(exc))
+
+
+def test_host_rig_serves_the_firmware_until_ctrl_c(elf: Path, tmp_path: Path, capsys) -> None:
+    link = tmp_path / "rig.tty"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "host", "rig", "--elf", str(elf), "--link", str(link)],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert proc.stdout is not None
+        lines = [proc.stdout.readline() for _ in range(4)]
+        assert lines[1].startswith("port /dev/pts/") and str(link) in lines[1], lines
+        assert link.is_symlink() and os.readlink(link) == lines[1].split()[1].rstrip(",")
+        assert main(["info", "--port", str(link)]) == 0
+        assert "the board runs the expected table" in capsys.readouterr().out
+        time.sleep(0.2)  # a pty has no DTR: let the rig see the close before the reopen
+        assert main(["send", "--port", str(link), "JUMP 80"]) == 0
+        assert "EVT" in capsys.readouterr().out.splitlines()[-1]
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err
+    assert "stopping the rig" in out
+    assert not link.is_symlink(), "the link is removed on the way out"
+
+
+def test_a_second_rig_does_not_take_a_live_link(elf: Path, tmp_path: Path) -> None:
+    from host.simavr import Rig, RigUnavailable
+
+    link = tmp_path / "rig.tty"
+    with Rig(elf, link=link) as first:
+        with pytest.raises(RigUnavailable, match="already points at a running rig"):
+            Rig(elf, link=link).start()
+        assert os.readlink(link) == first.port
+
+
+def test_sim_flag_on_the_serial_commands(elf: Path, capsys) -> None:
+    assert main(["info", "--sim", "--elf", str(elf)]) == 0
+    assert "the board runs the expected table" in capsys.readouterr().out
+    assert main(["jump", "80", "--sim", "--elf", str(elf)]) == 0
+    assert "DONE" in capsys.readouterr().out
