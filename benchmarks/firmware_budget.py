@@ -105,7 +105,9 @@ def lookup_cycles(inputs: list[int], table_dir: Path, work: Path) -> list[tuple[
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--skip-build", action="store_true", help="use the ELFs in .pio/build")
+    parser.add_argument(
+        "--skip-build", action="store_true", help="use the ELFs of the last offline build"
+    )
     parser.add_argument(
         "--table-dir",
         type=Path,
@@ -119,8 +121,7 @@ def main() -> int:
             return 2
     builder = runpy.run_path(str(FIRMWARE / "pio-offline" / "build.py"))
     if args.skip_build:
-        build_dir = REPO / ".pio" / "build"
-        elves = {env: builder["elf_find"](env, build_dir) for env in builder["ENVS"]}
+        elves = {env: builder["elf_find"](env, builder["build_dir"]()) for env in builder["ENVS"]}
     else:
         elves = builder["build"](builder["ENVS"], REPO / "build" / "pio-core", [])
     failed = False

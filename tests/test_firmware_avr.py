@@ -37,8 +37,11 @@ def budget_run() -> subprocess.CompletedProcess:
 
 
 def elf(env: str) -> Path:
-    (found,) = (REPO / ".pio" / "build" / env).glob("*.elf")
-    return found
+    """The ELF the offline build made for ``env`` (its build dir is the script's to say)."""
+    import runpy
+
+    builder = runpy.run_path(str(REPO / "firmware" / "pio-offline" / "build.py"))
+    return builder["elf_find"](env, builder["build_dir"]())
 
 
 def test_offline_build_is_within_budget(budget_run):

@@ -11,12 +11,19 @@ SCons from its registry. This script (docs/FIRMWARE.md, "Offline build"):
    ``platformio.ini`` on the local platform in ``platform/``;
 3. prints the path of each environment's ELF (the builder chooses its name).
 
+Its output goes to ``build/pio-offline/<env>/`` (``build_dir`` in
+``platformio-offline.ini``), not ``.pio/build``: an online ``pio run`` cleans
+``.pio/build/<env>`` whenever the configuration differs from the one that built
+it, which the offline one always does.
+
 Usage: python firmware/pio-offline/build.py [-e ENV ...] [--core-dir DIR] [-- PIO ARGS]
+(or ``tools/dev pio run [-e ENV ...]``).
 """
 
 from __future__ import annotations
 
 import argparse
+import configparser
 import importlib.util
 import json
 import os
@@ -30,6 +37,13 @@ REPO = HERE.parents[1]
 CONFIG = HERE / "platformio-offline.ini"
 SCONS_VERSION = "4.41101.0"  # what PlatformIO 6.2.0 asks for: SCons 4.11.1
 ENVS = ("uno", "nano")
+
+
+def build_dir() -> Path:
+    """Where the offline build puts each env's files: ``build_dir`` of its config."""
+    config = configparser.ConfigParser(inline_comment_prefixes=(";",))
+    config.read(CONFIG)
+    return REPO / config["platformio"]["build_dir"]
 
 
 def scons_package_prepare(core_dir: Path) -> None:
@@ -74,7 +88,6 @@ def build(envs: tuple[str, ...], core_dir: Path, pio_args: list[str]) -> dict[st
     """Run the offline ``pio run`` and return env -> ELF path."""
     scons_package_prepare(core_dir)
     environ = {**os.environ, "PLATFORMIO_CORE_DIR": str(core_dir)}
-    build_dir = REPO / ".pio" / "build"
     pio = [sys.executable, "-m", "platformio"]  # the PlatformIO next to this Python
     if importlib.util.find_spec("platformio") is None:
         pio = [shutil.which("pio") or "pio"]
@@ -83,7 +96,7 @@ def build(envs: tuple[str, ...], core_dir: Path, pio_args: list[str]) -> dict[st
     result = subprocess.run(cmd, cwd=REPO, env=environ)
     if result.returncode != 0:
         raise SystemExit(f"offline PlatformIO build failed (exit {result.returncode})")
-    return {env: elf_find(env, build_dir) for env in envs}
+    return {env: elf_find(env, build_dir()) for env in envs}
 
 
 def main() -> int:
