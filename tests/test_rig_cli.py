@@ -78,3 +78,46 @@ def test_sim_flag_on_the_serial_commands(elf: Path, capsys) -> None:
     assert "the board runs the expected table" in capsys.readouterr().out
     assert main(["jump", "80", "--sim", "--elf", str(elf)]) == 0
     assert "DONE" in capsys.readouterr().out
+
+
+def test_the_documented_offline_monitor_talks_to_the_board(elf: Path) -> None:
+    """Issue 16 item 12: `python -m serial.tools.miniterm PORT 115200` (the README's
+    offline monitor) shows the banner and answers a typed INFO?, against the AVR build."""
+    import pty
+    import select
+
+    from host.simavr import Rig
+
+    readme = (ROOT / "README.md").read_text()
+    assert "python -m serial.tools.miniterm /dev/ttyACM0 115200" in readme
+    assert "picocom -b 115200 --imap lfcrlf" in readme
+    assert "monitor_speed = 115200" in (ROOT / "platformio.ini").read_text()
+    with Rig(elf) as rig:
+        pid, fd = pty.fork()
+        if pid == 0:  # the child: miniterm on a terminal, as a user runs it
+            argv = [sys.executable, "-m", "serial.tools.miniterm", rig.port, "115200"]
+            os.execv(sys.executable, argv)
+        out = b""
+
+        def pump(seconds: float) -> None:
+            nonlocal out
+            end = time.monotonic() + seconds
+            while time.monotonic() < end:
+                if select.select([fd], [], [], 0.1)[0]:
+                    try:
+                        out += os.read(fd, 4096)
+                    except OSError:
+                        return
+
+        try:
+            pump(2.0)
+            os.write(fd, b"INFO?\r")
+            pump(1.5)
+            os.write(fd, b"\x1d")  # Ctrl-]: miniterm quits
+            pump(0.5)
+        finally:
+            os.close(fd)
+            os.waitpid(pid, 0)
+    text = out.decode(errors="replace")
+    assert "READY ipam-sofd" in text, text
+    assert "OK INFO ipam-sofd 0.1.0 TABLE" in text, text
