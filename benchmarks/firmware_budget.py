@@ -126,8 +126,10 @@ def main() -> int:
         elves = builder["build"](builder["ENVS"], REPO / "build" / "pio-core", [])
     failed = False
     print(f"{'env':<6} {'flash':>7} {'budget':>7} {'RAM':>6} {'budget':>7}")
+    measured = {}
     for env, elf in elves.items():
         flash, ram = sizes(elf)
+        measured[env] = (flash, ram)
         over = flash > FLASH_BUDGET or ram > RAM_BUDGET
         failed |= over
         verdict = "OVER BUDGET" if over else "ok"
@@ -149,7 +151,23 @@ def main() -> int:
     )
     agreement = "identical" if not mismatches else f"{len(mismatches)} MISMATCHES {mismatches[:3]}"
     print(f"AVR angles vs codegen/lookup.py: {agreement}")
+    print(figures_line(measured, worst, len(apex)))
     return 1 if failed else 0
+
+
+def figures_line(measured: dict[str, tuple[int, int]], cycles: int, points: int) -> str:
+    """The one line docs/FIRMWARE.md quotes (tests/test_firmware_avr.py keeps it current)."""
+    if len(set(measured.values())) == 1:
+        (flash, ram), envs = next(iter(measured.values())), " and ".join(measured)
+        sizes_text = f"flash {flash} B of {FLASH_BUDGET}, static RAM {ram} B of {RAM_BUDGET} "
+        sizes_text += f"({envs} alike)"
+    else:
+        sizes_text = "; ".join(
+            f"{env}: flash {f} B of {FLASH_BUDGET}, static RAM {r} B of {RAM_BUDGET}"
+            for env, (f, r) in measured.items()
+        )
+    lookup = f"table_lookup {cycles} cycles worst of {CYCLE_BUDGET}, {points} points"
+    return f"figures: {sizes_text}; {lookup}"
 
 
 if __name__ == "__main__":

@@ -73,6 +73,20 @@ def test_lookup_stays_in_budget_for_a_large_table(budget_run, tmp_path):
     )
     assert run.returncode == 0, run.stdout + run.stderr
     assert re.search(r"table_lookup \((1[01]\d|12\d) points\)", run.stdout), run.stdout
+    figures = re.search(r"table_lookup (\d+) cycles worst of \d+, (\d+) points", run.stdout)
+    assert figures, run.stdout
+    cycles, points = figures.groups()
+    doc = " ".join((REPO / "docs" / "FIRMWARE.md").read_text().split())
+    assert f"a {points}-point table from a wiggly curve" in doc and f": {cycles} cycles." in doc
+
+
+def test_the_figures_in_docs_firmware_are_the_measured_ones(budget_run):
+    """Issue 16 item 15: FIRMWARE.md quoted 10 points, 8268 B, 261 cycles while the
+    budget measured 8 points, 8252 B, 234 cycles; now it quotes the script's line."""
+    assert budget_run.returncode == 0, budget_run.stdout + budget_run.stderr
+    last = budget_run.stdout.strip().splitlines()[-1]
+    assert last.startswith("figures: flash ")
+    assert f"\n    {last}\n" in (REPO / "docs" / "FIRMWARE.md").read_text(), last
 
 
 def test_production_build_has_no_test_hooks(budget_run):

@@ -120,3 +120,16 @@ def test_one_row_and_a_handler_make_a_command_everyone_sees(with_ping: Path) -> 
         assert board.command("PING? now").raw == "ERR SYNTAX ARGS"
         note = check_arity(HilContext(board, load_generated(), declared=declared))
     assert note.startswith("13 commands") and note.endswith("PING?")  # the HIL suite
+
+
+def test_the_abort_figure_in_docs_firmware_follows_from_the_defaults() -> None:
+    """"no supply" up to one full servo travel later: settle_base_ms + settle_ms_per_deg
+    x (servo_max_deg - servo_min_deg), with the limits the shipped table stamps."""
+    from host.board.generated import load_generated
+
+    d = {s.key: s.default for s in read_dictionary().settings}
+    g = load_generated()
+    travel = g.servo_max_deg - g.servo_min_deg
+    ms = int(d["settle_base_ms"]) + int(d["settle_ms_per_deg"]) * travel
+    doc = " ".join((ROOT / "docs" / "FIRMWARE.md").read_text().split())
+    assert f"(at the defaults: {ms} ms)" in doc

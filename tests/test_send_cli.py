@@ -67,3 +67,18 @@ def test_ctrl_c_during_a_jump_aborts_it_and_says_so(
     assert "OK STATUS" not in captured.out  # nothing more is sent after the abort
     timeline = sims[-1].timeline
     assert not timeline[-1].supply  # vented
+
+
+def test_the_jump_example_in_docs_protocol_is_what_the_firmware_prints(capsys) -> None:
+    """Issue 16 item 15: the example showed a table that was not the shipped one."""
+    import re
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "PROTOCOL.md").read_text()
+    block = doc.split("### JUMP events", 1)[1].split("\n\n    ", 1)[1].split("\n\n", 1)[0]
+    shown = [re.split(r"\s{2,}", line.strip())[0] for line in block.splitlines()]
+    assert 'host send --sim host "JUMP 120"' in doc.split("### JUMP events", 1)[1][:300]
+    assert main(["send", "--sim", "host", "JUMP 120"]) == 0
+    printed = capsys.readouterr().out.splitlines()
+    start = next(i for i, line in enumerate(printed) if line.startswith("OK JUMP"))
+    assert shown == printed[start:], (shown, printed)
