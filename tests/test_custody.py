@@ -21,12 +21,11 @@ import contextlib
 import io
 import json
 import re
-import shutil
-import subprocess
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from device import elf_build, simavr_or_skip
 
 from dataset_builder import build_dataset
 from host.cli import main
@@ -130,47 +129,11 @@ def test_codegen_check_detects_a_table_from_another_calibration(chain: dict[str,
 # ---- link 3: generated table -> flashed firmware (simavr rig, real firmware) ----------
 
 
-def _elf_with_table(fw: Path, out: Path) -> Path:
-    """The AVR firmware built around the table in ``fw`` (a codegen output dir)."""
-    sources = [
-        p for p in sorted((ROOT / "firmware" / "src").glob("*.c")) if p.name != "jump_table.c"
-    ]
-    sources += [
-        fw / "src" / "jump_table.c",
-        *sorted((ROOT / "firmware" / "hal" / "avr").glob("*.c")),
-    ]
-    subprocess.run(
-        [
-            "avr-gcc",
-            "-mmcu=atmega328p",
-            "-DF_CPU=16000000UL",
-            "-Os",
-            "-std=gnu11",
-            f"-I{fw / 'include'}",
-            f"-I{ROOT / 'firmware' / 'include'}",
-            f"-I{ROOT / 'firmware' / 'hal' / 'avr'}",
-            *map(str, sources),
-            "-o",
-            str(out),
-        ],
-        check=True,
-        capture_output=True,
-    )
-    return out
-
-
 @pytest.fixture(scope="module")
 def board_b(chain: dict[str, Path], tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     """ELF of a board flashed with chain B's table (skips without the AVR tools)."""
-    if shutil.which("avr-gcc") is None:
-        pytest.skip("avr-gcc not installed (apt-get install gcc-avr avr-libc)")
-    from host.simavr import RigUnavailable, rig_binary
-
-    try:
-        rig_binary()
-    except RigUnavailable as exc:
-        pytest.skip(str(exc))
-    yield _elf_with_table(chain["fw_b"], tmp_path_factory.mktemp("elf") / "board_b.elf")
+    simavr_or_skip()
+    yield elf_build(tmp_path_factory.mktemp("elf") / "board_b.elf", chain["fw_b"])
 
 
 @contextlib.contextmanager

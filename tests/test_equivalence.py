@@ -3,16 +3,14 @@ identical angle, bit for bit, for every table point and 1000 random obstacles.""
 
 from __future__ import annotations
 
-import shutil
-
 import pytest
+from device import shipped_elf
 
 from codegen.lookup import table_lookup
 from host.board import Board
 from host.board.generated import load_generated
 from host.hil.equivalence import board_angles, compare, obstacles, reference_angles
-from host.simavr import Rig, RigUnavailable, rig_binary
-from host.simavr.firmware import firmware_elf
+from host.simavr import Rig
 
 N_RANDOM = 1000
 
@@ -55,13 +53,7 @@ def test_host_core_equals_reference(sim, cases) -> None:
 @pytest.mark.avr
 @pytest.mark.slow
 def test_avr_under_simavr_equals_reference(cases) -> None:
-    if shutil.which("avr-gcc") is None:
-        pytest.skip("avr-gcc not installed (apt-get install gcc-avr avr-libc)")
-    try:
-        rig_binary()
-        elf = firmware_elf()
-    except RigUnavailable as exc:
-        pytest.skip(str(exc))
+    elf = shipped_elf()
     obs, ref = cases
     with Rig(elf, speed=0) as rig, Board.open(rig.port) as board:
         got = board_angles(board, obs)

@@ -3,28 +3,20 @@ simavr rig, the way CI runs it (`host hil --sim --junit`)."""
 
 from __future__ import annotations
 
-import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
+from device import shipped_elf
 
 from host.cli import main
-from host.simavr import RigUnavailable, rig_binary
-from host.simavr.firmware import firmware_elf
 
 pytestmark = [pytest.mark.avr, pytest.mark.slow]
 
 
 @pytest.fixture(scope="module")
 def elf() -> Path:
-    if shutil.which("avr-gcc") is None:
-        pytest.skip("avr-gcc not installed (apt-get install gcc-avr avr-libc)")
-    try:
-        rig_binary()
-        return firmware_elf()
-    except RigUnavailable as exc:
-        pytest.skip(str(exc))
+    return shipped_elf()
 
 
 def test_hil_sim_all_pass(elf: Path, tmp_path: Path, capsys) -> None:

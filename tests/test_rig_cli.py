@@ -5,7 +5,6 @@ serial command against a rig of its own."""
 from __future__ import annotations
 
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -13,6 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
+from device import shipped_elf
 
 from host.cli import main
 
@@ -22,16 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope="module")
 def elf() -> Path:
-    from host.simavr import RigUnavailable, rig_binary
-    from host.simavr.firmware import firmware_elf
-
-    if shutil.which("avr-gcc") is None:
-        pytest.skip("avr-gcc not installed (apt-get install gcc-avr avr-libc)")
-    try:
-        rig_binary()
-        return firmware_elf()
-    except RigUnavailable as exc:
-        pytest.skip(str(exc))
+    return shipped_elf()
 
 
 def test_host_rig_serves_the_firmware_until_ctrl_c(elf: Path, tmp_path: Path, capsys) -> None:

@@ -19,19 +19,18 @@ catch a hang, see ``_guard``).
 from __future__ import annotations
 
 import contextlib
-import shutil
 import signal
-import subprocess
 import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from device import elf_build, simavr_or_skip
 
 from host.board import Board
 from host.board.errors import BoardError, BoardReset, BoardTimeout, PortVanished
-from host.simavr import Rig, RigUnavailable, rig_binary
+from host.simavr import Rig
 
 pytestmark = [pytest.mark.avr, pytest.mark.slow]
 ROOT = Path(__file__).resolve().parent.parent
@@ -40,35 +39,8 @@ ROOT = Path(__file__).resolve().parent.parent
 @pytest.fixture(scope="module")
 def hooks_elf(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The firmware with the test hooks, for the ATmega328P (skips without the tools)."""
-    if shutil.which("avr-gcc") is None:
-        pytest.skip("avr-gcc not installed (apt-get install gcc-avr avr-libc)")
-    try:
-        rig_binary()
-    except RigUnavailable as exc:
-        pytest.skip(str(exc))
-    out = tmp_path_factory.mktemp("fw-hooks") / "fw_hooks.elf"
-    sources = [
-        *sorted((ROOT / "firmware" / "src").glob("*.c")),
-        *sorted((ROOT / "firmware" / "hal" / "avr").glob("*.c")),
-    ]
-    subprocess.run(
-        [
-            "avr-gcc",
-            "-mmcu=atmega328p",
-            "-DF_CPU=16000000UL",
-            "-Os",
-            "-std=gnu11",
-            "-DFW_TEST_HOOKS",
-            f"-I{ROOT / 'firmware' / 'include'}",
-            f"-I{ROOT / 'firmware' / 'hal' / 'avr'}",
-            *map(str, sources),
-            "-o",
-            str(out),
-        ],
-        check=True,
-        capture_output=True,
-    )
-    return out
+    simavr_or_skip()
+    return elf_build(tmp_path_factory.mktemp("fw-hooks") / "fw_hooks.elf", test_hooks=True)
 
 
 class Recorder:

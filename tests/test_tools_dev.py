@@ -49,23 +49,31 @@ def _stub(path: Path, text: str) -> None:
     path.chmod(0o755)
 
 
-def test_setup_waits_for_another_apts_lock(tmp_path: Path) -> None:
+def _setup(tmp_path: Path, apt_get: str, **env_extra: str) -> subprocess.CompletedProcess:
+    """``tools/dev setup`` in a scratch clone, with the stubs first on PATH."""
     tree = tmp_path / "clone"
     (tree / "tools").mkdir(parents=True)
     shutil.copy(REPO / "tools" / "dev", tree / "tools" / "dev")
     _stub(tree / ".venv" / "bin" / "python", VENV_PYTHON)
     stubs = tmp_path / "stubs"
-    _stub(stubs / "apt-get", APT_GET)
+    _stub(stubs / "apt-get", apt_get)
     _stub(stubs / "dpkg-query", DPKG_QUERY)
     _stub(stubs / "sudo", SUDO)
-    log = tmp_path / "apt.log"
-    env = {**os.environ, "PATH": f"{stubs}:{os.environ['PATH']}", "LOG": str(log)}
-    done = subprocess.run(
-        [str(tree / "tools" / "dev"), "setup"], env=env, capture_output=True, text=True, timeout=60
+    env = {**os.environ, "PATH": f"{stubs}:{os.environ['PATH']}", "LOG": str(tmp_path / "apt.log")}
+    return subprocess.run(
+        [str(tree / "tools" / "dev"), "setup"],
+        env={**env, **env_extra},
+        capture_output=True,
+        text=True,
+        timeout=60,
     )
+
+
+def test_setup_waits_for_another_apts_lock(tmp_path: Path) -> None:
+    done = _setup(tmp_path, APT_GET)
     assert done.returncode == 0, done.stderr
     assert "another apt holds its lock; waiting" in done.stderr
-    calls = log.read_text().splitlines()
+    calls = (tmp_path / "apt.log").read_text().splitlines()
     updates = [c for c in calls if " update" in c]
     installs = [c for c in calls if " install " in c]
     assert len(updates) == 3  # two refusals, then through
@@ -75,18 +83,6 @@ def test_setup_waits_for_another_apts_lock(tmp_path: Path) -> None:
 
 def test_setup_gives_up_with_apts_own_words(tmp_path: Path) -> None:
     """A lock that stays held past IPAM_APT_WAIT ends setup with apt's message."""
-    tree = tmp_path / "clone"
-    (tree / "tools").mkdir(parents=True)
-    shutil.copy(REPO / "tools" / "dev", tree / "tools" / "dev")
-    _stub(tree / ".venv" / "bin" / "python", VENV_PYTHON)
-    stubs = tmp_path / "stubs"
-    _stub(stubs / "apt-get", APT_GET.replace('"$n" -le 2', '"$n" -le 99'))
-    _stub(stubs / "dpkg-query", DPKG_QUERY)
-    _stub(stubs / "sudo", SUDO)
-    env = {**os.environ, "PATH": f"{stubs}:{os.environ['PATH']}", "LOG": str(tmp_path / "log")}
-    env["IPAM_APT_WAIT"] = "2"
-    done = subprocess.run(
-        [str(tree / "tools" / "dev"), "setup"], env=env, capture_output=True, text=True, timeout=60
-    )
+    done = _setup(tmp_path, APT_GET.replace('"$n" -le 2', '"$n" -le 99'), IPAM_APT_WAIT="2")
     assert done.returncode != 0
     assert "Could not get lock /var/lib/apt/lists/lock" in done.stderr
