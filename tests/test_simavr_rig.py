@@ -3,15 +3,15 @@ firmware): pty bridge, reset on open, no lost bytes, servo pulses, valve edges."
 
 from __future__ import annotations
 
-import shutil
 import subprocess
 import time
 from pathlib import Path
 
 import pytest
 import serial
+from device import simavr_or_skip
 
-from host.simavr import Rig, RigUnavailable, rig_binary
+from host.simavr import Rig, RigUnavailable
 
 ECHO_C = r"""
 #include <avr/io.h>
@@ -42,12 +42,7 @@ int main(void) {
 
 @pytest.fixture(scope="module")
 def echo_elf(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    if shutil.which("avr-gcc") is None:
-        pytest.skip("avr-gcc not installed (apt-get install gcc-avr avr-libc)")
-    try:
-        rig_binary()
-    except RigUnavailable as exc:
-        pytest.skip(str(exc))
+    simavr_or_skip()
     d = tmp_path_factory.mktemp("echo")
     (d / "echo.c").write_text(ECHO_C)
     elf = d / "echo.elf"
