@@ -226,7 +226,7 @@ def test_jump_refuses_a_calibration_fitted_to_other_data(
 
 def test_jump_dataset_link_force_and_match(chain: dict[str, Path], other: Path) -> None:
     """The matching dataset passes silently; --force overrides a mismatch and warns."""
-    argv = ["jump", "100", "--sim", "host", "--sim-table", str(chain["fw_a"])]
+    argv = ["jump", "100", "--sim-host", "--sim-table", str(chain["fw_a"])]
     argv += ["--calibration", str(chain["cal_a"])]
     status, out, err = run_cli([*argv, "--dataset", str(chain["ds"])])
     assert status == 0, err

@@ -48,7 +48,7 @@ def test_wrong_table_fails_by_name(tmp_path: Path) -> None:
 
 def test_cli_exit_status_and_junit(tmp_path: Path, capsys) -> None:
     out = tmp_path / "hil.xml"
-    assert main(["hil", "--sim", "host", "--junit", str(out), "-k", "info"]) == 0
+    assert main(["hil", "--sim-host", "--junit", str(out), "-k", "info"]) == 0
     assert "1 passed" in capsys.readouterr().out
     assert ET.parse(out).getroot().get("tests") == "1"
 
@@ -102,7 +102,7 @@ def test_each_check_passes_alone_on_a_fresh_board(name: str) -> None:
 
 
 def test_a_selection_that_matches_no_check_is_an_error(capsys) -> None:
-    assert main(["hil", "--sim", "host", "-k", "nosuch"]) == 2
+    assert main(["hil", "--sim-host", "-k", "nosuch"]) == 2
     err = capsys.readouterr().err
     assert "-k 'nosuch' selects no check" in err and "abort_line" in err
 
@@ -130,7 +130,7 @@ def test_each_result_is_reported_as_its_check_finishes() -> None:
 
 
 def test_the_cli_prints_the_lines_in_order(capsys) -> None:
-    assert main(["hil", "--sim", "host", "-k", "abort"]) == 0
+    assert main(["hil", "--sim-host", "-k", "abort"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[0] == "HIL conformance against the firmware core built for the host"
     assert [ln.split()[1] for ln in lines[1:-1]] == ["abort_idle", "abort_line", "abort_realtime"]

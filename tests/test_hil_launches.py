@@ -82,7 +82,7 @@ def test_bad_answer_is_input_error(board: Board, tmp_path: Path) -> None:
 def test_cli_records_from_a_sensor_command(tmp_path: Path, capsys) -> None:
     from host.cli import main
 
-    args = ["hil", "--sim", "host", "-k", "info", "--record-launch", str(tmp_path)]
+    args = ["hil", "--sim-host", "-k", "info", "--record-launch", str(tmp_path)]
     args += ["--obstacles", "80,100", "--height-command", "echo 91.25"]
     assert main(args) == 0
     rows = (tmp_path / "launch.csv").read_text().splitlines()

@@ -1,6 +1,6 @@
 """host send prints every line the board sends, in arrival order, and waits for a
 sequence to end; Ctrl-C while it waits aborts the sequence and says so (issue 16
-item 10). Against the real firmware, built for the host (--sim host)."""
+item 10). Against the real firmware, built for the host (--sim-host)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from host.cli import main
 
 def test_table_rows_are_printed(capsys) -> None:
     """TABLE? used to print only its OK line: the ROW lines were dropped."""
-    assert main(["send", "--sim", "host", "TABLE?"]) == 0
+    assert main(["send", "--sim-host", "TABLE?"]) == 0
     lines = capsys.readouterr().out.splitlines()
     rows = [ln for ln in lines if ln.startswith("ROW ")]
     assert len(rows) == 8 and rows[0] == "ROW 0 50.4 19.9"
@@ -20,7 +20,7 @@ def test_table_rows_are_printed(capsys) -> None:
 
 def test_a_jump_is_followed_to_its_end_in_arrival_order(capsys) -> None:
     """JUMP used to return while the board still primed, events printed after all replies."""
-    assert main(["send", "--sim", "host", "JUMP 80", "STATUS?"]) == 0
+    assert main(["send", "--sim-host", "JUMP 80", "STATUS?"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].startswith("READY ipam-sofd")
     start = next(i for i, ln in enumerate(lines) if ln.startswith("OK JUMP"))
@@ -30,7 +30,7 @@ def test_a_jump_is_followed_to_its_end_in_arrival_order(capsys) -> None:
 
 
 def test_an_open_manual_prime_is_waited_for(capsys) -> None:
-    assert main(["send", "--sim", "host", "PRIME"]) == 0
+    assert main(["send", "--sim-host", "PRIME"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert [ln.split()[2] for ln in lines if ln.startswith("EVT") and "SETTINGS" not in ln] == [
         "PRIME",
@@ -58,7 +58,7 @@ def test_ctrl_c_during_a_jump_aborts_it_and_says_so(
         return held + data
 
     monkeypatch.setattr(SimLink, "read", read_then_interrupt)
-    assert main(["send", "--sim", "host", "JUMP 100", "STATUS?"]) == 130
+    assert main(["send", "--sim-host", "JUMP 100", "STATUS?"]) == 130
     captured = capsys.readouterr()
     assert "interrupted during 'JUMP 100': sent the realtime abort (0x18); the board answered" in (
         captured.err
@@ -77,8 +77,8 @@ def test_the_jump_example_in_docs_protocol_is_what_the_firmware_prints(capsys) -
     doc = (Path(__file__).resolve().parents[1] / "docs" / "PROTOCOL.md").read_text()
     block = doc.split("### JUMP events", 1)[1].split("\n\n    ", 1)[1].split("\n\n", 1)[0]
     shown = [re.split(r"\s{2,}", line.strip())[0] for line in block.splitlines()]
-    assert 'host send --sim host "JUMP 120"' in doc.split("### JUMP events", 1)[1][:300]
-    assert main(["send", "--sim", "host", "JUMP 120"]) == 0
+    assert 'host send --sim-host "JUMP 120"' in doc.split("### JUMP events", 1)[1][:300]
+    assert main(["send", "--sim-host", "JUMP 120"]) == 0
     printed = capsys.readouterr().out.splitlines()
     start = next(i for i, line in enumerate(printed) if line.startswith("OK JUMP"))
     assert shown == printed[start:], (shown, printed)

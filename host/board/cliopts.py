@@ -3,8 +3,8 @@
 Lives with the client, not in ``host/commands``, so a command module stays one
 file per command. Every serial command reaches the same three devices: a port
 (``--port``: a board, or the pty ``host rig`` prints), the AVR firmware under
-the simavr rig (``--sim``, ``--sim avr``) or the firmware core built for the host
-(``--sim host``: virtual clock, instant, no AVR tools needed).
+the simavr rig (``--sim``, ``--sim``) or the firmware core built for the host
+(``--sim-host``: virtual clock, instant, no AVR tools needed).
 """
 
 from __future__ import annotations
@@ -22,8 +22,6 @@ from host.board.generated import FIRMWARE_DIR
 from host.board.lines import ProtocolError, parse_argument_tenths
 from host.errors import InputError
 
-SIM_TARGETS = ("avr", "host")
-
 
 def add_port_arguments(parser: argparse.ArgumentParser, *, timeout: bool = True) -> None:
     where = parser.add_mutually_exclusive_group(required=True)
@@ -32,11 +30,16 @@ def add_port_arguments(parser: argparse.ArgumentParser, *, timeout: bool = True)
     )
     where.add_argument(
         "--sim",
-        nargs="?",
+        action="store_const",
         const="avr",
-        choices=SIM_TARGETS,
-        help="no hardware: the AVR firmware under the simavr rig (avr, the default), or "
-        "the firmware core built for the host (host: virtual clock, instant)",
+        help="no hardware: the AVR firmware under the simavr rig",
+    )
+    where.add_argument(
+        "--sim-host",
+        dest="sim",
+        action="store_const",
+        const="host",
+        help="no hardware: the firmware core built for the host (virtual clock, instant)",
     )
     parser.add_argument(
         "--no-reset",
@@ -54,14 +57,14 @@ def add_port_arguments(parser: argparse.ArgumentParser, *, timeout: bool = True)
         "--sim-table",
         type=Path,
         metavar="DIR",
-        help="(--sim host) flash the simulated board with the table `host codegen -o DIR` "
+        help="(--sim-host) flash the simulated board with the table `host codegen -o DIR` "
         "wrote (default: the shipped firmware/ table)",
     )
     parser.add_argument(
-        "--elf", type=Path, help="(--sim avr) run this ELF instead of building firmware/"
+        "--elf", type=Path, help="(--sim) run this ELF instead of building firmware/"
     )
     parser.add_argument(
-        "--speed", type=float, default=1.0, help="(--sim avr) times real time (default 1)"
+        "--speed", type=float, default=1.0, help="(--sim) times real time (default 1)"
     )
 
 
@@ -109,7 +112,7 @@ def connect(args: argparse.Namespace) -> Iterator[Connection]:
     reset = not args.no_reset
     timeout = getattr(args, "timeout", 2.0)
     if args.sim_table is not None and args.sim != "host":
-        raise InputError("--sim-table flashes the simulated board of --sim host only")
+        raise InputError("--sim-table flashes the simulated board of --sim-host only")
     if args.sim == "host":
         from host.sim import BuildError, FirmwareSim, SimLink
 

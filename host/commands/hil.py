@@ -15,7 +15,7 @@ HELP = "run the hardware-in-loop conformance suite (real board or simavr rig)"
 DESCRIPTION = """\
 Runs the same conformance checks against a real board (--port), the firmware's
 AVR build under the simavr rig (--sim), or the firmware core built for the host
-(--sim host: virtual clock, no pin checks): banner, INFO/ID, TABLE dump vs the
+(--sim-host: virtual clock, no pin checks): banner, INFO/ID, TABLE dump vs the
 generated table, every command and error, JUMP timing from the EVT stamps,
 BUSY, ABORT, garbage/NUL/overlong/10 kB burst; on the rig also servo pulse
 widths and valve edges in simulated time. Exit 1 if any check fails.
