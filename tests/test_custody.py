@@ -21,12 +21,11 @@ import contextlib
 import io
 import json
 import re
-import shutil
-import subprocess
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from device import elf_build, simavr_or_skip
 
 from dataset_builder import build_dataset
 from host.cli import main
@@ -130,52 +129,16 @@ def test_codegen_check_detects_a_table_from_another_calibration(chain: dict[str,
 # ---- link 3: generated table -> flashed firmware (simavr rig, real firmware) ----------
 
 
-def _elf_with_table(fw: Path, out: Path) -> Path:
-    """The AVR firmware built around the table in ``fw`` (a codegen output dir)."""
-    sources = [
-        p for p in sorted((ROOT / "firmware" / "src").glob("*.c")) if p.name != "jump_table.c"
-    ]
-    sources += [
-        fw / "src" / "jump_table.c",
-        *sorted((ROOT / "firmware" / "hal" / "avr").glob("*.c")),
-    ]
-    subprocess.run(
-        [
-            "avr-gcc",
-            "-mmcu=atmega328p",
-            "-DF_CPU=16000000UL",
-            "-Os",
-            "-std=gnu11",
-            f"-I{fw / 'include'}",
-            f"-I{ROOT / 'firmware' / 'include'}",
-            f"-I{ROOT / 'firmware' / 'hal' / 'avr'}",
-            *map(str, sources),
-            "-o",
-            str(out),
-        ],
-        check=True,
-        capture_output=True,
-    )
-    return out
-
-
 @pytest.fixture(scope="module")
 def board_b(chain: dict[str, Path], tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     """ELF of a board flashed with chain B's table (skips without the AVR tools)."""
-    if shutil.which("avr-gcc") is None:
-        pytest.skip("avr-gcc not installed (apt-get install gcc-avr avr-libc)")
-    from host.rig import RigUnavailable, rig_binary
-
-    try:
-        rig_binary()
-    except RigUnavailable as exc:
-        pytest.skip(str(exc))
-    yield _elf_with_table(chain["fw_b"], tmp_path_factory.mktemp("elf") / "board_b.elf")
+    simavr_or_skip()
+    yield elf_build(tmp_path_factory.mktemp("elf") / "board_b.elf", chain["fw_b"])
 
 
 @contextlib.contextmanager
 def rig(elf: Path) -> Iterator[object]:
-    from host.rig import Rig
+    from host.simavr import Rig
 
     with Rig(elf) as r:
         yield r
@@ -207,13 +170,15 @@ def test_jump_refused_when_the_board_runs_another_table(
 @pytest.mark.avr
 @pytest.mark.slow
 def test_jump_refused_against_another_calibration(chain: dict[str, Path], board_b: Path) -> None:
-    """``--calibration A`` against board B: the CRC A's calibration generates is named."""
+    """``--calibration A`` against board B: both calibration stamps (the board's ID?
+    and A's sha256 prefix) are named."""
     with rig(board_b) as r:
         status, _, err = run_cli(
             ["jump", "100", "--port", r.port, "--calibration", str(chain["cal_a"])]  # type: ignore[attr-defined]
         )
         assert status == 1
-        assert define(chain["fw_a"], "JUMP_TABLE_CRC32")[2:] in err, err
+        assert define(chain["fw_a"], "JUMP_TABLE_CAL_SHA256") in err, err
+        assert define(chain["fw_b"], "JUMP_TABLE_CAL_SHA256") in err, err
         assert str(chain["cal_a"]) in err
         assert _supply_edges(r) == []
 
@@ -261,19 +226,14 @@ def test_jump_refuses_a_calibration_fitted_to_other_data(
 
 def test_jump_dataset_link_force_and_match(chain: dict[str, Path], other: Path) -> None:
     """The matching dataset passes silently; --force overrides a mismatch and warns."""
-    from codegen.calibration import calibration_load
-    from codegen.render import render_tables
-    from host.board.fake import FakeBoard
-
-    gen = render_tables(calibration_load(chain["cal_a"]), "auto", None, "0.1.0")
-    with FakeBoard(gen.built.table, margin_tenths=gen.margin_tenths) as fb:
-        argv = ["jump", "100", "--port", fb.port, "--calibration", str(chain["cal_a"])]
-        status, out, err = run_cli([*argv, "--dataset", str(chain["ds"])])
-        assert status == 0, err
-        assert "warning" not in out and "DONE" in out
-        status, out, err = run_cli([*argv, "--dataset", str(other), "--force"])
-        assert status == 0, err
-        assert "warning: dataset" in out and "--force" in out
+    argv = ["jump", "100", "--sim-host", "--sim-table", str(chain["fw_a"])]
+    argv += ["--calibration", str(chain["cal_a"])]
+    status, out, err = run_cli([*argv, "--dataset", str(chain["ds"])])
+    assert status == 0, err
+    assert "warning" not in out and "DONE" in out
+    status, out, err = run_cli([*argv, "--dataset", str(other), "--force"])
+    assert status == 0, err
+    assert "warning: dataset" in out and "--force" in out
 
 
 def test_jump_dataset_needs_a_calibration(chain: dict[str, Path]) -> None:
