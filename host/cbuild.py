@@ -1,8 +1,9 @@
 """Compile host C code on first use and cache the result: one helper, one cache root.
 
-Three parts of the toolchain are C compiled on the user's machine: the firmware
-core with its host HAL (:mod:`host.sim`), the simavr rig (:mod:`host.simavr`) and
-the dynamic model's integrator kernel (:mod:`host.models.dynamic.integrate`).
+Four parts of the toolchain are C compiled on the user's machine: the firmware
+core with its host HAL (:mod:`host.sim`), the simavr rig (:mod:`host.simavr`),
+the dynamic model's integrator kernel (:mod:`host.models.dynamic.integrate`)
+and the foreign worlds' physics (:mod:`host.worlds.kernel`).
 Each asks :func:`build` for a program or shared library; the result is kept under
 :func:`cache_root` in a folder named after a hash of everything that decides the
 output (the compiler, the flags, every source and every header of the listed

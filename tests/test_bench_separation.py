@@ -2,8 +2,8 @@
 
 host.bench may import only host.constants, host.atomic, host.errors,
 host.dataset (for the writer) and numpy/scipy. The foreign worlds (host.worlds)
-obey the same rule and, to share no assumption with the preset bench either,
-do not import host.bench. Checked two ways: by importing each package in a
+obey the same rule (plus host.cbuild, which compiles their C kernel) and, to
+share no assumption with the preset bench either, do not import host.bench. Checked two ways: by importing each package in a
 fresh interpreter, and by scanning every import statement in its source.
 """
 
@@ -20,7 +20,14 @@ BENCH = ROOT / "host" / "bench"
 WORLDS = ROOT / "host" / "worlds"
 FORBIDDEN = ("host.models", "host.calibrate", "host.diagnose", "host.sim", "host.hil")
 ALLOWED_HOST = ("host.bench", "host.constants", "host.atomic", "host.errors", "host.dataset")
-ALLOWED_WORLDS = ("host.worlds", "host.constants", "host.atomic", "host.errors", "host.dataset")
+ALLOWED_WORLDS = (
+    "host.worlds",
+    "host.constants",
+    "host.atomic",
+    "host.errors",
+    "host.dataset",
+    "host.cbuild",  # the project's C build helper: a compiler, not a model
+)
 ALLOWED_THIRD_PARTY = ("numpy", "scipy")
 
 

@@ -8,9 +8,8 @@ equalisation modes (tenths of a millisecond) would need thousands of such steps
 per record, ~20 s per world. The kernel integrates each run with an implicit
 (Rosenbrock) step instead, so the fast gas modes cost nothing.
 
-Built like the dynamic model's kernel: the host's C compiler, a per-user cache
-keyed by the source's hash, a temporary name renamed into place (two processes
-building at once both end with a complete library). The parameter layouts are
+Built like the dynamic model's kernel, by :mod:`host.cbuild` (the host's C
+compiler, the project's one cache keyed by the source's hash). The parameter layouts are
 declared once, in physics.c; :func:`layout` reads their names back and the
 Python side fills arrays by name.
 """
@@ -18,11 +17,6 @@ Python side fills arrays by name.
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import shutil
-import subprocess
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cache
@@ -30,45 +24,20 @@ from pathlib import Path
 
 import numpy as np
 
+from host.cbuild import CBuildError, build
+
 _SOURCE = Path(__file__).with_name("physics.c")
 SAMPLE_COLUMNS = ("t_s", "x_m", "v_m_s", "tube_gauge_pa")
 """What each stored integration step holds (physics.c: SAMPLE)."""
 
 
-def _cache_dir() -> Path:
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    fallback = Path(tempfile.gettempdir()) / f"ipam-host-{os.getuid()}"
-    for path in (Path(base) / "ipam-host", fallback):
-        try:
-            path.mkdir(parents=True, exist_ok=True)
-            if os.access(path, os.W_OK):
-                return path
-        except OSError:
-            continue
-    raise RuntimeError("no writable cache directory for the worlds' physics kernel")
-
-
 @cache
 def _library() -> ctypes.CDLL:
-    src = _SOURCE.read_bytes()
-    tag = hashlib.sha256(src).hexdigest()[:16]
-    lib_path = _cache_dir() / f"worlds_physics_{tag}.so"
-    if not lib_path.exists():
-        cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-        if cc is None:
-            raise RuntimeError("the foreign worlds need a C compiler (cc) to build physics.c")
-        fd, tmp = tempfile.mkstemp(suffix=".so", dir=lib_path.parent)
-        os.close(fd)
-        try:
-            subprocess.run(
-                [cc, "-O2", "-shared", "-fPIC", "-o", tmp, str(_SOURCE), "-lm"],
-                check=True,
-                capture_output=True,
-            )
-            os.replace(tmp, lib_path)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+    try:
+        flags = ("-O2", "-shared", "-fPIC")
+        lib_path = build("worlds-physics", [_SOURCE], "physics.so", flags=flags, libs=("-lm",))
+    except CBuildError as exc:
+        raise RuntimeError(f"the foreign worlds need their C physics kernel: {exc}") from None
     lib = ctypes.CDLL(str(lib_path))
     dp, ip = ctypes.POINTER(ctypes.c_double), ctypes.c_int
     for name in ("world_fields", "run_fields", "out_fields"):
