@@ -67,7 +67,10 @@ def test_linear_in_co_and_bounded_by_choked(co: float, pu: float, ratio: float) 
     m = float(mass_flow_kg_s(co, 1e-5, pu, ratio * pu))
     assert m == pytest.approx(co * float(mass_flow_kg_s(1.0, 1e-5, pu, ratio * pu)), rel=1e-12)
     choked = float(mass_flow_kg_s(co, 1e-5, pu, 0.0))
-    assert 0.0 <= m <= choked * (1 + 1e-12)
+    # within 1e-6, not 1e-12: eq. 1 peaks at the exact critical ratio 0.52828, a hair
+    # above the paper's 0.528 where it is clipped, so between the two the subsonic
+    # flow exceeds the choked value by ~1e-7 relative (found by Hypothesis)
+    assert 0.0 <= m <= choked * (1 + 1e-6)
 
 
 def test_upstream_density_ideal_gas() -> None:
