@@ -2,10 +2,10 @@
 
 host.bench may import only host.constants, host.atomic, host.errors,
 host.dataset (for the writer), host.jsonclean (truth.json) and numpy/scipy. The
-foreign worlds (host.worlds) obey the same rule and, to share no assumption with
-the preset bench either, do not import host.bench. Checked two ways: by
-importing each package in a fresh interpreter, and by scanning every import
-statement in its source.
+foreign worlds (host.worlds) obey the same rule (plus host.cbuild, which
+compiles their C kernel) and, to share no assumption with the preset bench
+either, do not import host.bench. Checked two ways: by importing each package
+in a fresh interpreter, and by scanning every import statement in its source.
 """
 
 from __future__ import annotations
@@ -28,7 +28,14 @@ ALLOWED_HOST = (
     "host.dataset",
     "host.jsonclean",
 )
-ALLOWED_WORLDS = ("host.worlds", "host.constants", "host.atomic", "host.errors", "host.dataset")
+ALLOWED_WORLDS = (
+    "host.worlds",
+    "host.constants",
+    "host.atomic",
+    "host.errors",
+    "host.dataset",
+    "host.cbuild",  # the project's C build helper: a compiler, not a model
+)
 ALLOWED_THIRD_PARTY = ("numpy", "scipy")
 
 

@@ -3,16 +3,14 @@ identical angle, bit for bit, for every table point and 1000 random obstacles.""
 
 from __future__ import annotations
 
-import shutil
-
 import pytest
+from device import shipped_elf
 
 from codegen.lookup import table_lookup
 from host.board import Board
 from host.board.generated import load_generated
-from host.hil.equivalence import board_angles, compare, obstacles, reference_angles, sim_angles
-from host.rig import Rig, RigUnavailable, rig_binary
-from host.rig.firmware import firmware_elf
+from host.hil.equivalence import board_angles, compare, obstacles, reference_angles
+from host.simavr import Rig
 
 N_RANDOM = 1000
 
@@ -45,7 +43,9 @@ def test_host_core_lookup_whole_domain(sim, generated) -> None:
 
 def test_host_core_equals_reference(sim, cases) -> None:
     obs, ref = cases
-    result = compare(obs, ref, sim_angles(sim, obs))
+    from host.sim import SimLink
+
+    result = compare(obs, ref, board_angles(Board.connect(SimLink(sim)), obs))
     assert result.count == len(obs) > N_RANDOM
     assert result.mismatches == []
 
@@ -53,13 +53,7 @@ def test_host_core_equals_reference(sim, cases) -> None:
 @pytest.mark.avr
 @pytest.mark.slow
 def test_avr_under_simavr_equals_reference(cases) -> None:
-    if shutil.which("avr-gcc") is None:
-        pytest.skip("avr-gcc not installed (apt-get install gcc-avr avr-libc)")
-    try:
-        rig_binary()
-        elf = firmware_elf()
-    except RigUnavailable as exc:
-        pytest.skip(str(exc))
+    elf = shipped_elf()
     obs, ref = cases
     with Rig(elf, speed=0) as rig, Board.open(rig.port) as board:
         got = board_angles(board, obs)

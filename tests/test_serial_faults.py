@@ -19,19 +19,18 @@ catch a hang, see ``_guard``).
 from __future__ import annotations
 
 import contextlib
-import shutil
 import signal
-import subprocess
 import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from device import elf_build, simavr_or_skip
 
 from host.board import Board
 from host.board.errors import BoardError, BoardReset, BoardTimeout, PortVanished
-from host.rig import Rig, RigUnavailable, rig_binary
+from host.simavr import Rig
 
 pytestmark = [pytest.mark.avr, pytest.mark.slow]
 ROOT = Path(__file__).resolve().parent.parent
@@ -40,35 +39,8 @@ ROOT = Path(__file__).resolve().parent.parent
 @pytest.fixture(scope="module")
 def hooks_elf(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The firmware with the test hooks, for the ATmega328P (skips without the tools)."""
-    if shutil.which("avr-gcc") is None:
-        pytest.skip("avr-gcc not installed (apt-get install gcc-avr avr-libc)")
-    try:
-        rig_binary()
-    except RigUnavailable as exc:
-        pytest.skip(str(exc))
-    out = tmp_path_factory.mktemp("fw-hooks") / "fw_hooks.elf"
-    sources = [
-        *sorted((ROOT / "firmware" / "src").glob("*.c")),
-        *sorted((ROOT / "firmware" / "hal" / "avr").glob("*.c")),
-    ]
-    subprocess.run(
-        [
-            "avr-gcc",
-            "-mmcu=atmega328p",
-            "-DF_CPU=16000000UL",
-            "-Os",
-            "-std=gnu11",
-            "-DFW_TEST_HOOKS",
-            f"-I{ROOT / 'firmware' / 'include'}",
-            f"-I{ROOT / 'firmware' / 'hal' / 'avr'}",
-            *map(str, sources),
-            "-o",
-            str(out),
-        ],
-        check=True,
-        capture_output=True,
-    )
-    return out
+    simavr_or_skip()
+    return elf_build(tmp_path_factory.mktemp("fw-hooks") / "fw_hooks.elf", test_hooks=True)
 
 
 class Recorder:
@@ -100,8 +72,8 @@ class Recorder:
 def rig_and_board(elf: Path, timeout: float = 2.0) -> Iterator[tuple[Rig, Board, Recorder]]:
     with Rig(elf) as rig:
         board = Board.open(rig.port, timeout=timeout)
-        rec = Recorder(board.ser)
-        board.ser = rec  # type: ignore[assignment]
+        rec = Recorder(board.link.ser)  # type: ignore[attr-defined]
+        board.link.ser = rec  # type: ignore[attr-defined]
         try:
             yield rig, board, rec
         finally:
@@ -183,8 +155,8 @@ def test_client_closing_mid_jump_resets_the_board_safe(hooks_elf: Path) -> None:
     try:
         with Rig(hooks_elf) as rig:
             first = Board.open(rig.port, timeout=2)
-            rec = Recorder(first.ser)
-            first.ser = rec  # type: ignore[assignment]
+            rec = Recorder(first.link.ser)  # type: ignore[attr-defined]
+            first.link.ser = rec  # type: ignore[attr-defined]
             first.require("JUMP 100")
             first.wait_event(["PRIME"], timeout=5)
             first.close()
@@ -205,7 +177,7 @@ def test_lost_newline_times_out_and_is_not_resent(hooks_elf: Path) -> None:
     try:
         with rig_and_board(hooks_elf, timeout=1.0) as (_, board, rec):
             board.drain(0.3)  # boot events
-            board.ser.write(b"JUMP 100")  # the "\n" was dropped on the wire
+            board.write(b"JUMP 100")  # the "\n" was dropped on the wire
             with pytest.raises(BoardTimeout) as info:
                 board.next_line(1.0, "the reply to 'JUMP 100'")
             assert "JUMP 100" in str(info.value) and "1.0 s" in str(info.value)

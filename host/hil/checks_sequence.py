@@ -5,11 +5,9 @@ against the events, in simulated time."""
 
 from __future__ import annotations
 
-import time
-
 from codegen.lookup import table_lookup
 from host.board import JumpResult
-from host.board.protocol import Err, Evt, Ok, format_tenths, parse_status, parse_tenths
+from host.board.lines import Err, Evt, Ok, format_tenths, parse_status, parse_tenths
 from host.hil.context import (
     EDGE_TOL_MS,
     PULSE_TOL_US,
@@ -17,11 +15,7 @@ from host.hil.context import (
     HilContext,
     expect,
 )
-from host.rig import RigTrace
-
-
-def _angle_now(ctx: HilContext) -> int:
-    return parse_status(ctx.ok("STATUS?", "STATUS")).angle_tenths
+from host.simavr import RigTrace
 
 
 def _safe(ctx: HilContext, where: str) -> None:
@@ -81,10 +75,9 @@ def _check_pins(ctx: HilContext, prime: Evt, exhaust: Evt, angle: int) -> str:
 
 
 def _one_jump(ctx: HilContext, obstacle: int) -> str:
-    # Let any earlier servo move finish first: the contract's hold time assumes a
-    # settled servo (the firmware may wait longer for a move still under way).
-    time.sleep(ctx.settle_ms(ctx.setting("servo_max_deg") * 10) / 1000 / max(ctx.speed, 1e-3))
-    before = _angle_now(ctx)
+    # The contract's hold time assumes a settled servo (the firmware may wait
+    # longer for a move still under way, or right after a reset).
+    before = ctx.rest_servo()
     result: JumpResult = ctx.board.jump(format_tenths(obstacle))
     expect(result.ok, f"JUMP {format_tenths(obstacle)} -> {result.reply.raw!r}")
     chosen = result.chosen
@@ -151,13 +144,14 @@ def check_busy(ctx: HilContext) -> str:
 def _abort(ctx: HilContext, how: bytes) -> str:
     g = ctx.generated
     travel_from = table_lookup(g.table, g.max_obstacle_tenths + g.margin_tenths)
+    ctx.rest_servo()  # the bound below is the settle time of travel_from -> min alone
     ctx.board.forget_events()
     reply = ctx.reply(f"JUMP {format_tenths(g.max_obstacle_tenths)}")
     expect(isinstance(reply, Ok), f"JUMP -> {reply.raw!r}")
     prime = ctx.board.wait_event(("PRIME",))
-    seen = time.monotonic()
+    seen = ctx.board.now()
     ctx.board.write(how)
-    lag_ms = (time.monotonic() - seen) * 1000 * ctx.speed
+    lag_ms = (ctx.board.now() - seen) * 1000 * ctx.speed
     if how != b"\x18":
         got = ctx.next_reply(how)
         expect(isinstance(got, Ok) and got.word == "ABORT", f"ABORT -> {got.raw!r}")

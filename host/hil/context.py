@@ -13,21 +13,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from host.board import Board
+from host.board.dictionary import Dictionary, read_dictionary
 from host.board.generated import GeneratedTable
-from host.board.protocol import Err, Ok, Ready
-from host.rig import Rig, RigTrace
+from host.board.lines import Err, Ok, Ready
+from host.simavr import Rig, RigTrace
 
-SETTING_KEYS = (
-    "prime_ms",
-    "prime_timeout_ms",
-    "settle_base_ms",
-    "settle_ms_per_deg",
-    "exhaust_ms",
-    "servo_min_us",
-    "servo_max_us",
-    "servo_min_deg",
-    "servo_max_deg",
-)
 TIMING_TOL_MS = 1
 """EVT stamps are whole ms; a deadline met on the next tick is one ms late."""
 EDGE_TOL_MS = 1.0
@@ -58,6 +48,9 @@ class HilContext:
     settings: dict[str, int] = field(default_factory=dict)
     speed: float = 1.0
     """Firmware ms per wall ms (the rig's --speed; 1 for a real board)."""
+    declared: Dictionary = field(default_factory=read_dictionary)
+    """What the firmware sources declare (commands, errors, settings): the contract
+    the board is checked against, so a command added there is checked too."""
 
     def reply(self, line: str, timeout: float | None = None) -> Ok | Err:
         return self.board.command(line, timeout)
@@ -71,13 +64,14 @@ class HilContext:
         expect(got.word == want, f"{line!r} -> {got.raw!r}, expected OK {want}")
         return got
 
-    def err(self, line: str, code: str) -> Err:
-        """Send ``line``; fail the check unless the reply is ``ERR <code>``."""
+    def err(self, line: str, error: str) -> Err:
+        """Send ``line``; fail the check unless the reply is exactly ``ERR <error>``.
+
+        ``error`` is the whole error, code and detail (``"SYNTAX NUMBER"``,
+        ``"RANGE 34.4 124.6"``): a board that answers the right code with the wrong
+        detail (another range, the wrong word echoed) is out of contract too."""
         got = self.board.command(line)
-        expect(
-            isinstance(got, Err) and got.code == code,
-            f"{line!r} -> {got.raw!r}, expected ERR {code}",
-        )
+        expect(got.raw == f"ERR {error}", f"{line!r} -> {got.raw!r}, expected 'ERR {error}'")
         assert isinstance(got, Err)
         return got
 
@@ -102,6 +96,18 @@ class HilContext:
         """The firmware's settle time for a servo travel (docs: settle_base + per_deg * |d|)."""
         per_deg = self.setting("settle_ms_per_deg")
         return self.setting("settle_base_ms") + (per_deg * travel_tenths + 9) // 10
+
+    def rest_servo(self) -> int:
+        """Precondition of every timing bound: the gate settled at its minimum-flow angle.
+
+        Commands ``ANGLE <servo_min_deg>`` and lets one full travel's settle time pass
+        (0..180 deg, the farthest the firmware may assume the servo is, e.g. right
+        after a reset), so the next move's settle time is that of its own travel,
+        whatever ran before. Returns the angle (tenths)."""
+        low = self.setting("servo_min_deg") * 10
+        self.ok(f"ANGLE {low // 10}", "ANGLE")
+        self.board.sleep(self.settle_ms(1800) / 1000 / max(self.speed, 1e-3))
+        return low
 
     def pulse_us(self, angle_tenths: int) -> float:
         """Expected servo pulse: servo_min_us at 0 deg to servo_max_us at 180 deg."""

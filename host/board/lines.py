@@ -1,4 +1,7 @@
-"""Pure parsers for the lines the firmware sends (docs: /work/shared/spec/PROTOCOL.md).
+"""Pure parsers of the lines the firmware sends (the serial protocol: docs/PROTOCOL.md).
+
+Named ``lines``, not ``protocol``, to keep it apart from the bench's measurement
+procedure (:mod:`host.bench.procedure`).
 
 Kept free of any I/O so the same code reads a real board, the simavr rig and the
 host-compiled simulator, and so hypothesis can hammer it. Decimal quantities are
@@ -9,9 +12,20 @@ and the harness compares against the table's integers bit for bit.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 _DECIMAL = re.compile(r"^(-?)(\d+)(?:\.(\d))?$")
+
+SEQUENCE_ENDS: dict[str, tuple[str, ...]] = {
+    "JUMP": ("DONE", "ABORTED", "TIMEOUT"),
+    "PRIME": ("EXHAUST", "ABORTED"),
+    "ABORT": ("ABORTED",),
+}
+"""For each command whose ``OK`` starts a sequence, the events that end it (the first
+one seen). A JUMP runs to ``DONE``, or ``ABORTED`` after ABORT/0x18, or ``TIMEOUT``
+when the main loop's supply guard cut it (unreachable under the settings rules); a
+manual PRIME ends with ``EXHAUST``, or ``ABORTED`` (its own time limit announces
+``TIMEOUT`` first, then aborts); an ABORT with ``ABORTED``. docs/PROTOCOL.md."""
 
 
 class ProtocolError(ValueError):
@@ -26,6 +40,15 @@ def parse_tenths(text: str) -> int:
     sign, whole, frac = m.groups()
     value = int(whole) * 10 + int(frac or 0)
     return -value if sign else value
+
+
+def parse_argument_tenths(text: str) -> int:
+    """A number as the firmware reads a command's argument (``JUMP 87.5``): unsigned,
+    at most one fractional digit. ``-5``, ``+5``, ``.5``, ``5.``, ``1e2`` are refused
+    here exactly as the firmware answers them (``ERR SYNTAX NUMBER``)."""
+    if not re.fullmatch(r"\d+(?:\.\d)?", text):
+        raise ProtocolError(f"not an unsigned decimal with at most one fractional digit: {text!r}")
+    return parse_tenths(text)
 
 
 def format_tenths(value: int) -> str:
@@ -49,6 +72,7 @@ class Ready:
     name: str
     version: str
     crc: int
+    raw: str = field(default="", compare=False)
 
 
 @dataclass(frozen=True)
@@ -86,6 +110,7 @@ class Row:
     index: int
     apex_tenths: int
     angle_tenths: int
+    raw: str = field(default="", compare=False)
 
 
 @dataclass(frozen=True)
@@ -111,7 +136,7 @@ def parse_line(text: str) -> Line:
     head = words[0]
     try:
         if head == "READY" and len(words) == 5 and words[3] == "TABLE":
-            return Ready(words[1], words[2], parse_crc(words[4]))
+            return Ready(words[1], words[2], parse_crc(words[4]), raw)
         if head == "OK" and len(words) >= 2:
             return Ok(words[1], tuple(words[2:]), raw)
         if head == "ERR" and len(words) >= 2:
@@ -119,7 +144,7 @@ def parse_line(text: str) -> Line:
         if head == "EVT" and len(words) >= 3 and words[1].isdigit():
             return Evt(int(words[1]), words[2], tuple(words[3:]), raw)
         if head == "ROW" and len(words) == 4 and words[1].isdigit():
-            return Row(int(words[1]), parse_tenths(words[2]), parse_tenths(words[3]))
+            return Row(int(words[1]), parse_tenths(words[2]), parse_tenths(words[3]), raw)
     except ProtocolError:
         return Other(raw)
     return Other(raw)
@@ -215,6 +240,24 @@ def parse_jump(reply: Ok) -> JumpReply:
     return JumpReply(
         parse_tenths(reply.args[0]), parse_tenths(kv["TARGET"]), parse_tenths(kv["ANGLE"])
     )
+
+
+@dataclass(frozen=True)
+class Identity:
+    """The ``ID?`` reply: where the board's table came from."""
+
+    model: str
+    cal_sha: str
+    """The calibration's sha256 prefix the table was stamped with."""
+    host_version: str
+
+
+def parse_id(reply: Ok) -> Identity:
+    """``OK ID MODEL <model> CAL <sha256-prefix> HOST <version>``."""
+    if reply.word != "ID":
+        raise ProtocolError(f"not an ID reply: {reply.raw!r}")
+    kv = _pairs(reply.args, ("MODEL", "CAL", "HOST"), "ID")
+    return Identity(kv["MODEL"], kv["CAL"], kv["HOST"])
 
 
 @dataclass(frozen=True)
