@@ -1,10 +1,11 @@
 """The bench is the world, the models are our understanding: they must not mix.
 
 host.bench may import only host.constants, host.atomic, host.errors,
-host.dataset (for the writer) and numpy/scipy. The foreign worlds (host.worlds)
-obey the same rule (plus host.cbuild, which compiles their C kernel) and, to
-share no assumption with the preset bench either, do not import host.bench. Checked two ways: by importing each package in a
-fresh interpreter, and by scanning every import statement in its source.
+host.dataset (for the writer), host.jsonclean (truth.json) and numpy/scipy. The
+foreign worlds (host.worlds) obey the same rule (plus host.cbuild, which
+compiles their C kernel) and, to share no assumption with the preset bench
+either, do not import host.bench. Checked two ways: by importing each package
+in a fresh interpreter, and by scanning every import statement in its source.
 """
 
 from __future__ import annotations
@@ -19,7 +20,14 @@ ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT / "host" / "bench"
 WORLDS = ROOT / "host" / "worlds"
 FORBIDDEN = ("host.models", "host.calibrate", "host.diagnose", "host.sim", "host.hil")
-ALLOWED_HOST = ("host.bench", "host.constants", "host.atomic", "host.errors", "host.dataset")
+ALLOWED_HOST = (
+    "host.bench",
+    "host.constants",
+    "host.atomic",
+    "host.errors",
+    "host.dataset",
+    "host.jsonclean",
+)
 ALLOWED_WORLDS = (
     "host.worlds",
     "host.constants",

@@ -39,10 +39,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from dataset_builder import build_dataset
-from host.calibrate.api import DEFAULT_MODEL
 from host.cli import main
 from host.dataset import load_dataset
 from host.errors import InputError
+from host.models.interface import DEFAULT_MODEL
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 import sys
 import time
 from collections.abc import Callable, Mapping
@@ -13,10 +12,11 @@ from pathlib import Path
 import numpy as np
 
 from host.bench import effects as fx
-from host.bench import protocol
-from host.bench.rig import PRESETS, TABLE1_MM, RigPreset, rig_toml
+from host.bench import procedure
+from host.bench.preset import PRESETS, TABLE1_MM, RigPreset, rig_toml
 from host.dataset import writer
 from host.errors import InputError
+from host.jsonclean import clean
 
 TRUTH_VERSION = 1
 
@@ -31,7 +31,7 @@ class Session:
     sofd_drop: dict[str, np.ndarray]
     contraction: dict[str, np.ndarray]
     launch: dict[str, np.ndarray]
-    dynamic: protocol.DynamicResult
+    dynamic: procedure.DynamicResult
 
     def nominal_heights_mm(self) -> dict[str, float]:
         runs = self.dynamic.runs
@@ -64,39 +64,27 @@ def simulate_session(
     trials: int | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> Session:
-    """Run every experiment of the protocol; nothing is written."""
+    """Run every experiment of the procedure; nothing is written."""
     rig = _resolve(preset)
     eff = fx.validate(effects or {})
     if trials is not None and not 1 <= int(trials) <= 50:
         raise InputError(f"--trials {trials}: expected 1..50")
     say = progress or (lambda _msg: None)
     say("static and drop tests")
-    static = protocol.static_table(rig, seed)
-    orifice = protocol.orifice_drop_table(rig, seed)
-    sofd = protocol.sofd_drop_table(rig, seed)
-    runs = protocol.build_runs(rig, eff, seed, trials)
+    static = procedure.static_table(rig, seed)
+    orifice = procedure.orifice_drop_table(rig, seed)
+    sofd = procedure.sofd_drop_table(rig, seed)
+    runs = procedure.session_runs(rig, eff, seed, trials)
     say(f"integrating {len(runs)} contraction and launch runs")
-    dyn = protocol.run_dynamic(rig, runs, eff)
+    dyn = procedure.run_dynamic(rig, runs, eff)
     say("tracking and writing")
-    contraction = protocol.contraction_table(rig, dyn, seed)
-    launch = protocol.launch_table(rig, dyn, seed)
+    contraction = procedure.contraction_table(rig, dyn, seed)
+    launch = procedure.launch_table(rig, dyn, seed)
     return Session(rig, eff, seed, static, orifice, sofd, contraction, launch, dyn)
 
 
-def _clean(value: object) -> object:
-    """JSON-ready with fixed float formatting (10 significant digits)."""
-    if isinstance(value, dict):
-        return {str(k): _clean(v) for k, v in value.items()}
-    if isinstance(value, list | tuple | np.ndarray):
-        return [_clean(v) for v in value]
-    if isinstance(value, bool | np.bool_):
-        return bool(value)
-    if isinstance(value, int | np.integer):
-        return int(value)
-    if isinstance(value, float | np.floating):
-        v = float(value)
-        return None if not math.isfinite(v) else float(f"{v:.10g}")
-    return value
+TRUTH_DIGITS = 10
+"""truth.json's floats: significant digits (fixed formatting, so a seed gives fixed bytes)."""
 
 
 def truth(session: Session) -> dict:
@@ -120,7 +108,7 @@ def truth(session: Session) -> dict:
         "primed_extension_mm": [float(session.dynamic.x0_m[j]) * 1e3 for j in real],
         "height_mm": [float(h[j]) * 1e3 if runs.kind[j] == "launch" else None for j in real],
     }
-    return _clean(
+    return clean(
         {
             "truth_version": TRUTH_VERSION,
             "preset": session.rig.as_dict(),
@@ -129,7 +117,8 @@ def truth(session: Session) -> dict:
             "seed": session.seed,
             "nominal_heights_mm": session.nominal_heights_mm(),
             "runs": per_run,
-        }
+        },
+        TRUTH_DIGITS,
     )
 
 

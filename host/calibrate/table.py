@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from host.calibrate.api import negative_spans, spans_text
+from host.models.interface import negative_spans, spans_text
 
 HEADER = ("% open", "angle deg", "n", "measured mm", "model mm", "error %")
 

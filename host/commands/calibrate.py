@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 HELP = "fit a model (default: dynamic) to a bench dataset and write calibration.json"
 DESCRIPTION = """\
@@ -31,7 +30,7 @@ Exit status 2 on bad input (message names the file and what is wrong).
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from host.calibrate.api import CO_FITS, DEFAULT_MODEL, MODELS
+    from host.models.interface import CO_FITS, DEFAULT_MODEL, MODELS
 
     parser.add_argument("dataset", metavar="DATASET", help="bench dataset directory")
     parser.add_argument(
@@ -56,26 +55,12 @@ def _progress(message: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from host.atomic import write_text
-    from host.calibrate.api import CalibrateOptions, fit_model
-    from host.calibrate.document import build_document, dumps
+    from host.calibrate.run import calibrate
     from host.calibrate.table import format_table, no_flight_note
-    from host.dataset import load_dataset
+    from host.models.interface import CalibrateOptions
 
     options = CalibrateOptions(model=args.model, co_fit=args.co_fit)
-    output = Path(args.output)
-    if output.is_dir():
-        from host.errors import InputError
-
-        raise InputError("output is a directory; expected a file path", file=output)
-    _progress(f"loading {args.dataset}")
-    dataset = load_dataset(args.dataset)
-    fit = fit_model(dataset, options, _progress)
-    _progress("predicting launch heights on a 1-degree grid")
-    document = build_document(dataset, options, fit)
-    text = dumps(document)
-    write_text(output, text)
-    _progress(f"wrote {output}")
+    document = calibrate(args.dataset, args.output, options, _progress)
     sys.stdout.write(format_table(document["launch_table"]))
     note = no_flight_note(document)
     if note:

@@ -49,18 +49,18 @@ def _warn_if_stale(stored: dict, fresh: dict) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from host.atomic import directory, write_text
-    from host.calibrate.api import fit_model
     from host.calibrate.document import build_document
     from host.dataset import load_dataset
     from host.errors import InputError
-    from host.models.paper import build
+    from host.models.interface import fit_model
+    from host.models.paper.model import build
     from host.report import page, plots
-    from host.report.inputs import check_matches, options_of, read_calibration
+    from host.report.inputs import check_matches, options_of, read_for_report
 
     out = Path(args.output)
     if out.exists() and not out.is_dir():
         raise InputError("output exists and is not a directory", file=out)
-    doc = read_calibration(args.calibration)
+    doc = read_for_report(args.calibration)
     dataset = load_dataset(args.dataset)
     check_matches(doc, dataset, args.calibration)
     options = options_of(doc, args.calibration)

@@ -7,57 +7,61 @@ height, as in the paper's Table I. The contraction RMSE is leave-one-trial-out
 in the same way. The paper model never fits launch heights (its launch
 prediction is built from the static, drop and contraction tests), so its
 launch error is held out by construction; its contraction curves are its own
-quasi-static predictions.
+quasi-static predictions. :func:`gain_report` is the diagnosis's ``gain`` section.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
+from host.dataset import Dataset
+from host.diagnose.breakdown import rmse_mm
 from host.diagnose.crossval import held_out_residuals, residual_groups
-from host.models.dynamic.fitting import FRAME_STEP, FitResult, launch_primed_measured
+from host.models.dynamic.fitting import FitResult
+
+GAIN_METHOD = (
+    "launch: leave-one-angle-out, mean height per angle; contraction: "
+    "leave-one-trial-out RMSE; both by one Newton step from the full fit"
+)
 
 
 def _launch_groups(result: FitResult) -> np.ndarray:
     """Fold labels: one fold per launch angle; contraction residuals are never held out.
 
-    A launch's tracked primed displacement goes with its height: an angle held
-    out is held out whole.
+    A launch's tracked primed displacement goes with its height (a row of its
+    run): an angle held out is held out whole. The contraction trials' rows and
+    the priors are never held out here.
     """
-    ds = result.model.rigging.dataset
-    n_c = sum(t.displacement_m[::FRAME_STEP].size for t in ds.contraction.trials)
-    n_p = len(ds.contraction.trials)  # the primed-extension block is never held out here
-    n_g = result.model.gates.angles_deg.size  # and neither are the priors
-    if ds.launch is None:
-        return np.full(n_c + n_p + n_g, -1)
-    angles = np.array(ds.launch.angles())
-    lab = np.searchsorted(angles, ds.launch.angle_deg)
-    primed = lab[launch_primed_measured(result.model)]
-    return np.concatenate([np.full(n_c, -1), lab, np.full(n_p, -1), primed, np.full(n_g, -1)])
+    runs = result.model.runs
+    launch = result.model.characterisation.dataset.launch
+    per_run = np.full(runs.size, -1)
+    if launch is not None:
+        angles = np.array(launch.angles())
+        per_run[runs.is_launch] = np.searchsorted(angles, launch.angle_deg)
+    run = result.layout.run
+    return np.where(run >= 0, per_run[run], -1)
 
 
 def held_out_heights_m(result: FitResult) -> np.ndarray:
     """Every launch's height predicted with its angle held out (m)."""
-    ds = result.model.rigging.dataset
+    ds = result.model.characterisation.dataset
     if ds.launch is None:
         return np.zeros(0)
     groups = _launch_groups(result)
     ho = held_out_residuals(result, groups, skip=(-1,))
-    sigma = result.extra["fit_sigma_launch_m"]
-    n_c = sum(t.displacement_m[::FRAME_STEP].size for t in ds.contraction.trials)
-    return ds.launch.height_m + ho[n_c : n_c + ds.launch.height_m.size] * sigma
+    sigma = result.fit_weights.sigma_launch_m
+    return ds.launch.height_m + ho[result.layout.launch] * sigma
 
 
 def held_out_contraction_rmse_m(result: FitResult) -> float:
     """Leave-one-trial-out contraction RMSE (m), from the fitted frames."""
     groups = residual_groups(result, "trial")
     ho = held_out_residuals(result, groups)
-    ds = result.model.rigging.dataset
-    n_c = sum(t.displacement_m[::FRAME_STEP].size for t in ds.contraction.trials)
-    wc = result.extra["fit_contraction_weight_per_m"]
-    return float(np.sqrt(np.mean((ho[:n_c] / wc) ** 2)))
+    wc = result.fit_weights.contraction_per_m
+    return float(np.sqrt(np.mean((ho[result.layout.contraction] / wc) ** 2)))
 
 
 def launch_errors(
@@ -83,3 +87,43 @@ def launch_errors(
         "mean_abs_percent": float(np.mean(errs)) if errs else None,
         "max_abs_percent": float(np.max(errs)) if errs else None,
     }
+
+
+def gain_report(
+    dataset: Dataset,
+    paper_curves: list[np.ndarray] | None,
+    paper_heights_m: np.ndarray | None,
+    paper_error: str | None,
+    fits: Mapping[str, FitResult],
+) -> dict[str, Any]:
+    """The ``gain`` section: the paper model's errors (held out by construction), then
+    each dynamic fit's held-out and in-sample errors.
+
+    ``paper_curves``/``paper_heights_m`` are None when the paper model failed
+    (``paper_error`` says why).
+    """
+    launch = dataset.launch
+    gain: dict[str, Any] = {}
+    if paper_curves is not None:
+        entry: dict[str, Any] = {"contraction_rmse_mm": rmse_mm(dataset, paper_curves)}
+        if launch is not None and paper_heights_m is not None:
+            entry["launch"] = launch_errors(launch.height_m, launch.angle_deg, paper_heights_m)
+        entry["note"] = "launches never enter the paper model's fit: its launch error is held out"
+        gain["paper"] = entry
+    else:
+        gain["paper"] = {"error": paper_error}
+    for label, res in fits.items():
+        entry = {
+            "contraction_rmse_mm": held_out_contraction_rmse_m(res) * 1e3,
+            "contraction_rmse_mm_in_sample": rmse_mm(dataset, res.prediction.contraction_m),
+        }
+        if launch is not None:
+            entry["launch"] = launch_errors(
+                launch.height_m, launch.angle_deg, held_out_heights_m(res)
+            )
+            entry["launch_in_sample"] = launch_errors(
+                launch.height_m, launch.angle_deg, res.prediction.height_m
+            )
+        gain[label] = entry
+    gain["method"] = GAIN_METHOD
+    return gain

@@ -9,9 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from host.calibrate.api import spans_text
 from host.diagnose.breakdown import PHASES
 from host.diagnose.run import Diagnosis
+from host.models.interface import spans_text
 
 
 def _fmt(v: Any, spec: str = ".1f") -> str:

@@ -9,25 +9,30 @@ uses the effective sample size of the base fit, fixed for all comparisons, so
 that no candidate gains by changing its own noise estimate. p-values are not
 used: residuals in time are autocorrelated and a p-value would count every
 frame as independent evidence.
+
+The diagnosis's ``selection`` section is built here (:func:`selection_report`),
+its ``causes`` section beside it (:mod:`host.diagnose.causes`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
 from host.diagnose.crossval import cv_score
 from host.models.causes import CATALOGUE, EXTENSIONS
-from host.models.dynamic.fitting import FitResult, Weights, bic_of, fit, fit_multistart
+from host.models.dynamic.fitting import FitResult, fit, fit_multistart
+from host.models.dynamic.residuals import Selection, Weights, bic_of, residual_vector
 
 MAX_CAUSES = 3
 BIC_STRONG = 6.0
 """A cause must lower the BIC by more than 6: "strong" evidence on Kass and Raftery's
 (1995) conventional scale for 2 ln(Bayes factor). A mere decrease (the textbook
-rule) let the model's own structural residuals pass for a cause: on a null dataset
-an extra series restriction absorbed the valve's exhaust port at dBIC -1.8."""
+rule) lets the model's own structural residuals pass for a cause on data with
+none (docs/DIAGNOSE.md, section 3)."""
 SCREEN_KEEP = 3
 """Candidates fully fitted per round: the best by the linearised score (see :func:`score`)."""
 SCREEN_FRACTIONS = (0.005, 0.02, 0.08, 0.3)
@@ -35,8 +40,8 @@ SCREEN_FRACTIONS = (0.005, 0.02, 0.08, 0.3)
 
 
 @dataclass
-class Trial:
-    """One candidate tried in one round."""
+class Candidate:
+    """One candidate cause tried in one round."""
 
     name: str
     round: int
@@ -77,7 +82,7 @@ class SelectionResult:
     base: FitResult
     final: FitResult
     accepted: list[str]
-    trials: list[Trial] = field(default_factory=list)
+    candidates: list[Candidate] = field(default_factory=list)
     reference_weights: Weights | None = None
     scores: dict[int, dict[str, float]] = field(default_factory=dict)
 
@@ -111,12 +116,11 @@ def _candidate_fit(current: FitResult, name: str) -> FitResult:
 
     The warm start (cause just off, all parameters polished) cannot lose to the
     nested model. But a cause that the base parameters partly absorb has its
-    optimum in another basin: on a bench dataset with a 0.74 exhaust restriction
-    the base fit moved Cd and the polytropic index to mimic it, and from there
-    the restriction stayed at 0.01, while a staged fit started with the
-    restriction on found it at 0.82. So the extended model is also fitted from
-    the same starting points as the base (:func:`fit_multistart`, the cause at
-    its start value) and the lower cost is kept.
+    optimum in another basin, which a polish from the nested optimum does not
+    reach (docs/DIAGNOSE.md, section 3, "Starting points"). So the extended
+    model is also fitted from the same starting points as the base
+    (:func:`fit_multistart`, the cause at its start value) and the lower cost
+    is kept.
     """
     model, theta0 = _warm_start(current, (*current.model.causes, name))
     warm = fit(model, theta0=theta0, staged=False, max_nfev=CANDIDATE_NFEV)
@@ -139,23 +143,17 @@ def score(
     by what the current parameters cannot absorb. The largest drop of that
     cost is the score.
 
-    Two simpler screens failed on bench data. A local (linearised) score test
-    mis-ranked causes whose true magnitude is far from zero (a 15 ms valve
-    delay), because the current parameters absorb the first-order part of such
-    a cause. Holding the other parameters fixed mis-ranked a cause that the
-    current fit had partly imitated: with per-angle gate areas the base fit of
-    a 0.74 exhaust restriction (seed 9915) had lowered the large openings'
-    areas and Cd, so any restriction on top raised the cost, every candidate
-    scored 0 and the restriction (dBIC -13 when fitted) was not among the
-    three refitted. The score only orders the candidates; acceptance is
-    always decided on the full fit.
+    Why not simpler screens (docs/DIAGNOSE.md, section 3): a local
+    (linearised) score test mis-ranks causes whose true magnitude is far from
+    zero, because the current parameters absorb the first-order part of such a
+    cause; holding the other parameters fixed mis-ranks a cause the current fit
+    has partly imitated (any more of it raises the cost). The score only
+    orders the candidates; acceptance is always decided on the full fit.
     """
-    from host.models.dynamic.fitting import Selection, residual_vector
-
     model, theta0 = _warm_start(current, (*current.model.causes, name))
     p = CATALOGUE[name].magnitude_param
     i = model.names.index(p.name)
-    w = _fit_weights(current)
+    w = current.fit_weights
     sel = Selection.all(model)
     project = project or _refit_projector(current)
     th = theta0.copy()
@@ -200,26 +198,14 @@ def _refit_projector(current: FitResult) -> Callable[[np.ndarray], float]:
     return cost
 
 
-def _fit_weights(result: FitResult) -> Weights:
-    fw = result.extra.get("fit_weights")
-    if not fw:
-        return result.weights
-    return Weights.from_json(fw)
-
-
 def _nested_cv(current: FitResult, extended: FitResult, name: str, scheme: str) -> float:
     """Held-out error of the model *without* the cause, evaluated at the extended fit.
 
     Both held-out errors are then Gauss-Newton steps from the same point with
     the same Jacobian (less the cause's columns), so the comparison is not
-    swayed by how far each optimiser happened to get within its budget (on null
-    data, scoring the current model at its own optimum made a cause fitted to
-    zero look 18 % better held out).
+    swayed by how far each optimiser happened to get within its budget
+    (docs/DIAGNOSE.md, section 3).
     """
-    from types import SimpleNamespace
-
-    from host.models.dynamic.fitting import Selection, residual_vector
-
     model = extended.model
     cause_params = {p.name for p in CATALOGUE[name].params}
     keep = np.array([n not in cause_params for n in model.names])
@@ -227,11 +213,17 @@ def _nested_cv(current: FitResult, extended: FitResult, name: str, scheme: str) 
     for i, p in enumerate(model.params):
         if p.name in cause_params:
             theta[i] = p.default
-    r0 = residual_vector(model, model.predict(theta), _fit_weights(extended), Selection.all(model))
-    nested = SimpleNamespace(
-        jac_fit=extended.jac_fit[:, keep], residual_fit=r0, theta=theta[keep], model=current.model
+    r0 = residual_vector(model, model.predict(theta), extended.fit_weights, Selection.all(model))
+    assert extended.jac_fit is not None
+    # the linearisation crossval reads: the nested model at the extended fit's point
+    nested = replace(
+        extended,
+        model=current.model,
+        theta=theta[keep],
+        jac_fit=extended.jac_fit[:, keep],
+        residual_fit=r0,
     )
-    return cv_score(nested, scheme)  # type: ignore[arg-type]
+    return cv_score(nested, scheme)
 
 
 def scheme_of(name: str) -> str:
@@ -240,9 +232,8 @@ def scheme_of(name: str) -> str:
     Trial k is the k-th run of every block, so leaving it out removes one
     position from each block and a within-block drift is still predicted for
     it from the other positions. Holding out blocks of consecutive runs
-    (``crossval.residual_groups(..., "sequence")``) was tried for the drifts;
-    with the one-step approximation it was noisier than the drifts' own signal
-    (a 10 kPa supply droop scored worse held out than without the cause).
+    (``crossval.residual_groups(..., "sequence")``) is noisier than a drift's
+    own signal with the one-step approximation (docs/DIAGNOSE.md, section 3).
     """
     del name
     return "trial"
@@ -257,7 +248,7 @@ def forward_select(
     progress: Callable[[str], None] | None = None,
 ) -> SelectionResult:
     say = progress or (lambda _m: None)
-    if not base.extra.get("multistart"):
+    if not base.multistart:
         # candidates are also fitted from cold starts (_candidate_fit); the nested
         # model must get the same starts, or a candidate wins by its basin alone
         again = fit_multistart(base.model)
@@ -265,13 +256,13 @@ def forward_select(
     w_ref = base.weights
     current = base
     accepted: list[str] = []
-    tried: list[Trial] = []
+    tried: list[Candidate] = []
     screened: dict[int, dict[str, float]] = {}
     for rnd in range(1, max_causes + 1):
         remaining = [c for c in candidates if c not in accepted]
         if not remaining:
             break
-        round_trials = []
+        round_candidates = []
         bic_cur = _bic(current, w_ref)
         project = _refit_projector(current)  # one SVD per round, shared by the causes
         scores = {name: score(current, name, project) for name in remaining}
@@ -282,7 +273,7 @@ def forward_select(
         for name in order[:keep]:
             res = _candidate_fit(current, name)
             scheme = scheme_of(name)
-            t = Trial(
+            t = Candidate(
                 name=name,
                 round=rnd,
                 result=res,
@@ -296,9 +287,9 @@ def forward_select(
                 f"diagnose: round {rnd} {name}: dBIC {t.d_bic:+.1f}, held-out error "
                 f"{-100 * t.cv_gain:+.1f} %"
             )
-            round_trials.append(t)
-        tried.extend(round_trials)
-        passing = [t for t in round_trials if t.passes]
+            round_candidates.append(t)
+        tried.extend(round_candidates)
+        passing = [t for t in round_candidates if t.passes]
         if not passing:
             break
         best = min(passing, key=lambda t: t.bic)
@@ -307,12 +298,12 @@ def forward_select(
     return SelectionResult(base, current, accepted, tried, w_ref, screened)
 
 
-def ranking(sel: SelectionResult) -> list[Trial]:
+def ranking(sel: SelectionResult) -> list[Candidate]:
     """Accepted causes in acceptance order, then the rest by their first-round dBIC."""
-    first = {t.name: t for t in sel.trials if t.round == 1}
+    first = {t.name: t for t in sel.candidates if t.round == 1}
     chosen = []
     for name in sel.accepted:
-        chosen.append(next(t for t in sel.trials if t.name == name and t.passes))
+        chosen.append(next(t for t in sel.candidates if t.name == name and t.passes))
     rest = sorted((t for n, t in first.items() if n not in sel.accepted), key=lambda t: t.d_bic)
     return chosen + rest
 
@@ -325,3 +316,28 @@ def magnitude(result: FitResult, name: str) -> tuple[float, float | None, float 
     if ci is None:
         return v, None, None
     return v, p.reported(ci[0]), p.reported(ci[1])
+
+
+SELECTION_RULE = (
+    "accept a cause only if it lowers the held-out error (leave-one-trial-out; "
+    "blocked by sequence for drifts) AND the BIC (effective sample size); "
+    "forward, best BIC first"
+)
+
+
+def selection_report(sel: SelectionResult) -> dict[str, Any]:
+    """The ``selection`` section: the rule, every round's candidates, the sample size."""
+    return {
+        "rule": SELECTION_RULE,
+        "rounds": [
+            {
+                "round": t.round,
+                "name": t.name,
+                "delta_bic": t.d_bic,
+                "held_out_error_removed_percent": 100 * t.cv_gain,
+                "passes": t.passes,
+            }
+            for t in sel.candidates
+        ],
+        "effective_sample_size": sel.base.n_eff,
+    }

@@ -21,7 +21,6 @@ paper's). Each row is predicted by a fit to the other five.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 from collections.abc import Callable
@@ -34,9 +33,9 @@ from scipy.optimize import least_squares
 from host.calibrate.document import error_percent, paper_error_percent
 from host.dataset import load_dataset
 from host.errors import InputError
+from host.models.dynamic.characterisation import characterise
 from host.models.dynamic.fitting import fit
 from host.models.dynamic.model import DynamicModel
-from host.models.dynamic.rigging import rigging
 
 DEFAULT_TABLE = Path(__file__).resolve().parents[2] / "data" / "paper" / "table1_launch_heights.csv"
 """The project's copy of the paper's Table I (data/paper/README.md)."""
@@ -101,7 +100,7 @@ def leave_one_out(
 ) -> dict[str, Any]:
     ds = load_dataset(standin)
     progress(f"table1: calibrating the dynamic model on the stand-in dataset {standin}")
-    base = fit(DynamicModel(rigging(ds)))
+    base = fit(DynamicModel(characterise(ds)))
     dpp = ds.rig.deg_per_percent_open or 1.6
     angles = ds.rig.servo_min_deg + table["percent_open"] * dpp
     t1 = Table1Model(base.model, base.theta, angles)
@@ -171,35 +170,41 @@ def leave_one_out(
     }
 
 
-def run_table1(args: argparse.Namespace, say: Callable[[str], None]) -> int:
-    table_path = Path(getattr(args, "table", None) or DEFAULT_TABLE)
-    standin = Path(args.dataset) if args.dataset else DEFAULT_STANDIN
-    result = leave_one_out(read_table1(table_path), standin, say)
-    text = json.dumps(result, indent=2) + "\n"
-    if args.output:
-        from host.atomic import write_text
+def table1(
+    table: Path | None = None,
+    standin: Path | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """``host diagnose --table1``: the leave-one-out on the Table I CSV ``table``
+    (default: the project's copy), characterised on ``standin`` (default data/reference)."""
+    say = progress or (lambda _m: None)
+    return leave_one_out(read_table1(table or DEFAULT_TABLE), standin or DEFAULT_STANDIN, say)
 
-        write_text(Path(args.output), text)
-    if args.json:
-        print(text, end="")
-    else:
-        print("% open  measured mm    LOO dynamic mm  error %   paper mm  error %")
-        for r in result["rows"]:
-            print(
-                f"{r['percent_open']:6g}  {r['measured_mm']:6.1f} +- {r['measured_sd_mm']:4.1f}"
-                f"  {r['predicted_mm']:10.1f}  {r['error_percent']:+7.1f}  "
-                f"{r['paper_model_mm']:8.1f}  {r['paper_error_percent']:+7.1f}"
-            )
-        d = result["dynamic_loo"]
-        dp = result["dynamic_loo_paper_definition"]
-        pm = result["paper_vs_measured"]
-        print(
-            f"dynamic (leave-one-out): mean |%| {d['mean_abs_percent']:.1f}, max "
-            f"{d['max_abs_percent']:.1f} (vs measured); {dp['mean_abs_percent']:.1f} / "
-            f"{dp['max_abs_percent']:.1f} in the paper's definition (vs model)"
+
+def to_json(result: dict[str, Any]) -> str:
+    """The result as the JSON document ``-o`` writes and ``--json`` prints."""
+    return json.dumps(result, indent=2) + "\n"
+
+
+def format_text(result: dict[str, Any]) -> str:
+    """The result as the table ``host diagnose --table1`` prints."""
+    lines = ["% open  measured mm    LOO dynamic mm  error %   paper mm  error %"]
+    for r in result["rows"]:
+        lines.append(
+            f"{r['percent_open']:6g}  {r['measured_mm']:6.1f} +- {r['measured_sd_mm']:4.1f}"
+            f"  {r['predicted_mm']:10.1f}  {r['error_percent']:+7.1f}  "
+            f"{r['paper_model_mm']:8.1f}  {r['paper_error_percent']:+7.1f}"
         )
-        print(
-            f"paper model: 15.4 / 28.4 in its own definition; {pm['mean_abs_percent']:.1f} / "
-            f"{pm['max_abs_percent']:.1f} vs measured"
-        )
-    return 0
+    d = result["dynamic_loo"]
+    dp = result["dynamic_loo_paper_definition"]
+    pm = result["paper_vs_measured"]
+    lines.append(
+        f"dynamic (leave-one-out): mean |%| {d['mean_abs_percent']:.1f}, max "
+        f"{d['max_abs_percent']:.1f} (vs measured); {dp['mean_abs_percent']:.1f} / "
+        f"{dp['max_abs_percent']:.1f} in the paper's definition (vs model)"
+    )
+    lines.append(
+        f"paper model: 15.4 / 28.4 in its own definition; {pm['mean_abs_percent']:.1f} / "
+        f"{pm['max_abs_percent']:.1f} vs measured"
+    )
+    return "\n".join(lines) + "\n"

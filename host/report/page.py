@@ -6,11 +6,11 @@ from typing import Any
 
 import numpy as np
 
-from host.calibrate.api import ModelFit
 from host.calibrate.table import markdown_table, no_flight_note
 from host.dataset import Dataset
 from host.models.band import setting_band
-from host.models.paper import PaperModel
+from host.models.interface import ModelFit
+from host.models.paper.model import PaperModel
 
 
 def _figure(name: str | None, caption: str) -> str:

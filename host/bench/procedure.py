@@ -1,4 +1,4 @@
-"""The paper's experimental protocol, run on the virtual rig.
+"""The paper's measurement procedure, run on the virtual rig.
 
 Order of a session (the ``sequence`` numbering counts only the dynamic runs):
 static characterisation and the steady drop tests first (they are not in the
@@ -6,7 +6,7 @@ sequence), then the tracked contractions (orifice meters, then the SOFD
 settings), then the launches. Each setting is a block of consecutive trials.
 
 Trial-to-trial scatter is physical and drawn per run (see
-:class:`host.bench.rig.Scatter`): the servo's deadband leaves the rack a little
+:class:`host.bench.preset.Scatter`): the servo's deadband leaves the rack a little
 off its commanded position, the gate seats a little differently (leak area; much
 more so when the rack is driven onto its end stop at 0 deg), the regulator
 settles anywhere in its hysteresis band, guide friction varies, the payload is
@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from host.bench import dynamics, flow, noise, tube
-from host.bench.rig import RigPreset
+from host.bench.preset import RigPreset
 from host.constants import G_M_PER_S2, P_ATM_PA
 
 STEPS_PER_FRAME = 2
@@ -39,7 +39,7 @@ def sofd_angles_deg(rig: RigPreset, percents: tuple[float, ...]) -> np.ndarray:
 
 
 @dataclass
-class Runs:
+class SessionRuns:
     """Dynamic runs, one entry per run, as parallel lists (then arrays)."""
 
     kind: list[str] = field(default_factory=list)  # orifice | sofd | launch | nominal
@@ -72,9 +72,9 @@ def static_table(rig: RigPreset, seed: int) -> dict[str, np.ndarray]:
     has its full stiffness.
     """
     rng = noise.stream(seed, "static")
-    proto = rig.protocol
-    p_set = np.tile(np.asarray(proto.static_pressures_pa), proto.static_trials)
-    trials = np.repeat(np.arange(1, proto.static_trials + 1), len(proto.static_pressures_pa))
+    proc = rig.protocol
+    p_set = np.tile(np.asarray(proc.static_pressures_pa), proc.static_trials)
+    trials = np.repeat(np.arange(1, proc.static_trials + 1), len(proc.static_pressures_pa))
     p_true = np.where(p_set > 0, p_set + rng.normal(0, rig.scatter.supply_pa / 3, p_set.shape), 0)
     force = np.maximum(p_true * rig.tube.bore_area_m2 - rig.guide.coulomb_n, 0.0)
     x = tube.static_extension_m(rig.tube, force)
@@ -116,8 +116,8 @@ def orifice_drop_table(rig: RigPreset, seed: int) -> dict[str, np.ndarray]:
 
 
 def sofd_drop_angles_deg(rig: RigPreset) -> np.ndarray:
-    proto = rig.protocol
-    percents = sorted(set(proto.sofd_percent) | set(proto.sofd_drop_extra_percent))
+    proc = rig.protocol
+    percents = sorted(set(proc.sofd_percent) | set(proc.sofd_drop_extra_percent))
     return sofd_angles_deg(rig, tuple(percents))
 
 
@@ -135,14 +135,16 @@ def sofd_drop_table(rig: RigPreset, seed: int) -> dict[str, np.ndarray]:
     return rows
 
 
-def build_runs(rig: RigPreset, effects: dict[str, float], seed: int, trials: int | None) -> Runs:
+def session_runs(
+    rig: RigPreset, effects: dict[str, float], seed: int, trials: int | None
+) -> SessionRuns:
     """Every dynamic run of the session with its physical scatter and effects."""
     rng = noise.stream(seed, "runs")
     sc = rig.scatter
-    proto = rig.protocol
-    n_con = trials or proto.contraction_trials
-    n_launch = trials or proto.launch_trials
-    runs = Runs()
+    proc = rig.protocol
+    n_con = trials or proc.contraction_trials
+    n_launch = trials or proc.launch_trials
+    runs = SessionRuns()
     seq = 0
 
     def uniform(sd: float) -> float:
@@ -179,12 +181,12 @@ def build_runs(rig: RigPreset, effects: dict[str, float], seed: int, trials: int
             runs.add(kind="orifice", setting=radius * 1e3, trial=k + 1, sequence=seq,
                      block_pos=k, angle_true_deg=math.nan, device_area_m2=area, leak_scale=1.0,
                      prestretch_m=0.0, **common(k, False))  # fmt: skip
-    for angle in sofd_angles_deg(rig, proto.sofd_percent):
+    for angle in sofd_angles_deg(rig, proc.sofd_percent):
         for k in range(n_con):
             seq += 1
             runs.add(kind="sofd", setting=float(angle), trial=k + 1, sequence=seq, block_pos=k,
                      prestretch_m=0.0, **gate(angle, 0.0), **common(k, False))  # fmt: skip
-    for angle in sofd_angles_deg(rig, proto.sofd_percent):
+    for angle in sofd_angles_deg(rig, proc.sofd_percent):
         for k in range(n_launch):
             seq += 1
             pre = uniform(sc.prestretch_m) + effects["payload_prestretch"] * 1e-3
@@ -192,7 +194,7 @@ def build_runs(rig: RigPreset, effects: dict[str, float], seed: int, trials: int
                      prestretch_m=pre, **gate(angle, effects["rack_drift"] * k),
                      **common(k, True))  # fmt: skip
     # Scatter-free, effect-free launches: the truth the diagnosis tests compare to.
-    for angle in sofd_angles_deg(rig, proto.sofd_percent):
+    for angle in sofd_angles_deg(rig, proc.sofd_percent):
         runs.add(**nominal_run(rig, float(angle)))
     return runs
 
@@ -216,11 +218,53 @@ def nominal_run(rig: RigPreset, angle_deg: float) -> dict[str, float | int | str
     }
 
 
+def run_params(
+    rig: RigPreset,
+    launch: np.ndarray,
+    coulomb_n: np.ndarray,
+    supply_pa: np.ndarray,
+    stiffness_scale: np.ndarray,
+    fold_limit_m: np.ndarray,
+    tilt_friction: np.ndarray,
+) -> dynamics.RunParams:
+    """Each run's masses, loads and friction (arrays over runs; ``launch`` bool per run).
+
+    A launch carries the plate and the payload through the linkage, and the
+    actuator stands vertical, so the end cap, plate and payload weigh on it; the
+    contraction runs lie horizontal on the guide rods. The plate's guide adds
+    its viscous friction to a launch's.
+    """
+    cat, gd = rig.catapult, rig.guide
+    r = cat.travel_ratio
+    g = G_M_PER_S2
+    m_att = np.where(
+        launch, gd.moving_mass_kg + r * r * (cat.plate_kg + cat.payload_kg), gd.moving_mass_kg
+    )
+    m_free = np.where(launch, gd.moving_mass_kg + r * r * cat.plate_kg, gd.moving_mass_kg)
+    load_att = np.where(launch, (gd.moving_mass_kg + r * (cat.plate_kg + cat.payload_kg)) * g, 0)
+    load_free = np.where(launch, (gd.moving_mass_kg + r * cat.plate_kg) * g, 0)
+    viscous = gd.viscous_n_s_per_m + np.where(launch, r * r * cat.plate_viscous_n_s_per_m, 0)
+    return dynamics.RunParams(
+        mass_attached_kg=m_att,
+        mass_free_kg=m_free,
+        load_attached_n=load_att,
+        load_free_n=load_free,
+        payload_kg=np.where(launch, cat.payload_kg, 0.0),
+        viscous_n_s_per_m=viscous,
+        coulomb_n=coulomb_n,
+        stiffness_scale=stiffness_scale,
+        supply_abs_pa=supply_pa + P_ATM_PA,
+        fold_limit_m=fold_limit_m,
+        tilt_friction=tilt_friction,
+        travel_ratio=r,
+    )
+
+
 @dataclass
 class DynamicResult:
     """All runs of the session: launch outcomes and the contraction traces."""
 
-    runs: Runs
+    runs: SessionRuns
     n_sequence: int
     x0_m: np.ndarray
     stiffness_scale: np.ndarray
@@ -231,7 +275,7 @@ class DynamicResult:
     contraction_index: np.ndarray
 
 
-def run_dynamic(rig: RigPreset, runs: Runs, effects: dict[str, float]) -> DynamicResult:
+def run_dynamic(rig: RigPreset, runs: SessionRuns, effects: dict[str, float]) -> DynamicResult:
     """Integrate every run of the session, vectorised: one batch of contractions
     (long records, for the slowest orifice) and one of launches (short)."""
     kind = np.asarray(runs.kind)
@@ -240,36 +284,16 @@ def run_dynamic(rig: RigPreset, runs: Runs, effects: dict[str, float]) -> Dynami
     sofd_like = kind != "orifice"
     seq = np.asarray(runs.sequence, dtype=float)
     n_seq = max(int(seq.max()), 1)
-    cat, gd, ch, tb = rig.catapult, rig.guide, rig.chamber, rig.tube
-    r = cat.travel_ratio
-    g = G_M_PER_S2
+    ch, tb = rig.chamber, rig.tube
 
     stiffness = 1.0 - np.where(nominal, 0.0, effects["softening"] / 100.0 * seq / n_seq)
-    m_att = np.where(
-        launch, gd.moving_mass_kg + r * r * (cat.plate_kg + cat.payload_kg), gd.moving_mass_kg
-    )
-    m_free = np.where(launch, gd.moving_mass_kg + r * r * cat.plate_kg, gd.moving_mass_kg)
-    # Launch rig: the actuator stands vertical, so the end cap, plate and payload
-    # weigh on it; the contraction runs lie horizontal on the guide rods.
-    load_att = np.where(launch, (gd.moving_mass_kg + r * (cat.plate_kg + cat.payload_kg)) * g, 0)
-    load_free = np.where(launch, (gd.moving_mass_kg + r * cat.plate_kg) * g, 0)
-    viscous = gd.viscous_n_s_per_m + np.where(launch, r * r * cat.plate_viscous_n_s_per_m, 0)
     coulomb = np.asarray(runs.coulomb_n)
     supply = np.asarray(runs.supply_pa)
-    params = dynamics.RunParams(
-        mass_attached_kg=m_att,
-        mass_free_kg=m_free,
-        load_attached_n=load_att,
-        load_free_n=load_free,
-        payload_kg=np.where(launch, cat.payload_kg, 0.0),
-        viscous_n_s_per_m=viscous,
-        coulomb_n=coulomb,
-        stiffness_scale=stiffness,
-        supply_abs_pa=supply + P_ATM_PA,
-        fold_limit_m=np.asarray(runs.fold_limit_m),
-        tilt_friction=np.asarray(runs.tilt_friction),
-        travel_ratio=r,
-    )
+    params = run_params(
+        rig, launch, coulomb, supply, stiffness, np.asarray(runs.fold_limit_m),
+        np.asarray(runs.tilt_friction),
+    )  # fmt: skip
+    load_att = params.load_attached_n
     force = np.maximum(supply * tb.bore_area_m2 + load_att - coulomb, 0.0)
     x0 = tube.static_extension_m(tb, force, stiffness) + np.asarray(runs.prestretch_m)
     state0 = dynamics.initial_state(rig, supply, x0)
@@ -425,8 +449,8 @@ def launch_table(rig: RigPreset, dyn: DynamicResult, seed: int) -> dict[str, np.
     sel = np.asarray(dyn.runs.kind) == "launch"
     supply = np.asarray(dyn.runs.supply_pa)[sel]
     # the launch video's frames before the exhaust: the primed cap, averaged
-    # over PRIMED_FRAMES tracked frames (their own stream, so adding this column
-    # left every other number of a seed unchanged)
+    # over PRIMED_FRAMES tracked frames (their own stream, so this column shifts
+    # no other draw of a seed)
     tracker = noise.stream(seed, "launch_primed")
     primed_sd = rig.noise.marker_jitter_m / math.sqrt(PRIMED_FRAMES)
     primed = dyn.x0_m[sel] + tracker.normal(0.0, primed_sd, int(sel.sum()))

@@ -1,19 +1,23 @@
-"""calibration.json's ``parameters`` and ``statistics`` blocks for the paper model.
+"""``fit(dataset, options, progress) -> ModelFit``: the calibrate plug-in of the paper model.
 
-Values are SI (the unit is named beside each); every parameter carries the
-statistics of the fit it came from: ``r2``, ``rmse``, ``n`` and the
-coefficient's ``stderr`` (None where the fit has no residual degrees of
-freedom). Keys are flat, dotted names so one parameter is one JSON object.
+It fits :class:`~host.models.paper.model.PaperModel` and writes calibration.json's
+``parameters`` and ``statistics`` blocks. Values are SI (the unit is named beside
+each); every parameter carries the statistics of the fit it came from: ``r2``,
+``rmse``, ``n`` and the coefficient's ``stderr`` (None where the fit has no
+residual degrees of freedom). Keys are flat, dotted names so one parameter is
+one JSON object.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+from host.dataset import Dataset
+from host.models.interface import CalibrateOptions, ModelFit, Progress
+from host.models.paper.model import PaperModel, build
 from host.models.polyfit import PolyFit
 
-if TYPE_CHECKING:
-    from host.models.paper import PaperModel
+MODEL_ID = "paper"
 
 
 def _poly(prefix: str, fit: PolyFit, units: list[str], rmse_unit: str) -> dict[str, Any]:
@@ -30,6 +34,19 @@ def _poly(prefix: str, fit: PolyFit, units: list[str], rmse_unit: str) -> dict[s
             "degree": fit.degree,
         }
     return out
+
+
+def _high_line_entry(value: float, unit: str, stderr: float | None, high: PolyFit) -> dict:
+    """A coefficient of a drop line's high-pressure fit, with that fit's statistics."""
+    return {
+        "value": value,
+        "unit": unit,
+        "stderr": stderr,
+        "r2": high.r2,
+        "rmse": high.rmse,
+        "rmse_unit": "Pa",
+        "n": high.n,
+    }
 
 
 def _mm(radius_m: float) -> str:
@@ -58,24 +75,12 @@ def parameters(model: PaperModel) -> dict[str, Any]:
         for f in drops:
             key = f"{label}[{_mm(f.setting)}]" if label == "orifice" else f"sofd[{f.setting:g}deg]"
             hs = f.high.stderr
-            p[f"{key}.drop.slope_high"] = {
-                "value": f.line.slope_high,
-                "unit": "1",
-                "stderr": None if hs is None else hs[1],
-                "r2": f.high.r2,
-                "rmse": f.high.rmse,
-                "rmse_unit": "Pa",
-                "n": f.high.n,
-            }
-            p[f"{key}.drop.intercept"] = {
-                "value": f.line.intercept_pa,
-                "unit": "Pa",
-                "stderr": None if hs is None else hs[0],
-                "r2": f.high.r2,
-                "rmse": f.high.rmse,
-                "rmse_unit": "Pa",
-                "n": f.high.n,
-            }
+            p[f"{key}.drop.slope_high"] = _high_line_entry(
+                f.line.slope_high, "1", None if hs is None else hs[1], f.high
+            )
+            p[f"{key}.drop.intercept"] = _high_line_entry(
+                f.line.intercept_pa, "Pa", None if hs is None else hs[0], f.high
+            )
             low = f.low
             p[f"{key}.drop.slope_low"] = {
                 "value": f.line.slope_low,
@@ -130,3 +135,18 @@ def statistics(model: PaperModel) -> dict[str, Any]:
         "band_points": {_mm(float(r)): int(b.time_s.size) for r, b in model.bands.items()},
         "band_trials": {_mm(float(r)): int(b.n_trials) for r, b in model.bands.items()},
     }
+
+
+def fit(dataset: Dataset, options: CalibrateOptions, progress: Progress) -> ModelFit:
+    """The registry entry of ``--model paper`` (see :mod:`host.models.interface`)."""
+    model = build(dataset, options.co_fit, progress)
+    return ModelFit(
+        model=MODEL_ID,
+        parameters=parameters(model),
+        statistics=statistics(model),
+        height_m=model.height_m,
+        contraction_m=model.contraction_m,
+        height_sd_m=model.height_sd_m,
+        details={"paper_model": model},
+        height_raw_m=model.height_eq3_m,
+    )

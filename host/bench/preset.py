@@ -146,7 +146,8 @@ class Noise:
 
 @dataclass(frozen=True)
 class Protocol:
-    """What the bench measures (the paper's experimental protocol)."""
+    """What the bench measures and how often: the paper's experimental protocol (the
+    name is truth.json's key; :mod:`host.bench.procedure` runs it)."""
 
     static_pressures_pa: tuple[float, ...] = tuple(25e3 * i for i in range(13))
     static_trials: int = 3
