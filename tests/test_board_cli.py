@@ -3,6 +3,7 @@ refusal, --force."""
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
 import pytest
@@ -94,7 +95,8 @@ def test_calibration_check_accepts_its_table_whatever_the_codegen_options(
     out = capsys.readouterr().out
     assert "DONE" in out and "warning" not in out
     assert main(["info", *argv]) == 0
-    assert "runs the expected table: calibration sha256 7aa458d9ea7c" in capsys.readouterr().out
+    shipped = hashlib.sha256(REFERENCE_CALIBRATION.read_bytes()).hexdigest()[:12]
+    assert f"runs the expected table: calibration sha256 {shipped}" in capsys.readouterr().out
 
 
 def test_calibration_check_refuses_another_calibrations_table(capsys) -> None:
@@ -103,11 +105,12 @@ def test_calibration_check_refuses_another_calibrations_table(capsys) -> None:
     argv = ["jump", "100", "--sim-host", "--calibration", str(OTHER_CALIBRATION)]
     assert main(argv) == 1
     err = capsys.readouterr().err.strip()
-    assert "7aa458d9ea7c" in err and "paper_shaped_calibration.json" in err and "--force" in err
+    shipped = hashlib.sha256(REFERENCE_CALIBRATION.read_bytes()).hexdigest()[:12]
+    assert shipped in err and "paper_shaped_calibration.json" in err and "--force" in err
     assert len(err.splitlines()) == 1
     assert main([*argv, "--force"]) == 0
     out = capsys.readouterr().out
-    assert "warning: board table comes from calibration sha256 7aa458d9ea7c" in out
+    assert f"warning: board table comes from calibration sha256 {shipped}" in out
 
 
 @pytest.mark.parametrize("obstacle", ["-5", "+5", ".5", "5.", "1e2", "abc", "12.34"])
