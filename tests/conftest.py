@@ -5,6 +5,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import host  # noqa: F401  first: BLAS single-threaded before numpy loads (host/__init__.py)
+
+# isort: split
 import diagnose_cases
 import pytest
 

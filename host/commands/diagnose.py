@@ -36,6 +36,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--table", help="Table I CSV for --table1 (default: data/paper/table1_launch_heights.csv)"
     )
     parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="worker processes for the independent fits (default: one per CPU); "
+        "the result does not depend on N",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -63,8 +71,12 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("a DATASET directory is required (or --table1)", column="DATASET")
     from host.diagnose import report
     from host.diagnose.run import diagnose_dataset
+    from host.jobs import default_jobs
 
-    diag = diagnose_dataset(args.dataset, args.output, progress=say)
+    if args.jobs is not None and args.jobs < 1:
+        raise InputError("--jobs must be at least 1", column="--jobs")
+    jobs = default_jobs() if args.jobs is None else args.jobs
+    diag = diagnose_dataset(args.dataset, args.output, progress=say, jobs=jobs)
     if args.json:
         sys.stdout.write(report.to_json(diag))
     else:

@@ -24,7 +24,11 @@ from host.models.dynamic.profile import profile_ci95
 
 
 def causes_report(
-    sel: SelectionResult, dataset: Dataset, progress: Callable[[str], None] | None = None
+    sel: SelectionResult,
+    dataset: Dataset,
+    progress: Callable[[str], None] | None = None,
+    *,
+    jobs: int = 1,
 ) -> list[dict[str, Any]]:
     """The ``causes`` section: every candidate ranked (:func:`ranking`), then the ones
     the screen left out.
@@ -43,7 +47,7 @@ def causes_report(
         if accepted:
             say(f"diagnose: profile interval of {tr.name}")
             mp = cause.magnitude_param
-            prof = profile_ci95(tr.result, mp.name)
+            prof = profile_ci95(tr.result, mp.name, jobs=jobs)
             interval = {
                 "ci95_method": "profile",
                 "ci95_covariance": [lo, hi] if lo is not None else None,

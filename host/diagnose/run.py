@@ -57,21 +57,25 @@ def diagnose(
     progress: Callable[[str], None] | None = None,
     candidates: tuple[str, ...] = EXTENSIONS,
     max_causes: int = selection.MAX_CAUSES,
+    jobs: int = 1,
 ) -> Diagnosis:
     """Diagnose ``dataset``: the paper model's errors, the causes, the gain.
 
     ``max_causes`` bounds the selection rounds (each accepted cause costs a round
     of candidate fits); a test that only asks which cause comes first needs one.
+    ``jobs`` worker processes fit the independent fits (multistart starts, a
+    round's candidates, a profile's two sides) at once; the document does not
+    depend on it (:mod:`host.jobs`).
     """
     say = progress or (lambda _m: None)
     t0 = time.perf_counter()
     say("diagnose: fitting the paper model")
     paper, paper_error = _paper_fit(dataset, say)
     say("diagnose: fitting the dynamic model (inherent dynamics: air spring, overshoot)")
-    base = fit_multistart(DynamicModel(characterise(dataset)))
+    base = fit_multistart(DynamicModel(characterise(dataset)), jobs=jobs)
     say(f"diagnose: trying {len(candidates)} candidate causes")
     sel = selection.forward_select(base, candidates=candidates, max_causes=max_causes,
-                                   progress=say)  # fmt: skip
+                                   progress=say, jobs=jobs)  # fmt: skip
     fits = {"dynamic": base, "dynamic_with_causes": sel.final}
     paper_curves = paper_heights = None
     if paper is not None:
@@ -86,7 +90,7 @@ def diagnose(
         "schema": SCHEMA,
         "dataset": {"path": dataset.path, "sha256": dataset.sha256},
         "accepted": list(sel.accepted),
-        "causes": causes.causes_report(sel, dataset, say),
+        "causes": causes.causes_report(sel, dataset, say, jobs=jobs),
         "inherent": parameters.inherent_report(base),
         "gate_areas": parameters.gate_area_report(sel.final),
         "gain": gain.gain_report(dataset, paper_curves, paper_heights, paper_error, fits),
@@ -105,17 +109,19 @@ def diagnose_dataset(
     output: str | Path | None = None,
     *,
     progress: Callable[[str], None] | None = None,
+    jobs: int = 1,
 ) -> Diagnosis:
-    """``host diagnose``: load the dataset at ``path``, diagnose it and write
-    report.md, the figures and diagnosis.json into ``output`` (default
-    ``path/diagnosis``), the directory replaced whole, atomically."""
+    """``host diagnose``: load the dataset at ``path``, diagnose it (``jobs`` worker
+    processes, :func:`diagnose`) and write report.md, the figures and
+    diagnosis.json into ``output`` (default ``path/diagnosis``), the directory
+    replaced whole, atomically."""
     from host.atomic import directory
     from host.dataset import load_dataset
     from host.diagnose import report
 
     say = progress or (lambda _m: None)
     say(f"diagnose: loading {path}")
-    diag = diagnose(load_dataset(path), progress=say)
+    diag = diagnose(load_dataset(path), progress=say, jobs=jobs)
     out = Path(output) if output else Path(path) / "diagnosis"
     with directory(out) as staging:
         report.write(diag, staging)

@@ -23,8 +23,15 @@ from typing import Any
 import numpy as np
 
 from host.diagnose.crossval import cv_score
+from host.jobs import Task, run_all
 from host.models.causes import CATALOGUE, EXTENSIONS
-from host.models.dynamic.fitting import FitResult, fit, fit_multistart
+from host.models.dynamic.fitting import (
+    FitResult,
+    fit,
+    fit_multistart,
+    lowest_cost,
+    multistart_starts,
+)
 from host.models.dynamic.residuals import Selection, Weights, bic_of, residual_vector
 
 MAX_CAUSES = 3
@@ -111,22 +118,29 @@ def _warm_start(current: FitResult, causes: tuple[str, ...]) -> tuple:
     return model, theta
 
 
-def _candidate_fit(current: FitResult, name: str) -> FitResult:
-    """The extended model's best fit: warm start from the nested optimum, or cold starts.
+def _candidate_tasks(current: FitResult, name: str) -> list[Task]:
+    """The fits that make a candidate's result: a warm start, then the cold starts.
 
-    The warm start (cause just off, all parameters polished) cannot lose to the
-    nested model. But a cause that the base parameters partly absorb has its
-    optimum in another basin, which a polish from the nested optimum does not
-    reach (docs/DIAGNOSE.md, section 3, "Starting points"). So the extended
-    model is also fitted from the same starting points as the base
-    (:func:`fit_multistart`, the cause at its start value) and the lower cost
-    is kept.
+    The warm start (the cause just off at the nested optimum, all parameters
+    polished) cannot lose to the nested model. But a cause that the base
+    parameters partly absorb has its optimum in another basin, which a polish
+    from the nested optimum does not reach (docs/DIAGNOSE.md, section 3,
+    "Starting points"). So the extended model is also fitted from the same
+    starting points as the base (:func:`multistart_starts`, the cause at its
+    start value); :func:`_candidate_pick` keeps the lowest cost. Every fit is
+    independent, so a round's fits run at once (:mod:`host.jobs`).
     """
     model, theta0 = _warm_start(current, (*current.model.causes, name))
-    warm = fit(model, theta0=theta0, staged=False, max_nfev=CANDIDATE_NFEV)
+    warm: Task = (fit, (model,), {"theta0": theta0, "staged": False, "max_nfev": CANDIDATE_NFEV})
     p = CATALOGUE[name].magnitude_param
-    start = {p.name: p.start}
-    cold = fit_multistart(model, fixed=start)
+    starts = multistart_starts(model, fixed={p.name: p.start})
+    return [warm, *((fit, (model,), {"theta0": th}) for th in starts)]
+
+
+def _candidate_pick(results: list[FitResult]) -> FitResult:
+    """The candidate's fit from :func:`_candidate_tasks`' results: the cold starts'
+    lowest cost, unless the warm start is at least as low."""
+    warm, cold = results[0], lowest_cost(results[1:])
     return cold if cold.cost < warm.cost else warm
 
 
@@ -246,12 +260,15 @@ def forward_select(
     max_causes: int = MAX_CAUSES,
     keep: int = SCREEN_KEEP,
     progress: Callable[[str], None] | None = None,
+    jobs: int = 1,
 ) -> SelectionResult:
+    """Forward selection from ``base`` (module docstring). ``jobs`` worker processes
+    fit each round's candidates at once; the result does not depend on ``jobs``."""
     say = progress or (lambda _m: None)
     if not base.multistart:
-        # candidates are also fitted from cold starts (_candidate_fit); the nested
+        # candidates are also fitted from cold starts (_candidate_tasks); the nested
         # model must get the same starts, or a candidate wins by its basin alone
-        again = fit_multistart(base.model)
+        again = fit_multistart(base.model, jobs=jobs)
         base = again if again.cost < base.cost else base
     w_ref = base.weights
     current = base
@@ -270,8 +287,15 @@ def forward_select(
             say(f"diagnose: round {rnd} score {name}: {scores[name]:.2f}")
         order = sorted(remaining, key=lambda n: -scores[n])
         screened[rnd] = {n: scores[n] for n in order}
-        for name in order[:keep]:
-            res = _candidate_fit(current, name)
+        names = order[:keep]
+        tasks = [_candidate_tasks(current, name) for name in names]
+        flat = run_all([t for ts in tasks for t in ts], jobs)
+        fitted, at = {}, 0
+        for name, ts in zip(names, tasks, strict=True):
+            fitted[name] = _candidate_pick(flat[at : at + len(ts)])
+            at += len(ts)
+        for name in names:
+            res = fitted[name]
             scheme = scheme_of(name)
             t = Candidate(
                 name=name,

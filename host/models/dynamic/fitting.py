@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
+from host.jobs import run_all
 from host.models.dynamic.model import DynamicModel, Prediction
 from host.models.dynamic.residuals import (
     ResidualLayout,
@@ -355,18 +356,15 @@ the staged fit reaches from ``model.start()`` can be decided by rounding
 end of the range (the default starts at 1.2) reaches the other basin."""
 
 
-def fit_multistart(
+def multistart_starts(
     model: DynamicModel,
     *,
     theta0: np.ndarray | None = None,
     fixed: dict[str, float] | None = None,
-) -> FitResult:
-    """The lowest-cost staged fit over a few starting points (see MULTISTART_POLYTROPIC).
+) -> list[np.ndarray]:
+    """The starting points of :func:`fit_multistart`, in the order it tries them.
 
-    Used by ``host diagnose``, whose comparisons between nested models are only
-    meaningful if each is fitted to its own optimum, not to whichever basin a
-    single start happened to fall in. ``fixed`` overrides start values (a
-    cause's magnitude). ``host calibrate`` keeps the single fit for speed.
+    ``fixed`` overrides start values (a cause's magnitude).
     """
     base_start = model.start() if theta0 is None else np.asarray(theta0, float).copy()
     for name, value in (fixed or {}).items():
@@ -378,11 +376,35 @@ def fit_multistart(
             th = base_start.copy()
             th[i] = n
             starts.append(th)
+    return starts
+
+
+def lowest_cost(results: list[FitResult]) -> FitResult:
+    """The first of the lowest-cost fits (ties go to the earlier start), marked multistart."""
     best: FitResult | None = None
-    for th in starts:
-        res = fit(model, theta0=th)
+    for res in results:
         if best is None or res.cost < best.cost:
             best = res
     assert best is not None
     best.multistart = True
     return best
+
+
+def fit_multistart(
+    model: DynamicModel,
+    *,
+    theta0: np.ndarray | None = None,
+    fixed: dict[str, float] | None = None,
+    jobs: int = 1,
+) -> FitResult:
+    """The lowest-cost staged fit over a few starting points (see MULTISTART_POLYTROPIC).
+
+    Used by ``host diagnose``, whose comparisons between nested models are only
+    meaningful if each is fitted to its own optimum, not to whichever basin a
+    single start happened to fall in. ``fixed`` overrides start values (a
+    cause's magnitude). ``host calibrate`` keeps the single fit for speed. The
+    starts are independent fits: ``jobs`` worker processes fit them at once
+    (:mod:`host.jobs`; the result does not depend on ``jobs``).
+    """
+    starts = multistart_starts(model, theta0=theta0, fixed=fixed)
+    return lowest_cost(run_all([(fit, (model,), {"theta0": th}) for th in starts], jobs))

@@ -12,6 +12,8 @@ docs/DYNAMIC_MODEL.md.
 from __future__ import annotations
 
 import ctypes
+import os
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,6 +28,7 @@ from host.constants import (
     R_AIR_J_PER_KG_K,
     T_AMBIENT_K,
 )
+from host.jobs import in_worker
 
 RUN_FIELDS = (
     "x0_m",
@@ -126,6 +129,26 @@ class SimResult:
         return np.where(self.separated, h, 0.0)
 
 
+MAX_KERNEL_THREADS = 4
+"""Threads one simulation splits its runs over (a call holds a few dozen runs)."""
+
+
+KERNEL_THREADS_ENV = "IPAM_KERNEL_THREADS"
+"""Set to fix the threads of one simulation (benchmarks/diagnose_speed.py sets 1 for
+the previous release's path); results do not depend on it."""
+
+
+def kernel_threads() -> int:
+    """Threads for one simulation: ``$IPAM_KERNEL_THREADS``, else one per CPU up to
+    :data:`MAX_KERNEL_THREADS`; one inside a worker process of :mod:`host.jobs`
+    (the processes share the CPUs)."""
+    if in_worker():
+        return 1
+    if os.environ.get(KERNEL_THREADS_ENV):
+        return max(1, int(os.environ[KERNEL_THREADS_ENV]))
+    return max(1, min(os.cpu_count() or 1, MAX_KERNEL_THREADS))
+
+
 def run_matrix(n_runs: int) -> np.ndarray:
     """A zeroed per-run input matrix; fill columns by :data:`RUN_FIELDS` index."""
     return np.zeros((n_runs, N_RUN))
@@ -178,7 +201,9 @@ def simulate(
     ev = np.zeros((n_runs, 4))
     dp = ctypes.POINTER(ctypes.c_double)
 
-    def chunk(rows: slice) -> int:
+    codes = []
+
+    def chunk(rows: np.ndarray) -> None:
         sub = np.ascontiguousarray(runs[rows])
         xo = np.zeros((n_out, sub.shape[0]))
         eo = np.zeros((sub.shape[0], 4))
@@ -195,9 +220,21 @@ def simulate(
         )
         x_out[:, rows] = xo
         ev[rows] = eo
-        return int(rc)
+        codes.append(int(rc))
 
-    rc = chunk(slice(0, n_runs))
+    # every run is integrated on its own, so the runs can be split between threads
+    # (ctypes releases the GIL) with results identical to one call; interleaved
+    # rows balance long and short records
+    n_threads = min(kernel_threads(), n_runs)
+    groups = [np.arange(k, n_runs, n_threads) for k in range(n_threads)]
+    others = [threading.Thread(target=chunk, args=(rows,)) for rows in groups[1:]]
+    for t in others:
+        t.start()
+    if groups:
+        chunk(groups[0])
+    for t in others:
+        t.join()
+    rc = max(codes, default=0)
     return SimResult(
         t_s=np.arange(n_out) * dt_s * stride,
         x_m=x_out,

@@ -19,6 +19,7 @@ from host.models.causes import CATALOGUE, INHERENT, Param, RunInputs
 from host.models.causes.base import SharedInputs
 from host.models.dynamic import integrate
 from host.models.dynamic.characterisation import Characterisation
+from host.models.dynamic.frames import FrameSampler
 from host.models.dynamic.gate_areas import GateAreas
 from host.models.dynamic.runs import RunTable, dataset_runs, fresh_runs
 
@@ -77,6 +78,23 @@ hardest strokes (a series restriction; docs/DYNAMIC_MODEL.md).
 """
 
 
+def _distinct_rows(mat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(distinct rows in order of first appearance, each row's index among them).
+
+    Exact (bitwise) equality, like ``np.unique(axis=0)``, without its sort: a fit
+    dedupes a few dozen rows ~500 times, and each run is integrated on its own,
+    so the order of the distinct rows changes nothing but the column they land in.
+    """
+    first: dict[bytes, int] = {}
+    inverse = np.empty(mat.shape[0], int)
+    rows = np.ascontiguousarray(mat)
+    for i in range(rows.shape[0]):
+        inverse[i] = first.setdefault(rows[i].tobytes(), len(first))
+    keep = np.zeros(len(first), int)
+    keep[inverse[::-1]] = np.arange(rows.shape[0])[::-1]  # each distinct row's first index
+    return rows[keep], inverse
+
+
 @dataclass
 class Prediction:
     """Simulated data for the dataset's runs."""
@@ -102,6 +120,7 @@ class DynamicModel:
     runs: RunTable = field(init=False)
     """The dataset's runs (:func:`~host.models.dynamic.runs.dataset_runs`)."""
     gates: GateAreas = field(init=False)
+    _frame_sampler: FrameSampler | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
         self.runs = dataset_runs(self.characterisation.dataset)
@@ -297,7 +316,7 @@ class DynamicModel:
         mat[:, c("rho_ref_kg_m3")] = p0_abs / (R_AIR_J_PER_KG_K * T_AMBIENT_K)
         mat[:, c("t_end_s")] = runs.t_end_s
         # runs that differ only in launch-specific columns still differ; dedupe exact rows
-        uniq, inverse = np.unique(mat, axis=0, return_inverse=True)
+        uniq, inverse = _distinct_rows(mat)
         # viscous friction of the plate acts only in launches: fold it into a
         # per-run coulomb-free viscous term by splitting launch/contraction globals
         glob_c = self._globals(values, inp.shared, launch=False)
@@ -399,10 +418,12 @@ class DynamicModel:
         else:
             res, idx, x0 = self.simulate_runs(theta, runs)
         x0_l = np.asarray(x0, float)[nc:]
+        trials = self.characterisation.dataset.contraction.trials
+        sampled = self._frames(res.t_s).curves(res.x_m, idx[:nc]) if res is not None else None
         curves = []
-        for i, trial in enumerate(self.characterisation.dataset.contraction.trials):
-            if idx[i] >= 0 and res is not None:
-                curves.append(np.interp(trial.time_s, res.t_s, res.x_m[:, idx[i]]))
+        for i, trial in enumerate(trials):
+            if idx[i] >= 0 and sampled is not None:
+                curves.append(sampled[i])
             elif base is not None:
                 curves.append(base.contraction_m[i])
             else:
@@ -420,6 +441,14 @@ class DynamicModel:
             ok = ok and base.ok
             return Prediction(curves, heights, ok, None, None, th, x0_l)
         return Prediction(curves, heights, ok, res, idx, th, x0_l)
+
+    def _frames(self, grid_s: np.ndarray) -> FrameSampler:
+        """The trials' frames located on the kernel's output grid, once per grid."""
+        cached = self._frame_sampler
+        if cached is None or cached.grid_size != grid_s.size:
+            times = [t.time_s for t in self.characterisation.dataset.contraction.trials]
+            cached = self._frame_sampler = FrameSampler.of(times, grid_s)
+        return cached
 
     def runs_seen_by(self, name: str) -> np.ndarray | None:
         """Runs whose simulation depends on parameter ``name`` (None: all of them).

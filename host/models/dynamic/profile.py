@@ -10,7 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from host.jobs import run_all
 from host.models.dynamic.fitting import FitResult, fit
+from host.models.dynamic.residuals import Weights
 
 PROFILE_CHI2_95 = 3.841458820694124
 """chi-square quantile, 1 degree of freedom, 95 %: a profile interval's threshold."""
@@ -33,7 +35,7 @@ class Profile:
     s2: float  # residual variance of the reference, objective units
 
 
-def profile_ci95(result: FitResult, name: str) -> Profile:
+def profile_ci95(result: FitResult, name: str, *, jobs: int = 1) -> Profile:
     """95 % profile interval of one parameter: refit everything else with it pinned.
 
     The covariance interval is the quadratic picture at the optimum. Along the
@@ -49,7 +51,8 @@ def profile_ci95(result: FitResult, name: str) -> Profile:
     it reaches chi2(1, 95 %), found by stepping out from the reference value in
     1.96-sd steps, doubling, and interpolating in its square root (linear in the
     value for a quadratic profile). A point below the reference's cost counts
-    as 0 and is reported (``lower_cost_at``).
+    as 0 and is reported (``lower_cost_at``). The two sides are independent
+    walks: ``jobs`` worker processes walk them at once (:mod:`host.jobs`).
     """
     lo_b, hi_b = result.model.bounds()
     i = result.model.names.index(name)
@@ -59,46 +62,65 @@ def profile_ci95(result: FitResult, name: str) -> Profile:
     v0 = float(ref.theta[i])
     s2 = 2.0 * ref.cost / max(result.n_eff - ref.theta.size, 1.0)
     sd = result.sd(name) or 0.1 * (hi_b[i] - lo_b[i])
+    step = 1.96 * max(sd, 1e-12 * max(abs(v0), 1.0))
+    sides = [
+        (_walk, (ref, name, sign, bound, step, weights, s2), {})
+        for sign, bound in ((-1.0, float(lo_b[i])), (1.0, float(hi_b[i])))
+    ]
+    walks = run_all(sides, jobs)
     points: list[tuple[float, float]] = [(v0, 0.0)]
     lowest: tuple[float, float | None] = (ref.cost, None)
-
-    def rise(value: float) -> float:
-        nonlocal lowest
-        theta0 = ref.theta.copy()
-        theta0[i] = value
-        pinned = ref.model.pinned_at(name, value)
-        r = fit(pinned, theta0=theta0, weights=weights, staged=False, max_nfev=PROFILE_NFEV)
-        if r.cost < lowest[0]:
-            lowest = (r.cost, value)
-        d = max(2.0 * (r.cost - ref.cost) / s2, 0.0)
-        points.append((value, d))
-        return d
-
-    ends, open_ends = [], []
-    for sign, bound in ((-1.0, float(lo_b[i])), (1.0, float(hi_b[i]))):
-        v_in, d_in, step = v0, 0.0, 1.96 * max(sd, 1e-12 * max(abs(v0), 1.0))
-        end, is_open = bound, True
-        for _ in range(PROFILE_STEPS):
-            v = float(np.clip(v0 + sign * step, lo_b[i], hi_b[i]))
-            if v == v_in:
-                break  # at the bound already
-            d = rise(v)
-            if d >= PROFILE_CHI2_95:
-                f = (np.sqrt(PROFILE_CHI2_95) - np.sqrt(d_in)) / (np.sqrt(d) - np.sqrt(d_in))
-                end, is_open = v_in + f * (v - v_in), False
-                break
-            v_in, d_in = v, d
-            step *= 2.0
-        else:
-            end = v_in  # not crossed within the steps: the farthest point tried
-        ends.append(end)
-        open_ends.append(is_open)
+    for _end, _open, visited in walks:  # in the serial order: the lower side first
+        for value, d, cost in visited:
+            points.append((value, d))
+            if cost < lowest[0]:
+                lowest = (cost, value)
+    ends = [w[0] for w in walks]
     return Profile(
         ci95=(min(ends), max(ends)),
-        open_ends=(open_ends[0], open_ends[1]),
+        open_ends=(walks[0][1], walks[1][1]),
         points=tuple(sorted(points)),
         lower_cost_at=lowest[1],
         reference_theta=ref.theta,
         reference_cost=ref.cost,
         s2=s2,
     )
+
+
+def _walk(
+    ref: FitResult,
+    name: str,
+    sign: float,
+    bound: float,
+    step: float,
+    weights: Weights,
+    s2: float,
+) -> tuple[float, bool, list[tuple[float, float, float]]]:
+    """One side of a profile: (end, open, [(value, delta chi-square, cost)] in visit order).
+
+    Steps out from the reference value by ``step``, doubling, until the rise
+    crosses the threshold (the end is interpolated in its square root), the
+    bound is reached, or :data:`PROFILE_STEPS` steps are used (the end is then
+    the farthest point tried and the side is open).
+    """
+    lo_b, hi_b = ref.model.bounds()
+    i = ref.model.names.index(name)
+    v0 = float(ref.theta[i])
+    visited: list[tuple[float, float, float]] = []
+    v_in, d_in = v0, 0.0
+    for _ in range(PROFILE_STEPS):
+        v = float(np.clip(v0 + sign * step, lo_b[i], hi_b[i]))
+        if v == v_in:
+            return bound, True, visited  # at the bound already
+        theta0 = ref.theta.copy()
+        theta0[i] = v
+        pinned = ref.model.pinned_at(name, v)
+        r = fit(pinned, theta0=theta0, weights=weights, staged=False, max_nfev=PROFILE_NFEV)
+        d = max(2.0 * (r.cost - ref.cost) / s2, 0.0)
+        visited.append((v, d, r.cost))
+        if d >= PROFILE_CHI2_95:
+            f = (np.sqrt(PROFILE_CHI2_95) - np.sqrt(d_in)) / (np.sqrt(d) - np.sqrt(d_in))
+            return v_in + f * (v - v_in), False, visited
+        v_in, d_in = v, d
+        step *= 2.0
+    return v_in, True, visited

@@ -1,0 +1,59 @@
+"""The simulated traces read at the tracked frames, for every trial in one go.
+
+The kernel writes each run's extension on a uniform time grid; each contraction
+trial is compared frame by frame at its own time stamps. ``np.interp`` per
+trial did that, but a fit makes ~500 predictions of ~70 trials each, and the
+per-call overhead was a tenth of a fit's time. The frames' places on the grid
+never change, so they are located once (:class:`FrameSampler`) and every
+prediction is a few whole-array operations, with ``np.interp``'s own
+arithmetic (``slope * (t - t_j) + x_j``, the grid value itself on a grid point
+or past either end), so the curves are the same to the last bit (tested).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class FrameSampler:
+    """Where every tracked frame of every trial sits on one output grid."""
+
+    grid_size: int
+    bounds: np.ndarray  # trial i's frames are [bounds[i], bounds[i + 1]) of the flat arrays
+    left: np.ndarray  # grid index j of each frame (t_j <= t < t_{j+1}), clipped
+    offset: np.ndarray  # t - t_j
+    span: np.ndarray  # t_{j+1} - t_j (1 where the frame takes a grid value as it is)
+    on_grid: np.ndarray  # bool: the frame takes x_j itself (on a grid point, or past an end)
+
+    @staticmethod
+    def of(times: list[np.ndarray], grid_s: np.ndarray) -> FrameSampler:
+        """Locate the frames ``times`` (one array per trial) on ``grid_s`` (increasing)."""
+        t = np.concatenate(times) if times else np.zeros(0)
+        n = grid_s.size
+        j = np.searchsorted(grid_s, t, side="right") - 1  # last grid point <= t
+        below, above = j < 0, j >= n - 1
+        j = np.clip(j, 0, n - 1)
+        exact = grid_s[j] == t
+        last = np.where(above, n - 1, j)  # past the end: the last grid value
+        j = np.where(below, 0, last)  # before the start: the first grid value
+        on_grid = below | above | exact
+        nxt = np.minimum(j + 1, n - 1)
+        span = np.where(on_grid, 1.0, grid_s[nxt] - grid_s[j])
+        offset = np.where(on_grid, 0.0, t - grid_s[j])
+        bounds = np.concatenate([[0], np.cumsum([a.size for a in times])]).astype(int)
+        return FrameSampler(n, bounds, j, offset, span, on_grid)
+
+    def curves(self, x: np.ndarray, column: np.ndarray) -> list[np.ndarray]:
+        """Each trial's frames read off ``x`` (grid x runs), trial i from column ``column[i]``."""
+        if self.bounds.size < 2:
+            return []
+        col = np.repeat(np.asarray(column, int), np.diff(self.bounds))
+        j = self.left
+        x0 = x[j, col]
+        x1 = x[np.minimum(j + 1, self.grid_size - 1), col]
+        slope = (x1 - x0) / self.span
+        value = np.where(self.on_grid, x0, slope * self.offset + x0)
+        return np.split(value, self.bounds[1:-1])
