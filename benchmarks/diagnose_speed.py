@@ -37,7 +37,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import subprocess
 import sys
 import tempfile
@@ -62,18 +61,13 @@ BENCH_DATASETS = {
 }
 
 
-def _cpu() -> float:
-    own = resource.getrusage(resource.RUSAGE_SELF)
-    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
-
-
 def child(dataset: str, out: Path, jobs: int, max_causes: int, calibrate: bool) -> None:
     """One run in this process: instrument the stages, diagnose, write the figures."""
     import host.diagnose.causes as causes_mod
     import host.diagnose.report as report_mod
     import host.diagnose.run as run
     import host.diagnose.selection as selection
+    from host.jobs import cpu_seconds
     from host.models.dynamic.model import DynamicModel
 
     stats = {s: {"wall_s": 0.0, "cpu_s": 0.0, "predicts": 0, "calls": 0} for s in STAGES}
@@ -95,14 +89,14 @@ def child(dataset: str, out: Path, jobs: int, max_causes: int, calibrate: bool) 
             if active:  # nested inside another stage: counted there
                 return fn(*a, **k)
             active.append(stage)
-            t0, c0, p0 = time.perf_counter(), _cpu(), counter["n"]
+            t0, c0, p0 = time.perf_counter(), cpu_seconds(), counter["n"]
             try:
                 return fn(*a, **k)
             finally:
                 active.pop()
                 e = stats[stage]
                 e["wall_s"] += time.perf_counter() - t0
-                e["cpu_s"] += _cpu() - c0
+                e["cpu_s"] += cpu_seconds() - c0
                 e["predicts"] += counter["n"] - p0
                 e["calls"] += 1
                 if stage == "candidate fits":
@@ -121,18 +115,18 @@ def child(dataset: str, out: Path, jobs: int, max_causes: int, calibrate: bool) 
     timed(report_mod, "write", "report")
     result: dict = {"stages": stats, "jobs": jobs}
     with tempfile.TemporaryDirectory() as tmp:
-        t0, c0 = time.perf_counter(), _cpu()
+        t0, c0 = time.perf_counter(), cpu_seconds()
         diag = run.diagnose_dataset(dataset, Path(tmp) / "diagnosis", jobs=jobs)
-        result["total"] = {"wall_s": time.perf_counter() - t0, "cpu_s": _cpu() - c0}
+        result["total"] = {"wall_s": time.perf_counter() - t0, "cpu_s": cpu_seconds() - c0}
         result["predicts"] = counter["n"]
     result["figures"] = figures(diag.doc)
     if calibrate:
         from host.calibrate.run import calibrate as calibrate_step
 
         with tempfile.TemporaryDirectory() as tmp:
-            t0, c0 = time.perf_counter(), _cpu()
+            t0, c0 = time.perf_counter(), cpu_seconds()
             calibrate_step(dataset, Path(tmp) / "calibration.json")
-            result["calibrate"] = {"wall_s": time.perf_counter() - t0, "cpu_s": _cpu() - c0}
+            result["calibrate"] = {"wall_s": time.perf_counter() - t0, "cpu_s": cpu_seconds() - c0}
     out.write_text(json.dumps(result))
 
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import resource
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
@@ -27,6 +28,17 @@ Task = tuple[Callable[..., Any], tuple[Any, ...], dict[str, Any]]
 """(function, args, kwargs): a module-level function and picklable arguments."""
 
 _IN_WORKER = False
+
+
+def cpu_seconds() -> float:
+    """CPU time (user + system) of this process and of the workers it has reaped.
+
+    Every :func:`run_all` waits for its workers, so after it returns their time is
+    counted: the figure a diagnosis prints beside its wall time.
+    """
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
 
 def default_jobs() -> int:

@@ -18,7 +18,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from host.dataset import load_dataset
-from host.jobs import run_all
+from host.jobs import cpu_seconds, run_all
 from host.models.dynamic import integrate
 from host.models.dynamic.characterisation import characterise
 from host.models.dynamic.fitting import fit, fit_multistart
@@ -88,6 +88,23 @@ def test_run_all_keeps_task_order_and_raises() -> None:
         run_all([(_square, ("a",), {}), (_square, (2.0,), {})], 2)
 
 
+def _burn(cpu_s: float) -> float:
+    """Spend ``cpu_s`` of this process's own CPU time (not wall time)."""
+    import time
+
+    start = time.process_time()
+    while time.process_time() - start < cpu_s:
+        pass
+    return time.process_time() - start
+
+
+def test_cpu_seconds_counts_the_workers() -> None:
+    """The CPU a diagnosis prints includes its workers' (reaped by run_all)."""
+    before = cpu_seconds()
+    spent = run_all([(_burn, (0.15,), {}), (_burn, (0.15,), {})], 2)
+    assert cpu_seconds() - before >= 0.95 * sum(spent)
+
+
 def _same_fit(a, b) -> None:
     assert np.array_equal(a.theta, b.theta)
     assert a.cost == b.cost
@@ -117,7 +134,8 @@ def test_a_diagnosis_does_not_depend_on_its_worker_processes(tmp_path: Path) -> 
     kw = {"candidates": ("rack_drift", "valve_delay"), "max_causes": 1}
     serial = diagnose(ds, jobs=1, **kw).doc
     parallel = diagnose(ds, jobs=2, **kw).doc
-    serial.pop("wall_time_s")
-    parallel.pop("wall_time_s")
+    for doc in (serial, parallel):  # the clocks are the only fields allowed to differ
+        doc.pop("wall_time_s")
+        doc.pop("cpu_time_s")
     assert serial["accepted"] == ["valve_delay"]
     assert serial == parallel

@@ -82,6 +82,10 @@ def run(args: argparse.Namespace) -> int:
     else:
         acc = diag.doc["accepted"]
         print("named cause(s): " + (", ".join(acc) if acc else "none (inherent dynamics only)"))
+        print(
+            f"  took {diag.doc['wall_time_s']:.1f} s wall, {diag.doc['cpu_time_s']:.1f} s CPU "
+            f"({jobs} job{'s' if jobs > 1 else ''})"
+        )
         for key in ("paper", "dynamic", "dynamic_with_causes"):
             g = diag.doc["gain"].get(key, {}).get("launch")
             if g:

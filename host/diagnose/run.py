@@ -22,6 +22,7 @@ import numpy as np
 
 from host.dataset import Dataset
 from host.diagnose import breakdown, causes, gain, parameters, selection
+from host.jobs import cpu_seconds
 from host.jsonclean import clean
 from host.models.causes import EXTENSIONS
 from host.models.dynamic.characterisation import characterise
@@ -68,7 +69,7 @@ def diagnose(
     depend on it (:mod:`host.jobs`).
     """
     say = progress or (lambda _m: None)
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), cpu_seconds()
     say("diagnose: fitting the paper model")
     paper, paper_error = _paper_fit(dataset, say)
     say("diagnose: fitting the dynamic model (inherent dynamics: air spring, overshoot)")
@@ -100,6 +101,7 @@ def diagnose(
         "selection": selection.selection_report(sel),
         "paper_model_error": paper_error,
         "wall_time_s": time.perf_counter() - t0,
+        "cpu_time_s": cpu_seconds() - cpu0,
     }
     return Diagnosis(clean(doc), dataset, paper, base, sel)
 
