@@ -94,3 +94,150 @@ def table_serialise(table: JumpTable) -> bytes:
 def table_crc32(table: JumpTable) -> int:
     """zlib CRC32 (IEEE, reflected, init and xorout 0xFFFFFFFF) of the table bytes."""
     return zlib.crc32(table_serialise(table)) & U32_MAX
+
+
+# --- 2-D tables: one row of points per supply pressure ---------------------------------
+
+FRAC_SHIFT = 15
+"""The pressure fraction between two rows is Q15 (0..32768)."""
+FRAC_ONE = 1 << FRAC_SHIFT
+FRAC_HALF = 1 << (FRAC_SHIFT - 1)
+INV_SHIFT = 24
+"""Row spacing reciprocals are Q24: frac = ((p - P_j) * inv_j + 2^8) >> 9."""
+
+
+@dataclass(frozen=True)
+class SupplyTable:
+    """A 2-D table: rows of apex (0.1 mm) -> angle (0.1 deg) points, one per pressure.
+
+    ``points`` holds every row's points one row after the other (``row_start[j]``
+    is row j's first point, ``row_start[-1]`` the total); its slopes between two
+    rows are 0 (never used). Per row: the pressure (0.1 kPa gauge, strictly
+    increasing), the margin and the clearable obstacle range (0.1 mm); per gap
+    between rows the Q24 reciprocal of its width.
+    """
+
+    points: JumpTable
+    row_start: tuple[int, ...]
+    pressure: tuple[int, ...]
+    margin: tuple[int, ...]
+    min_obstacle: tuple[int, ...]
+    max_obstacle: tuple[int, ...]
+    pressure_inv: tuple[int, ...]
+
+    @property
+    def rows(self) -> int:
+        return len(self.pressure)
+
+    def row(self, j: int) -> JumpTable:
+        """Row j as a 1-D table."""
+        a, b = self.row_start[j], self.row_start[j + 1]
+        p = self.points
+        return JumpTable(p.apex[a:b], p.angle[a:b], p.slope[a : b - 1])
+
+
+def supply_table_make(
+    rows: list[JumpTable],
+    pressure: list[int],
+    margin: list[int],
+    min_obstacle: list[int],
+    max_obstacle: list[int],
+) -> SupplyTable:
+    """Join 1-D rows into a 2-D table; checks every format limit."""
+    n = len(rows)
+    if n < 2 or not len(pressure) == len(margin) == len(min_obstacle) == len(max_obstacle) == n:
+        raise ValueError("a 2-D table needs >= 2 rows, each with a pressure, margin and range")
+    if any(not 0 <= a < b <= U16_MAX for a, b in zip(pressure, pressure[1:], strict=False)):
+        raise ValueError("row pressures must be strictly increasing uint16")
+    for values in (margin, min_obstacle, max_obstacle):
+        if any(not 0 <= v <= U16_MAX for v in values):
+            raise ValueError("row margins and ranges must be uint16")
+    apex: list[int] = []
+    angle: list[int] = []
+    slope: list[int] = []
+    start = [0]
+    for r in rows:
+        if apex:
+            slope.append(0)  # no segment between two rows
+        apex += r.apex
+        angle += r.angle
+        slope += r.slope
+        start.append(len(apex))
+    if start[-1] > 0xFF:
+        raise ValueError("a 2-D table holds at most 255 points (8-bit point indices)")
+    inv = [((1 << INV_SHIFT) + (b - a) // 2) // (b - a) for a, b in zip(pressure, pressure[1:], strict=False)]
+    return SupplyTable(
+        JumpTable(tuple(apex), tuple(angle), tuple(slope)),
+        tuple(start),
+        tuple(pressure),
+        tuple(margin),
+        tuple(min_obstacle),
+        tuple(max_obstacle),
+        tuple(inv),
+    )
+
+
+def supply_at(table: SupplyTable, kpa_tenths: int) -> tuple[int, int] | None:
+    """(row, Q15 fraction) of a pressure between the rows; None below the lowest row."""
+    p = table.pressure
+    if kpa_tenths < p[0]:
+        return None
+    j = 0
+    while j + 2 < len(p) and kpa_tenths >= p[j + 1]:
+        j += 1
+    if kpa_tenths >= p[j + 1]:
+        return j, FRAC_ONE
+    scaled = ((kpa_tenths - p[j]) * table.pressure_inv[j]) & U32_MAX
+    shift = INV_SHIFT - FRAC_SHIFT
+    return j, (scaled + (1 << (shift - 1))) >> shift
+
+
+def lerp(a: int, b: int, frac: int) -> int:
+    """a + (b - a) * frac in Q15, rounded half away from a, as the firmware does it."""
+    if b >= a:
+        return a + (((b - a) * frac + FRAC_HALF) >> FRAC_SHIFT)
+    return a - (((a - b) * frac + FRAC_HALF) >> FRAC_SHIFT)
+
+
+def supply_margin(table: SupplyTable, at: tuple[int, int]) -> int:
+    j, f = at
+    return lerp(table.margin[j], table.margin[j + 1], f)
+
+
+def supply_range(table: SupplyTable, at: tuple[int, int]) -> tuple[int, int]:
+    """The clearable obstacles (0.1 mm) at a pressure: the rows' ranges interpolated."""
+    j, f = at
+    return (
+        lerp(table.min_obstacle[j], table.min_obstacle[j + 1], f),
+        lerp(table.max_obstacle[j], table.max_obstacle[j + 1], f),
+    )
+
+
+def supply_lookup(table: SupplyTable, at: tuple[int, int], target: int) -> int:
+    """Angle (0.1 deg) for a target apex at a pressure: both rows' lookup, then lerp."""
+    j, f = at
+    return lerp(table_lookup(table.row(j), target), table_lookup(table.row(j + 1), target), f)
+
+
+def supply_serialise(table: SupplyTable) -> bytes:
+    """The bytes a 2-D table's CRC32 covers: the 1-D bytes of all its points, then
+    the row count (u16), per row its first point, pressure, margin, lowest and
+    highest clearable obstacle (u16 each), then per gap its reciprocal (u32)."""
+    out = [table_serialise(table.points), struct.pack("<H", table.rows)]
+    for j in range(table.rows):
+        out.append(
+            struct.pack(
+                "<HHHHH",
+                table.row_start[j],
+                table.pressure[j],
+                table.margin[j],
+                table.min_obstacle[j],
+                table.max_obstacle[j],
+            )
+        )
+    out += [struct.pack("<I", v) for v in table.pressure_inv]
+    return b"".join(out)
+
+
+def supply_crc32(table: SupplyTable) -> int:
+    return zlib.crc32(supply_serialise(table)) & U32_MAX

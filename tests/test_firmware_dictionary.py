@@ -34,14 +34,18 @@ def _doc_table(heading: str) -> list[list[str]]:
 def test_the_lists_read_as_the_firmware_declares_them() -> None:
     d = read_dictionary()
     names = [c.name for c in d.commands if not c.test_only]
-    assert names[:2] == ["JUMP", "ANGLE"] and "TABLE?" in names and len(names) == 12
+    assert names[:2] == ["JUMP", "ANGLE"] and "TABLE?" in names and len(names) == 13
+    assert names[-1] == "PRESSURE?"
     assert d.command("status?").reply_word == "STATUS"
     assert d.command("SET").synopsis == "SET <key> <value>"
     assert [c.name for c in d.commands if c.test_only] == ["HANG"]
     assert d.errors[:2] == ("SYNTAX NUMBER", "SYNTAX ARGS")
     prime = d.settings[0]
     assert (prime.key, prime.default, prime.lo, prime.hi) == ("prime_ms", 1000, 10, 10000)
-    assert d.settings[-1].default == "JUMP_TABLE_SERVO_MAX_DEG"
+    servo_max = next(s for s in d.settings if s.key == "servo_max_deg")
+    assert servo_max.default == "JUMP_TABLE_SERVO_MAX_DEG"
+    full = next(s for s in d.settings if s.key == "pressure_full_kpa")
+    assert (full.default, full.lo, full.hi) == (700, 1, 2000)
 
 
 def test_docs_protocol_tables_document_every_declared_entry() -> None:
@@ -119,7 +123,7 @@ def test_one_row_and_a_handler_make_a_command_everyone_sees(with_ping: Path) -> 
         assert board.command("ping?").raw == "OK PING PONG"
         assert board.command("PING? now").raw == "ERR SYNTAX ARGS"
         note = check_arity(HilContext(board, load_generated(), declared=declared))
-    assert note.startswith("13 commands") and note.endswith("PING?")  # the HIL suite
+    assert note.startswith("14 commands") and "PING?" in note  # the HIL suite
 
 
 def test_the_abort_figure_in_docs_firmware_follows_from_the_defaults() -> None:

@@ -41,18 +41,15 @@ from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, pr
 pytest.importorskip("host.sim.firmware")
 from host.sim.firmware import FirmwareSim
 
-KEYS = [
-    "prime_ms",
-    "prime_timeout_ms",
-    "settle_base_ms",
-    "settle_ms_per_deg",
-    "exhaust_ms",
-    "servo_min_us",
-    "servo_max_us",
-    "servo_min_deg",
-    "servo_max_deg",
-]
-DEFAULTS = dict(zip(KEYS, [1000, 3000, 50, 3, 500, 500, 2400, 0, 160], strict=True))
+from host.board.dictionary import read_dictionary
+
+_STAMPS = {"JUMP_TABLE_SERVO_MIN_DEG": 0, "JUMP_TABLE_SERVO_MAX_DEG": 160}
+"""The shipped table's servo-limit stamps, the defaults of the two limit settings."""
+KEYS = list(read_dictionary().setting_keys)
+DEFAULTS = {
+    s.key: s.default if isinstance(s.default, int) else _STAMPS[s.default]
+    for s in read_dictionary().settings
+}
 IMAGE_LEN = 2 + 2 * len(KEYS)  # version, count, values; then the CRC32 (LE)
 HARDWARE = {"JUMP", "ANGLE", "PRIME", "EXHAUST", "TABLE?", "SET", "SAVE"}
 LINE_MAX = 63

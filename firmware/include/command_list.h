@@ -28,7 +28,8 @@
     X("ID?", 1, id, "")                                                                    \
     X("SET", 3, set, "<key> <value>")                                                      \
     X("GET", 2, get, "<key>")                                                              \
-    X("SAVE", 1, save, "")
+    X("SAVE", 1, save, "")                                                                 \
+    X("PRESSURE?", 1, pressure, "")
 
 /* Built with -DFW_TEST_HOOKS only (the host simulator, the fault tests): HANG stops
  * the main loop for good, so the watchdog must reset the MCU. */

@@ -12,6 +12,9 @@
 void event_emit(uint32_t ms, const char *flash_name);
 void event_emit_angle(uint32_t ms, const char *flash_name, uint16_t angle);
 
+/* "EVT <ms> <name> <value>" for any value in tenths (a pressure in 0.1 kPa). */
+#define event_emit_tenths event_emit_angle
+
 /* Hold events from now on; release prints the held ones, in order. */
 void events_hold(void);
 void events_release(void);

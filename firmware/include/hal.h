@@ -30,6 +30,10 @@ void hal_servo_write_us(uint16_t pulse_us);
 
 void hal_led_set(bool on);
 
+/* One 10-bit conversion of ADC channel `channel` (0..7) against AVcc: the
+ * reading of a ratiometric sensor powered from the same 5 V (0..1023). */
+uint16_t hal_adc_read(uint8_t channel);
+
 uint8_t hal_eeprom_read(uint16_t addr);
 void hal_eeprom_write(uint16_t addr, uint8_t value);
 

@@ -12,8 +12,9 @@
 
 #include "status.h"
 
-/* Longest field text: INFO?'s (107 characters with every number at its widest). */
-#define REPLY_FIELDS_MAX 112u
+/* Longest field text: INFO?'s (107 characters with every number at its widest;
+ * 144 with a 2-D table's PRESSURES, LOW and HIGH). */
+#define REPLY_FIELDS_MAX 144u
 
 /* Start a new reply (no fields). */
 void reply_begin(void);

@@ -8,7 +8,12 @@
 /* The settings, declared once: X(id, key, default, min, max). The enum, the key
  * names, the defaults and bounds (settings.c), the EEPROM image's layout and the
  * host's list of keys (host/board/dictionary.py) all come from this list. The
- * servo limits default to the table's stamp (jump_table.h, included by settings.c). */
+ * servo limits default to the table's stamp (jump_table.h, included by settings.c).
+ * The pressure_* keys describe the supply-pressure sensor (pressure.c): a
+ * ratiometric gauge sensor on ADC channel pressure_pin whose output is
+ * pressure_zero_mv at 0 kPa and pressure_full_mv at pressure_full_kpa, both in mV
+ * at a 5.000 V supply (defaults: the common 0.5-4.5 V, 0-700 kPa part); each
+ * reading averages pressure_samples conversions. */
 #define SETTING_LIST(X)                                                                    \
     X(PRIME_MS, "prime_ms", 1000u, 10u, 10000u)                                            \
     X(PRIME_TIMEOUT_MS, "prime_timeout_ms", 3000u, 100u, 20000u)                           \
@@ -18,7 +23,12 @@
     X(SERVO_MIN_US, "servo_min_us", 500u, 400u, 2600u)                                     \
     X(SERVO_MAX_US, "servo_max_us", 2400u, 400u, 2600u)                                    \
     X(SERVO_MIN_DEG, "servo_min_deg", JUMP_TABLE_SERVO_MIN_DEG, 0u, 180u)                  \
-    X(SERVO_MAX_DEG, "servo_max_deg", JUMP_TABLE_SERVO_MAX_DEG, 0u, 180u)
+    X(SERVO_MAX_DEG, "servo_max_deg", JUMP_TABLE_SERVO_MAX_DEG, 0u, 180u)                  \
+    X(PRESSURE_PIN, "pressure_pin", 0u, 0u, 7u)                                            \
+    X(PRESSURE_ZERO_MV, "pressure_zero_mv", 500u, 0u, 5000u)                               \
+    X(PRESSURE_FULL_MV, "pressure_full_mv", 4500u, 0u, 5000u)                              \
+    X(PRESSURE_FULL_KPA, "pressure_full_kpa", 700u, 1u, 2000u)                             \
+    X(PRESSURE_SAMPLES, "pressure_samples", 16u, 1u, 64u)
 
 typedef enum {
 #define SETTING_ENUM(id, key, fallback, lo, hi) SETTING_##id,

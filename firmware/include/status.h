@@ -16,7 +16,8 @@
     X(LIMIT, "LIMIT")                                                                      \
     X(TABLE_CRC, "TABLE CRC")                                                              \
     X(CONFLICT_ORDER, "CONFLICT ORDER")                                                    \
-    X(CONFLICT_TIMING, "CONFLICT TIMING")
+    X(CONFLICT_TIMING, "CONFLICT TIMING")                                                  \
+    X(PRESSURE_LOW, "PRESSURE LOW")
 
 typedef enum {
     STATUS_OK,

@@ -8,6 +8,7 @@
 #include "reply.h"
 #include "sequencer.h"
 #include "servo.h"
+#include "supply.h"
 #include "table_lookup.h"
 
 status_t command_jump(char **argv)
@@ -22,6 +23,9 @@ status_t command_jump(char **argv)
     if (!table_ok()) {
         return STATUS_TABLE_CRC;
     }
+#ifdef JUMP_TABLE_PRESSURES
+    return supply_jump(obstacle);
+#else
     const uint32_t lowest = JUMP_TABLE_MIN_OBSTACLE_TENTHS; /* may be 0: no constant compare */
     if (obstacle < lowest || obstacle > JUMP_TABLE_MAX_OBSTACLE_TENTHS) {
         return reply_range(lowest, JUMP_TABLE_MAX_OBSTACLE_TENTHS, true);
@@ -42,6 +46,7 @@ status_t command_jump(char **argv)
     reply_tenths(angle);
     sequencer_jump(angle);
     return STATUS_OK;
+#endif
 }
 
 status_t command_angle(char **argv)

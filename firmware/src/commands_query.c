@@ -6,6 +6,7 @@
 #include "hal_flash.h"
 #include "jump_table.h"
 #include "reply.h"
+#include "pressure.h"
 #include "sequencer.h"
 #include "servo.h"
 #include "table_lookup.h"
@@ -49,6 +50,14 @@ status_t command_info(char **argv)
     reply_tenths(JUMP_TABLE_SUPPLY_KPA_TENTHS);
     reply_str(FSTR("PAYLOAD"));
     reply_tenths(JUMP_TABLE_PAYLOAD_G_TENTHS);
+#ifdef JUMP_TABLE_PRESSURES
+    reply_str(FSTR("PRESSURES"));
+    reply_u32(JUMP_TABLE_PRESSURES);
+    reply_str(FSTR("LOW"));
+    reply_tenths(flash_read_u16(&jump_table_pressure[0]));
+    reply_str(FSTR("HIGH"));
+    reply_tenths(flash_read_u16(&jump_table_pressure[JUMP_TABLE_PRESSURES - 1u]));
+#endif
     return STATUS_OK;
 }
 
@@ -83,5 +92,15 @@ status_t command_id(char **argv)
     reply_str(cal_sha);
     reply_str(FSTR("HOST"));
     reply_str(host_version);
+    return STATUS_OK;
+}
+
+status_t command_pressure(char **argv)
+{
+    (void)argv;
+    uint16_t counts;
+    reply_tenths(pressure_read(&counts));
+    reply_str(FSTR("ADC"));
+    reply_u32(counts);
     return STATUS_OK;
 }

@@ -3,8 +3,10 @@
 #include "events.h"
 #include "hal.h"
 #include "hal_flash.h"
+#include "jump_table.h"
 #include "servo.h"
 #include "settings.h"
+#include "supply.h"
 
 typedef enum {
     MODE_IDLE,
@@ -19,6 +21,9 @@ static bool supply;
 static uint32_t supply_since; /* when the valve last went to SUPPLY */
 static uint32_t prime_end;    /* JUMP: end of the priming time */
 static uint32_t deadline;     /* end of the current phase */
+#ifdef JUMP_TABLE_PRESSURES
+static bool aimed; /* JUMP: the servo was re-aimed at the primed pressure */
+#endif
 
 /* Wrap-safe "now is at or after t". */
 static bool reached(uint32_t now, uint32_t t) { return (int32_t)(now - t) >= 0; }
@@ -60,6 +65,9 @@ void sequencer_jump(uint16_t angle)
     prime_end = now + prime;
     deadline = now + (prime > settle ? prime : settle);
     mode = MODE_JUMP_PRIME;
+#ifdef JUMP_TABLE_PRESSURES
+    aimed = false;
+#endif
     event_emit(now, FSTR("PRIME"));
     event_emit_angle(now, FSTR("SERVO"), angle);
 }
@@ -111,6 +119,22 @@ void sequencer_poll(void)
     }
     switch (mode) {
     case MODE_JUMP_PRIME:
+#ifdef JUMP_TABLE_PRESSURES
+        if (reached(now, deadline) && !aimed) {
+            /* the tube holds the pressure its stroke starts from: aim for it */
+            aimed = true;
+            uint16_t angle = servo_angle();
+            if (!supply_primed(now, &angle)) {
+                sequencer_abort(); /* gate to minimum flow, then vent */
+                break;
+            }
+            if (angle != servo_angle()) {
+                deadline = now + servo_move(angle);
+                event_emit_angle(now, FSTR("SERVO"), angle);
+                break;
+            }
+        }
+#endif
         if (reached(now, deadline)) {
             valve_set(false, now);
             deadline = now + settings_get(SETTING_EXHAUST_MS);

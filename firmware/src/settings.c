@@ -55,11 +55,17 @@ static settings_result_t values_check(const uint16_t *v)
         }
     }
     if (v[SETTING_SERVO_MIN_US] >= v[SETTING_SERVO_MAX_US] ||
-        v[SETTING_SERVO_MIN_DEG] >= v[SETTING_SERVO_MAX_DEG]) {
+        v[SETTING_SERVO_MIN_DEG] >= v[SETTING_SERVO_MAX_DEG] ||
+        v[SETTING_PRESSURE_ZERO_MV] >= v[SETTING_PRESSURE_FULL_MV]) {
         return SETTINGS_ORDER;
     }
     uint32_t settle = settle_max_of(v);
     uint32_t prime = v[SETTING_PRIME_MS] > settle ? v[SETTING_PRIME_MS] : settle;
+#ifdef JUMP_TABLE_PRESSURES
+    /* A 2-D table re-aims the servo at the end of priming (supply.c): one more
+     * travel with the valve at SUPPLY before an abort's. */
+    prime += settle;
+#endif
     return prime + settle <= v[SETTING_PRIME_TIMEOUT_MS] ? SETTINGS_OK : SETTINGS_TIMING;
 }
 

@@ -97,6 +97,11 @@ class FirmwareSim:
         lib.sim_eeprom_size.restype = ctypes.c_uint16
         lib.table_lookup.argtypes = [ctypes.c_uint16]
         lib.table_lookup.restype = ctypes.c_uint16
+        lib.sim_set_adc.argtypes = [ctypes.c_uint8, ctypes.c_uint16, ctypes.c_uint16]
+        lib.sim_lookup_at.argtypes = [ctypes.c_uint16, ctypes.c_uint16]
+        lib.sim_lookup_at.restype = ctypes.c_int32
+        lib.sim_margin_at.argtypes = [ctypes.c_uint16]
+        lib.sim_margin_at.restype = ctypes.c_int32
 
     # -- stimulus --------------------------------------------------------------
     def reset(self, watchdog: bool = False) -> None:
@@ -188,6 +193,11 @@ class FirmwareSim:
         """Bytes or samples dropped because a simulator queue was full."""
         return int(self._lib.sim_lost())
 
+    def set_adc(self, channel: int, counts: int, supply_counts: int | None = None) -> None:
+        """What ADC ``channel`` reads (10-bit counts): ``counts`` while the valve is at
+        EXHAUST, ``supply_counts`` (default the same) while it is at SUPPLY."""
+        self._lib.sim_set_adc(channel, counts, counts if supply_counts is None else supply_counts)
+
     def eeprom_read(self, addr: int) -> int:
         """One byte of the simulated EEPROM."""
         return int(self._lib.sim_eeprom_peek(addr))
@@ -204,6 +214,17 @@ class FirmwareSim:
     def table_lookup(self, target_tenths: int) -> int:
         """The firmware's own ``table_lookup()``: angle (0.1 deg) for an apex (0.1 mm)."""
         return int(self._lib.table_lookup(target_tenths))
+
+    def lookup_at(self, kpa_tenths: int, target_tenths: int) -> int | None:
+        """The firmware's 2-D lookup: angle (0.1 deg) for an apex at a supply pressure
+        (0.1 kPa); None below the lowest row. A 1-D table ignores the pressure."""
+        angle = int(self._lib.sim_lookup_at(kpa_tenths, target_tenths))
+        return None if angle < 0 else angle
+
+    def margin_at(self, kpa_tenths: int) -> int | None:
+        """The firmware's margin (0.1 mm) at a supply pressure; None below the lowest row."""
+        margin = int(self._lib.sim_margin_at(kpa_tenths))
+        return None if margin < 0 else margin
 
     def _drain(self) -> None:
         buf = (ctypes.c_uint8 * 4096)()

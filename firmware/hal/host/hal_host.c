@@ -12,7 +12,9 @@
 #include "fw.h"
 #include "hal.h"
 #include "servo.h"
+#include "jump_table.h"
 #include "sim.h"
+#include "table_lookup.h"
 
 #define WIRE_SIZE 4096u
 #define RX_SIZE 64u /* as hal/avr/uart.c */
@@ -41,6 +43,8 @@ static struct {
     sim_sample_t outputs;
     uint32_t lost;
     uint8_t eeprom[EEPROM_SIZE];
+    uint16_t adc_exhaust[SIM_ADC_CHANNELS]; /* counts while the valve is at EXHAUST */
+    uint16_t adc_supply[SIM_ADC_CHANNELS];  /* counts once it is at SUPPLY */
 } rig;
 
 static void outputs_record(void)
@@ -100,6 +104,19 @@ void hal_led_set(bool on)
         rig.outputs.led = on;
         outputs_record();
     }
+}
+
+uint16_t hal_adc_read(uint8_t channel)
+{
+    channel &= SIM_ADC_CHANNELS - 1u;
+    return rig.outputs.valve ? rig.adc_supply[channel] : rig.adc_exhaust[channel];
+}
+
+void sim_set_adc(uint8_t channel, uint16_t exhaust_counts, uint16_t supply_counts)
+{
+    channel &= SIM_ADC_CHANNELS - 1u;
+    rig.adc_exhaust[channel] = exhaust_counts & 0x3FFu;
+    rig.adc_supply[channel] = supply_counts & 0x3FFu;
 }
 
 uint8_t hal_eeprom_read(uint16_t addr) { return addr < EEPROM_SIZE ? rig.eeprom[addr] : 0xFFu; }
@@ -251,3 +268,31 @@ bool sim_hung(void) { return rig.hung; }
 uint8_t sim_eeprom_peek(uint16_t addr) { return hal_eeprom_read(addr); }
 void sim_eeprom_poke(uint16_t addr, uint8_t value) { hal_eeprom_write(addr, value); }
 uint16_t sim_eeprom_size(void) { return EEPROM_SIZE; }
+
+int32_t sim_lookup_at(uint16_t kpa_tenths, uint16_t target)
+{
+#ifdef JUMP_TABLE_PRESSURES
+    table_at_t at;
+    if (!table_at_pressure(kpa_tenths, &at)) {
+        return -1;
+    }
+    return table_lookup_at(&at, target);
+#else
+    (void)kpa_tenths;
+    return table_lookup(target);
+#endif
+}
+
+int32_t sim_margin_at(uint16_t kpa_tenths)
+{
+#ifdef JUMP_TABLE_PRESSURES
+    table_at_t at;
+    if (!table_at_pressure(kpa_tenths, &at)) {
+        return -1;
+    }
+    return table_margin_at(&at);
+#else
+    (void)kpa_tenths;
+    return JUMP_TABLE_MARGIN_TENTHS;
+#endif
+}

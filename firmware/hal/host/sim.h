@@ -60,4 +60,17 @@ uint8_t sim_eeprom_peek(uint16_t addr);
 void sim_eeprom_poke(uint16_t addr, uint8_t value);
 uint16_t sim_eeprom_size(void);
 
+/* The analog inputs (a new board reads 0 on every channel). A channel reads
+ * `exhaust_counts` while the valve is at EXHAUST and `supply_counts` while it is
+ * at SUPPLY: a supply-pressure sensor on a tank sees the tank before a prime
+ * draws from it, then the pressure tank and tube settle at together (the bench's
+ * tank model computes both). Counts are 10-bit. */
+#define SIM_ADC_CHANNELS 8u
+void sim_set_adc(uint8_t channel, uint16_t exhaust_counts, uint16_t supply_counts);
+
+/* The table at a supply pressure (0.1 kPa): the angle for a target apex and the
+ * margin; -1 below a 2-D table's lowest row. A 1-D table ignores the pressure. */
+int32_t sim_lookup_at(uint16_t kpa_tenths, uint16_t target);
+int32_t sim_margin_at(uint16_t kpa_tenths);
+
 #endif /* SIM_H */
