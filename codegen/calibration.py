@@ -9,6 +9,7 @@ half-plausible table.
 
 from __future__ import annotations
 
+import itertools
 import math
 import re
 from dataclasses import dataclass
@@ -44,6 +45,12 @@ class Calibration:
     """(commanded angle deg, measured launch sd mm) of the rows with a measurement."""
     launch_rows: tuple[LaunchRow, ...] = ()
     """The launch_table rows with a measured mean and a prediction."""
+    surface_kpa: tuple[float, ...] | None = None
+    """``height_surface.supply_kpa``: the dense supply pressures (None: a 1-D calibration)."""
+    surface_mm: tuple[tuple[float, ...], ...] | None = None
+    """``height_surface.height_mm``: one height per curve angle at each of them."""
+    launch_sd_by_supply: tuple[tuple[float, float, float], ...] = ()
+    """(supply kPa, angle deg, measured sd mm) of the launch rows that name their supply."""
 
 
 @dataclass(frozen=True)
@@ -141,6 +148,7 @@ def calibration_parse(doc: Any, *, sha256: str, file: str | Path | None = None) 
         raise fail("launch_table", "expected a list of rows")
     launch_sd = []
     launch_rows = []
+    by_supply = []
     for i, row in enumerate(rows):
         where = f"launch_table[{i}]."
         sd = get(row, "measured_sd_mm", where)
@@ -153,6 +161,9 @@ def calibration_parse(doc: Any, *, sha256: str, file: str | Path | None = None) 
             angle = number(get(row, "angle_deg", where), f"{where}angle_deg")
             if sd_value is not None:
                 launch_sd.append((angle, sd_value))
+                if row.get("supply_kpa") is not None:
+                    supply = number(row["supply_kpa"], f"{where}supply_kpa")
+                    by_supply.append((supply, angle, sd_value))
             mean, pred = row.get("measured_mean_mm"), row.get("predicted_mm")
             if mean is not None and pred is not None:
                 opening = row.get("percent_open")
@@ -165,7 +176,11 @@ def calibration_parse(doc: Any, *, sha256: str, file: str | Path | None = None) 
                         None if opening is None else number(opening, f"{where}percent_open"),
                     )
                 )
+    surface_kpa, surface_mm = _surface(doc.get("height_surface"), len(angles), numbers, fail)
     return Calibration(
+        surface_kpa=surface_kpa,
+        surface_mm=surface_mm,
+        launch_sd_by_supply=tuple(by_supply),
         sha256=sha256,
         model=text(get(doc, "model", ""), "model"),
         host_version=text(get(doc, "host_version", ""), "host_version"),
@@ -182,6 +197,27 @@ def calibration_parse(doc: Any, *, sha256: str, file: str | Path | None = None) 
         launch_sd_mm=tuple(launch_sd),
         launch_rows=tuple(launch_rows),
     )
+
+
+def _surface(
+    surface: Any, n_angles: int, numbers: Any, fail: Any
+) -> tuple[tuple[float, ...] | None, tuple[tuple[float, ...], ...] | None]:
+    """``height_surface`` (optional): increasing supply pressures, one curve each."""
+    if surface is None:
+        return None, None
+    key = "height_surface"
+    if not isinstance(surface, dict):
+        raise fail(key, "expected an object with supply_kpa and height_mm")
+    kpa = numbers(surface.get("supply_kpa"), f"{key}.supply_kpa")
+    if len(kpa) < 2 or any(not 0 < a < b <= 6553.0 for a, b in itertools.pairwise(kpa)):
+        raise fail(f"{key}.supply_kpa", "expected >= 2 increasing pressures within 0..6553")
+    rows = surface.get("height_mm")
+    if not isinstance(rows, list) or len(rows) != len(kpa):
+        raise fail(f"{key}.height_mm", "expected one list of heights per supply pressure")
+    heights = tuple(numbers(r, f"{key}.height_mm[{i}]") for i, r in enumerate(rows))
+    if any(len(h) != n_angles for h in heights):
+        raise fail(f"{key}.height_mm", "expected one height per height_curve angle")
+    return kpa, heights
 
 
 def _check_grid(angles: tuple[float, ...], heights: tuple[float, ...], fail: Any) -> None:

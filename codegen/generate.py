@@ -88,6 +88,8 @@ def stale_files(gen: Generated, firmware_dir: str | Path) -> list[str]:
 
 def summary(gen: Generated) -> list[str]:
     """The table's points, CRC, interpolation error, margin and clearable obstacles."""
+    if gen.surface is not None:
+        return _surface_summary(gen)
     built = gen.built
     t = built.table
     return [
@@ -99,4 +101,28 @@ def summary(gen: Generated) -> list[str]:
         f"{built.worst_total_mm:.3f} mm",
         f"margin {gen.margin_tenths / 10:.1f} mm ({gen.margin_source}); clearable obstacles "
         f"{gen.min_obstacle_tenths / 10:.1f}..{gen.max_obstacle_tenths / 10:.1f} mm",
+    ]
+
+
+def _surface_summary(gen: Generated) -> list[str]:
+    """A 2-D table's rows, size, CRC, interpolation error (worst, and per pressure), margins."""
+    from codegen.surface import FLASH_BUDGET_BYTES, table_bytes
+
+    surface = gen.surface
+    assert surface is not None
+    t = surface.table
+    kpa = [p / 10 for p in t.pressure]
+    per = ", ".join(f"{k:g} {e:.2f}" for k, e in surface.worst_by_kpa)
+    rows = ", ".join(
+        f"{k:g} kPa: {t.min_obstacle[j] / 10:.1f}..{t.max_obstacle[j] / 10:.1f} mm "
+        f"(margin {t.margin[j] / 10:.1f})"
+        for j, k in enumerate(kpa)
+    )
+    return [
+        f"2-D table: {t.rows} pressures {kpa[0]:g}..{kpa[-1]:g} kPa "
+        f"({', '.join(f'{k:g}' for k in kpa)}), {len(t.points.apex)} points, "
+        f"{table_bytes(t)} B of flash (budget {FLASH_BUDGET_BYTES}), CRC32 {gen.crc32:08x}",
+        f"worst interpolation error {surface.worst_interp_mm:.3f} mm at {surface.worst_at_kpa:g} "
+        f"kPa, obstacle {surface.worst_at_tenths / 10:.1f} mm; per supply kPa (mm): {per}",
+        f"clearable obstacles per row: {rows}",
     ]

@@ -11,6 +11,7 @@ must return identical integers for every input; keep the two in step.
 
 from __future__ import annotations
 
+import itertools
 import struct
 import zlib
 from dataclasses import dataclass
@@ -147,7 +148,7 @@ def supply_table_make(
     n = len(rows)
     if n < 2 or not len(pressure) == len(margin) == len(min_obstacle) == len(max_obstacle) == n:
         raise ValueError("a 2-D table needs >= 2 rows, each with a pressure, margin and range")
-    if any(not 0 <= a < b <= U16_MAX for a, b in zip(pressure, pressure[1:], strict=False)):
+    if any(not 0 <= a < b <= U16_MAX for a, b in itertools.pairwise(pressure)):
         raise ValueError("row pressures must be strictly increasing uint16")
     for values in (margin, min_obstacle, max_obstacle):
         if any(not 0 <= v <= U16_MAX for v in values):
@@ -165,7 +166,10 @@ def supply_table_make(
         start.append(len(apex))
     if start[-1] > 0xFF:
         raise ValueError("a 2-D table holds at most 255 points (8-bit point indices)")
-    inv = [((1 << INV_SHIFT) + (b - a) // 2) // (b - a) for a, b in zip(pressure, pressure[1:], strict=False)]
+    inv = [
+        ((1 << INV_SHIFT) + (b - a) // 2) // (b - a)
+        for a, b in itertools.pairwise(pressure)
+    ]
     return SupplyTable(
         JumpTable(tuple(apex), tuple(angle), tuple(slope)),
         tuple(start),
@@ -213,10 +217,40 @@ def supply_range(table: SupplyTable, at: tuple[int, int]) -> tuple[int, int]:
     )
 
 
+PLACE_SHIFT = 16
+"""A target's place in the apex range at a pressure is Q16 (0..65536)."""
+
+
+def place_in(lo: int, hi: int, target: int) -> int:
+    """Q16 place of ``target`` in lo..hi (the 2-D lookup's one division)."""
+    if target >= hi:
+        return 1 << PLACE_SHIFT
+    if target <= lo:
+        return 0
+    return ((target - lo) << PLACE_SHIFT) // (hi - lo)
+
+
+def place_apex(row: JumpTable, place: int) -> int:
+    """The apex (0.1 mm) at a Q16 place in a row's own apex range, rounded."""
+    lo, span = row.apex[0], row.apex[-1] - row.apex[0]
+    return lo + ((place * span + (1 << (PLACE_SHIFT - 1))) >> PLACE_SHIFT)
+
+
 def supply_lookup(table: SupplyTable, at: tuple[int, int], target: int) -> int:
-    """Angle (0.1 deg) for a target apex at a pressure: both rows' lookup, then lerp."""
+    """Angle (0.1 deg) for a target apex at a pressure (``table_lookup_at`` in C).
+
+    The two rows' apex ranges interpolated to the pressure; the target's place in
+    that range carried to each row's own range; each row's 1-D lookup there; the
+    two angles interpolated in pressure.
+    """
     j, f = at
-    return lerp(table_lookup(table.row(j), target), table_lookup(table.row(j + 1), target), f)
+    low, high = table.row(j), table.row(j + 1)
+    lo = lerp(low.apex[0], high.apex[0], f)
+    hi = lerp(low.apex[-1], high.apex[-1], f)
+    place = place_in(lo, hi, target)
+    return lerp(
+        table_lookup(low, place_apex(low, place)), table_lookup(high, place_apex(high, place)), f
+    )
 
 
 def supply_serialise(table: SupplyTable) -> bytes:

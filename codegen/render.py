@@ -15,9 +15,10 @@ import jinja2
 import numpy as np
 
 from codegen.calibration import Calibration, servo_range_deg, servo_range_mask
-from codegen.lookup import SLOPE_SHIFT, table_crc32
+from codegen.lookup import SLOPE_SHIFT, supply_crc32, table_crc32
 from codegen.margin import margin_choose
 from codegen.plausibility import curve_problem
+from codegen.surface import BuiltSurface, surface_build, table_bytes
 from codegen.table import BuiltTable, TableError, table_build
 from host.errors import InputError
 
@@ -41,6 +42,9 @@ class Generated:
     margin_source: str
     min_obstacle_tenths: int
     max_obstacle_tenths: int
+    surface: BuiltSurface | None = None
+    """The 2-D table (a calibration across supply pressures); ``built`` is then its
+    lowest row's 1-D table."""
 
 
 def _tenths(value: float) -> int:
@@ -96,8 +100,9 @@ def render_tables(
     curve that is not physical over the table's span raises :class:`CurveError`
     unless ``force``.
     """
+    if cal.surface_kpa is not None:
+        return _render_surface(cal, margin, points, host_version, force=force)
     # whole degrees, as the servo-limit settings hold them: every table angle is within
-    servo_min, servo_max = servo_range_deg(cal)
     angles = np.asarray(cal.curve_angle_deg)
     inside = servo_range_mask(cal)
     grid_deg, grid_mm = angles[inside], np.asarray(cal.curve_height_mm)[inside]
@@ -116,7 +121,26 @@ def render_tables(
     if hi <= lo:
         raise InputError(f"a margin of {margin_t / 10:.1f} mm leaves no clearable obstacle")
     crc = table_crc32(table)
-    stamps = {
+    stamps = _stamps(cal, host_version, crc, margin_t, source, lo, hi, built, len(table.apex))
+    rows = list(zip(table.apex, table.angle, strict=True))
+    files = _render(stamps, rows, table.slope)
+    return Generated(files, built, crc, margin_t, source, lo, hi)
+
+
+def _stamps(
+    cal: Calibration,
+    host_version: str,
+    crc: int,
+    margin_t: int,
+    source: str,
+    lo: int,
+    hi: int,
+    built: BuiltTable | BuiltSurface,
+    points: int,
+) -> dict:
+    """The values the templates stamp (a 2-D table adds its ``pressures``)."""
+    servo_min, servo_max = servo_range_deg(cal)
+    return {
         "crc32": f"0x{crc:08x}",
         "crc32_hex": f"{crc:08x}",
         "cal_sha": cal.sha256[:SHA_PREFIX],
@@ -134,8 +158,12 @@ def render_tables(
         "servo_max": servo_max,
         "slope_shift": SLOPE_SHIFT,
         "worst_interp": f"{built.worst_interp_mm:.3f}",
-        "points": len(table.apex),
+        "points": points,
+        "pressures": 0,
     }
+
+
+def _render(stamps: dict, rows: list, slopes: tuple, **extra: object) -> dict[str, str]:
     env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(TEMPLATES),
         block_start_string="<%",
@@ -150,12 +178,52 @@ def render_tables(
         undefined=jinja2.StrictUndefined,
         autoescape=False,
     )
-    rows = list(zip(table.apex, table.angle, strict=True))
-    files = {
-        out: env.get_template(name).render(s=stamps, rows=rows, slopes=table.slope)
+    return {
+        out: env.get_template(name).render(s=stamps, rows=rows, slopes=slopes, **extra)
         for out, name in OUTPUTS.items()
     }
-    return Generated(files, built, crc, margin_t, source, lo, hi)
+
+
+def _render_surface(
+    cal: Calibration, margin: str, points: int | None, host_version: str, *, force: bool
+) -> Generated:
+    """The 2-D table (docs/CODEGEN.md, "2-D table"): rows of points per pressure."""
+    if margin != "auto" or points is not None:
+        raise InputError("a 2-D table (height_surface) takes --margin-mm auto and no --points")
+    servo = servo_range_mask(cal)
+    if not force:
+        for kpa, heights in zip(cal.surface_kpa or (), cal.surface_mm or (), strict=True):
+            grid_deg = np.asarray(cal.curve_angle_deg)[servo]
+            grid_mm = np.asarray(heights)[servo]
+            used = np.arange(grid_deg.size) <= int(np.argmax(grid_mm))
+            problem = curve_problem(cal, grid_deg[used], grid_mm[used])
+            if problem is not None:
+                raise CurveError(f"{problem} (height_surface at {kpa:g} kPa)")
+    surface = surface_build(cal)
+    t = surface.table
+    crc = supply_crc32(t)
+    lo, hi, margin_t = min(t.min_obstacle), max(t.max_obstacle), max(t.margin)
+    lowest = surface_row_built(surface)
+    stamps = _stamps(cal, host_version, crc, margin_t, surface.margin_source, lo, hi, surface,
+                     len(t.points.apex))  # fmt: skip
+    stamps["pressures"] = t.rows
+    stamps["table_bytes"] = table_bytes(t)
+    rows = list(zip(t.points.apex, t.points.angle, strict=True))
+    pressure_rows = [
+        {"start": t.row_start[j], "kpa": t.pressure[j], "margin": t.margin[j],
+         "min": t.min_obstacle[j], "max": t.max_obstacle[j]}
+        for j in range(t.rows)
+    ]  # fmt: skip
+    files = _render(stamps, rows, t.points.slope, pressure_rows=pressure_rows,
+                    row_end=t.row_start[-1], inverses=t.pressure_inv)  # fmt: skip
+    return Generated(files, lowest, crc, margin_t, surface.margin_source, lo, hi, surface)
+
+
+def surface_row_built(surface: BuiltSurface) -> BuiltTable:
+    """The lowest row as a :class:`BuiltTable` (what ``TABLE?``-style 1-D views show)."""
+    return BuiltTable(surface.table.row(0), surface.worst_interp_mm,
+                      surface.worst_at_tenths, surface.worst_interp_mm,
+                      surface.worst_interp_mm)  # fmt: skip
 
 
 def _printable(text: str) -> bool:

@@ -168,6 +168,7 @@ def table_build(
     angle_deg: list[float] | tuple[float, ...] | np.ndarray,
     height_mm: list[float] | tuple[float, ...] | np.ndarray,
     points: int | None = None,
+    tolerance: float = TOLERANCE_MM,
 ) -> BuiltTable:
     """Table for a curve sampled on an increasing angle grid.
 
@@ -178,7 +179,7 @@ def table_build(
     """
     inv = inverse_sample(np.asarray(angle_deg, float), np.asarray(height_mm, float))
     if points is None:
-        built = _build_at(inv, TOLERANCE_MM)
+        built = _build_at(inv, tolerance)
         if len(built.table.apex) > POINTS_MAX:
             raise TableError(f"the curve needs {len(built.table.apex)} points (max {POINTS_MAX})")
         if built.worst_excess_mm > TOLERANCE_MM:

@@ -39,9 +39,8 @@ from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, precondition, rule
 
 pytest.importorskip("host.sim.firmware")
-from host.sim.firmware import FirmwareSim
-
 from host.board.dictionary import read_dictionary
+from host.sim.firmware import FirmwareSim
 
 _STAMPS = {"JUMP_TABLE_SERVO_MIN_DEG": 0, "JUMP_TABLE_SERVO_MAX_DEG": 160}
 """The shipped table's servo-limit stamps, the defaults of the two limit settings."""

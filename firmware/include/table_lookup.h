@@ -30,6 +30,9 @@ uint32_t table_crc_at_boot(void);
 #define TABLE_FRAC_ONE (1u << TABLE_FRAC_SHIFT)
 #define TABLE_FRAC_HALF (1UL << (TABLE_FRAC_SHIFT - 1u))
 #define TABLE_INV_SHIFT 24u
+#define TABLE_PLACE_SHIFT 16u
+#define TABLE_PLACE_ONE (1UL << TABLE_PLACE_SHIFT)
+#define TABLE_PLACE_HALF (1UL << (TABLE_PLACE_SHIFT - 1u))
 
 typedef struct {
     uint8_t row;   /* the lower of the two rows the pressure lies between */
@@ -48,8 +51,14 @@ uint16_t table_margin_at(const table_at_t *at);
 uint16_t table_min_obstacle_at(const table_at_t *at);
 uint16_t table_max_obstacle_at(const table_at_t *at);
 
-/* Angle (0.1 deg) for a target apex: each of the two rows' 1-D lookup, then
- * table_lerp between them; exact at every grid point. */
+/* Angle (0.1 deg) for a target apex at a pressure. The rows' apex ranges are
+ * interpolated to the pressure; the target's place in that range (Q16, one
+ * division) is carried to each row's own range, each row's 1-D lookup answers
+ * there, and the two angles are interpolated in pressure. At a row's pressure
+ * the place maps back to the target itself, so the lookup is that row's 1-D
+ * lookup: exact at every grid point. The place, not the apex, is what two
+ * rows agree on: at the same fraction of its range a wider gate is needed at
+ * every pressure (docs/CODEGEN.md, "2-D table"). */
 uint16_t table_lookup_at(const table_at_t *at, uint16_t target);
 
 #endif /* TABLE_LOOKUP_H */

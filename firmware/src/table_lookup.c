@@ -133,13 +133,33 @@ uint16_t table_margin_at(const table_at_t *at) { return row_pair(jump_table_row_
 uint16_t table_min_obstacle_at(const table_at_t *at) { return row_pair(jump_table_row_min, at); }
 uint16_t table_max_obstacle_at(const table_at_t *at) { return row_pair(jump_table_row_max, at); }
 
+/* Where `target` lies in a row's apex range scaled to another's: the target's
+ * place between lo and hi (Q16) carried to first..last's own range. */
+static uint16_t row_scale(uint32_t place, uint8_t first, uint8_t last)
+{
+    uint16_t lo = flash_read_u16(&jump_table_apex[first]);
+    uint16_t span = (uint16_t)(flash_read_u16(&jump_table_apex[last]) - lo);
+    return (uint16_t)(lo + (uint16_t)((place * span + TABLE_PLACE_HALF) >> TABLE_PLACE_SHIFT));
+}
+
 uint16_t table_lookup_at(const table_at_t *at, uint16_t target)
 {
     uint8_t first = flash_read_u8(&jump_table_row[at->row]);
     uint8_t split = flash_read_u8(&jump_table_row[at->row + 1u]);
-    uint8_t end = flash_read_u8(&jump_table_row[at->row + 2u]);
-    uint16_t low = row_lookup(first, (uint8_t)(split - 1u), target);
-    uint16_t high = row_lookup(split, (uint8_t)(end - 1u), target);
+    uint8_t last = (uint8_t)(flash_read_u8(&jump_table_row[at->row + 2u]) - 1u);
+    uint16_t lo = table_lerp(flash_read_u16(&jump_table_apex[first]),
+                             flash_read_u16(&jump_table_apex[split]), at->frac);
+    uint16_t hi = table_lerp(flash_read_u16(&jump_table_apex[split - 1u]),
+                             flash_read_u16(&jump_table_apex[last]), at->frac);
+    uint32_t place = 0; /* the one division of a 2-D lookup (about 600 cycles on the AVR) */
+    if (target >= hi) {
+        place = TABLE_PLACE_ONE;
+    } else if (target > lo) {
+        place = ((uint32_t)(target - lo) << TABLE_PLACE_SHIFT) / (uint16_t)(hi - lo);
+    }
+    uint8_t split_last = (uint8_t)(split - 1u);
+    uint16_t low = row_lookup(first, split_last, row_scale(place, first, split_last));
+    uint16_t high = row_lookup(split, last, row_scale(place, split, last));
     return table_lerp(low, high, at->frac);
 }
 #endif
