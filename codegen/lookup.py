@@ -166,10 +166,7 @@ def supply_table_make(
         start.append(len(apex))
     if start[-1] > 0xFF:
         raise ValueError("a 2-D table holds at most 255 points (8-bit point indices)")
-    inv = [
-        ((1 << INV_SHIFT) + (b - a) // 2) // (b - a)
-        for a, b in itertools.pairwise(pressure)
-    ]
+    inv = [((1 << INV_SHIFT) + (b - a) // 2) // (b - a) for a, b in itertools.pairwise(pressure)]
     return SupplyTable(
         JumpTable(tuple(apex), tuple(angle), tuple(slope)),
         tuple(start),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 import time
@@ -57,15 +58,36 @@ def _resolve(preset: str | RigPreset) -> RigPreset:
     return PRESETS[preset]
 
 
+def with_supply_levels(rig: RigPreset, levels_kpa: list[float] | None) -> RigPreset:
+    """The rig whose protocol runs every contraction and launch at each supply level."""
+    if not levels_kpa:
+        return rig
+    top = max(rig.protocol.static_pressures_pa) / 1e3
+    if len(set(levels_kpa)) != len(levels_kpa) or any(not 0 < k <= top for k in levels_kpa):
+        raise InputError(
+            f"--supply-kpa: expected distinct pressures within 0..{top:g} kPa "
+            "(the static test's range, which the models' elastic law is fitted over)"
+        )
+    protocol = dataclasses.replace(
+        rig.protocol, supply_levels_pa=tuple(sorted(k * 1e3 for k in levels_kpa))
+    )
+    return dataclasses.replace(rig, protocol=protocol)
+
+
 def simulate_session(
     preset: str | RigPreset = "paper",
     effects: Mapping[str, float] | None = None,
     seed: int = 0,
     trials: int | None = None,
     progress: Callable[[str], None] | None = None,
+    supply_kpa: list[float] | None = None,
 ) -> Session:
-    """Run every experiment of the procedure; nothing is written."""
-    rig = _resolve(preset)
+    """Run every experiment of the procedure; nothing is written.
+
+    ``supply_kpa`` runs the contractions and launches at each of these supply
+    pressures instead of the regulated one (a supply sweep, docs/BENCH.md).
+    """
+    rig = with_supply_levels(_resolve(preset), supply_kpa)
     eff = fx.validate(effects or {})
     if trials is not None and not 1 <= int(trials) <= 50:
         raise InputError(f"--trials {trials}: expected 1..50")
@@ -126,6 +148,9 @@ def readme(session: Session, preset_name: str) -> str:
     """README.md written into every bench dataset: it says plainly what is real."""
     eff = {k: v for k, v in session.effects.items() if v != 0.0}
     cmd = f"python -m host bench OUT --preset {preset_name} --seed {session.seed}"
+    levels = session.rig.protocol.supply_levels_pa
+    if levels:
+        cmd += " --supply-kpa " + ",".join(f"{p / 1e3:g}" for p in levels)
     cmd += "".join(f" --effect {k}={v:g}" for k, v in eff.items())
     n_launch = len(session.launch["height_mm"])
     lines = [
@@ -221,6 +246,7 @@ def _tables(session: Session) -> dict[str, list[writer.Column]]:
             ("time_s", c["time_s"], "%.6f"),
             ("displacement_mm", c["displacement_mm"], "%.3f"),
             ("sequence", c["sequence"], "%d"),
+            *([("supply_kpa", c["supply_kpa"], "%.2f")] if "supply_kpa" in c else []),
         ],
         "launch.csv": [
             ("angle_deg", la["angle_deg"], "%.1f"),
@@ -241,6 +267,7 @@ def generate(
     seed: int = 0,
     trials: int | None = None,
     progress: bool = False,
+    supply_kpa: list[float] | None = None,
 ) -> Session:
     """Simulate a session and write ``out_dir`` (dataset + truth.json) atomically."""
     start = time.perf_counter()
@@ -249,7 +276,7 @@ def generate(
         if progress:
             print(f"host bench: {msg} ({time.perf_counter() - start:.1f} s)", file=sys.stderr)
 
-    session = simulate_session(preset, effects, seed, trials, say)
+    session = simulate_session(preset, effects, seed, trials, say, supply_kpa)
     text = json.dumps(truth(session), sort_keys=True, indent=1) + "\n"
     writer.write_dataset(
         out_dir,

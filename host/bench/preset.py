@@ -160,6 +160,10 @@ class Protocol:
     sofd_percent: tuple[float, ...] = (0.0, 20.0, 40.0, 60.0, 80.0, 100.0)
     sofd_drop_extra_percent: tuple[float, ...] = (10.0, 30.0, 50.0, 70.0, 90.0)
     launch_trials: int = 8
+    supply_levels_pa: tuple[float, ...] = ()
+    """Supply pressures (gauge) to run every contraction and launch setting at, one
+    level after the other (``host bench --supply-kpa``); empty: the regulated supply
+    only, as the paper does."""
 
 
 @dataclass(frozen=True)
@@ -179,8 +183,12 @@ class RigPreset:
     protocol: Protocol = field(default_factory=Protocol)
 
     def as_dict(self) -> dict:
-        """Every parameter, for truth.json."""
-        return dataclasses.asdict(self)
+        """Every parameter, for truth.json (a protocol without supply levels lists none,
+        so a one-pressure session's truth.json is what it always was)."""
+        out = dataclasses.asdict(self)
+        if not self.protocol.supply_levels_pa:
+            del out["protocol"]["supply_levels_pa"]
+        return out
 
 
 PRESETS: dict[str, RigPreset] = {"paper": RigPreset()}

@@ -151,7 +151,7 @@ def session_runs(
         """Bounded scatter (a deadband, a clearance): uniform with standard deviation sd."""
         return rng.uniform(-1.0, 1.0) * sd * math.sqrt(3.0)
 
-    def common(pos: int, launch: bool) -> dict[str, float]:
+    def common(pos: int, launch: bool, level_pa: float) -> dict[str, float]:
         droop = effects["supply_droop"] * 1e3 * (1.0 - 0.6**pos)
         # The folded tube settles into one of two fold patterns (Fig. 16).
         fold_mode = 1.0 if rng.uniform() < 0.5 else -1.0
@@ -160,7 +160,7 @@ def session_runs(
         tilt = sc.tilt_friction * math.sqrt(rng.uniform()) if launch else 0.0
         return {
             # The regulator settles anywhere in its hysteresis band.
-            "supply_pa": rig.supply.pressure_pa - droop + uniform(sc.supply_pa),
+            "supply_pa": level_pa - droop + uniform(sc.supply_pa),
             "coulomb_n": rig.guide.coulomb_n * max(1.0 + uniform(sc.coulomb_rel), 0.1),
             "fold_limit_m": rig.tube.fold_limit_m + fold_mode * sc.fold_limit_m,
             "tilt_friction": tilt,
@@ -174,25 +174,32 @@ def session_runs(
         area = float(flow.sofd_effective_area_m2(rig.sofd, true, leak))
         return {"angle_true_deg": true, "leak_scale": leak, "device_area_m2": area}
 
-    for radius in rig.orifice.radii_m:
-        area = float(flow.orifice_effective_area_m2(rig.orifice, radius))
-        for k in range(n_con):
-            seq += 1
-            runs.add(kind="orifice", setting=radius * 1e3, trial=k + 1, sequence=seq,
-                     block_pos=k, angle_true_deg=math.nan, device_area_m2=area, leak_scale=1.0,
-                     prestretch_m=0.0, **common(k, False))  # fmt: skip
-    for angle in sofd_angles_deg(rig, proc.sofd_percent):
-        for k in range(n_con):
-            seq += 1
-            runs.add(kind="sofd", setting=float(angle), trial=k + 1, sequence=seq, block_pos=k,
-                     prestretch_m=0.0, **gate(angle, 0.0), **common(k, False))  # fmt: skip
-    for angle in sofd_angles_deg(rig, proc.sofd_percent):
-        for k in range(n_launch):
-            seq += 1
-            pre = uniform(sc.prestretch_m) + effects["payload_prestretch"] * 1e-3
-            runs.add(kind="launch", setting=float(angle), trial=k + 1, sequence=seq, block_pos=k,
-                     prestretch_m=pre, **gate(angle, effects["rack_drift"] * k),
-                     **common(k, True))  # fmt: skip
+    levels = proc.supply_levels_pa or (rig.supply.pressure_pa,)
+    # trials are numbered on across the levels, so (setting, trial) names one run
+    for li, level in enumerate(levels):
+        for radius in rig.orifice.radii_m:
+            area = float(flow.orifice_effective_area_m2(rig.orifice, radius))
+            for k in range(n_con):
+                seq += 1
+                runs.add(kind="orifice", setting=radius * 1e3, trial=li * n_con + k + 1,
+                         sequence=seq, block_pos=k, angle_true_deg=math.nan,
+                         device_area_m2=area, leak_scale=1.0, prestretch_m=0.0,
+                         **common(k, False, level))  # fmt: skip
+        for angle in sofd_angles_deg(rig, proc.sofd_percent):
+            for k in range(n_con):
+                seq += 1
+                runs.add(kind="sofd", setting=float(angle), trial=li * n_con + k + 1,
+                         sequence=seq, block_pos=k, prestretch_m=0.0, **gate(angle, 0.0),
+                         **common(k, False, level))  # fmt: skip
+    for li, level in enumerate(levels):
+        for angle in sofd_angles_deg(rig, proc.sofd_percent):
+            for k in range(n_launch):
+                seq += 1
+                pre = uniform(sc.prestretch_m) + effects["payload_prestretch"] * 1e-3
+                runs.add(kind="launch", setting=float(angle), trial=li * n_launch + k + 1,
+                         sequence=seq, block_pos=k, prestretch_m=pre,
+                         **gate(angle, effects["rack_drift"] * k),
+                         **common(k, True, level))  # fmt: skip
     # Scatter-free, effect-free launches: the truth the diagnosis tests compare to.
     for angle in sofd_angles_deg(rig, proc.sofd_percent):
         runs.add(**nominal_run(rig, float(angle)))
@@ -435,7 +442,16 @@ def contraction_table(rig: RigPreset, dyn: DynamicResult, seed: int) -> dict[str
         cols["sequence"].append(np.full(n, runs.sequence[j]))
         cols["time_s"].append(t)
         cols["displacement_mm"].append(x * 1e3)
-    return {k: np.concatenate(v) for k, v in cols.items()}
+    out = {k: np.concatenate(v) for k, v in cols.items()}
+    if rig.protocol.supply_levels_pa:
+        # a session over several supply levels reads the gauge before each stroke
+        # (its own stream: a one-level session's draws do not shift)
+        gauge = noise.stream(seed, "contraction_gauge")
+        supply = np.asarray(runs.supply_pa)[np.asarray(dyn.contraction_index)]
+        reading = noise.gauge(gauge, supply, nz.supply_gauge_pa) * 1e-3
+        frames = [c.size for c in cols["time_s"]]
+        out["supply_kpa"] = np.repeat(reading, frames)
+    return out
 
 
 PRIMED_FRAMES = 10

@@ -55,6 +55,37 @@ def paper_error_percent(model: float, measured: float) -> float | None:
     return (model - measured) / model * 100.0 if model != 0 else None
 
 
+SURFACE_STEP_KPA = 5.0
+"""height_surface's pressure grid: fine enough for codegen to place rows between
+its points and check the interpolation at every one of them."""
+
+
+def supply_levels_kpa(dataset: Dataset) -> np.ndarray:
+    """Mean supply reading of each level of launch.csv (docs/DATASET.md); one level, or
+    none without readings, means a one-pressure dataset."""
+    from host.dataset.supply import level_means
+
+    launch = dataset.launch
+    if launch is None or not launch.has_supply or not np.isfinite(launch.supply_pa).any():
+        return np.zeros(0)
+    return level_means(launch.supply_pa / 1e3)
+
+
+def height_surface(dataset: Dataset, fit: ModelFit, grid: np.ndarray) -> dict[str, Any] | None:
+    """Heights on the curve's grid at supply pressures every SURFACE_STEP_KPA across the
+    dataset's supply levels; None for one level or a model without a supply input."""
+    levels = supply_levels_kpa(dataset)
+    if levels.size < 2 or fit.height_at_supply_m is None:
+        return None
+    lo = math.ceil(levels[0] / SURFACE_STEP_KPA - 1e-9) * SURFACE_STEP_KPA
+    hi = math.floor(levels[-1] / SURFACE_STEP_KPA + 1e-9) * SURFACE_STEP_KPA
+    kpa = np.arange(lo, hi + SURFACE_STEP_KPA / 2, SURFACE_STEP_KPA)
+    return {
+        "supply_kpa": [float(k) for k in kpa],
+        "height_mm": [[float(h) for h in fit.height_at_supply_m(grid, k * 1e3) * 1e3] for k in kpa],
+    }
+
+
 def launch_table(dataset: Dataset, fit: ModelFit) -> list[dict[str, Any]]:
     """One row per launch setting: measured mean +- sd, prediction, % error (Table I).
 
@@ -67,6 +98,8 @@ def launch_table(dataset: Dataset, fit: ModelFit) -> list[dict[str, Any]]:
     with the measured fields null; a launch.csv without rows counts as absent.
     """
     rig = dataset.rig
+    if supply_levels_kpa(dataset).size >= 2 and fit.height_at_supply_m is not None:
+        return _launch_table_by_level(dataset, fit)
     rows = []
     launch = dataset.launch if dataset.launch is not None and dataset.launch.angles() else None
     if launch is not None:
@@ -96,6 +129,38 @@ def launch_table(dataset: Dataset, fit: ModelFit) -> list[dict[str, Any]]:
     return rows
 
 
+def _launch_table_by_level(dataset: Dataset, fit: ModelFit) -> list[dict[str, Any]]:
+    """launch_table of a dataset over several supply levels: one row per level and
+    angle, with the level's mean reading (``supply_kpa``) and the prediction there."""
+    from host.dataset.supply import level_index
+
+    launch = dataset.launch
+    assert launch is not None and fit.height_at_supply_m is not None
+    level = level_index(launch.supply_pa / 1e3)
+    rows = []
+    for k in range(level.max() + 1):
+        here = level == k
+        kpa = float(np.mean(launch.supply_pa[here]) / 1e3)
+        angles = sorted({float(a) for a in launch.angle_deg[here]})
+        predicted = fit.height_at_supply_m(np.array(angles, float), kpa * 1e3) * 1e3
+        for angle, pred_mm in zip(angles, predicted, strict=True):
+            h = launch.height_m[here & (launch.angle_deg == angle)] * 1e3
+            mean = float(np.mean(h))
+            rows.append(
+                {
+                    "angle_deg": angle,
+                    "supply_kpa": kpa,
+                    "percent_open": dataset.rig.percent_open(angle),
+                    "n": int(h.size),
+                    "measured_mean_mm": mean,
+                    "measured_sd_mm": float(np.std(h, ddof=1)) if h.size > 1 else None,
+                    "predicted_mm": float(pred_mm),
+                    "error_percent": error_percent(float(pred_mm), mean),
+                }
+            )
+    return rows
+
+
 def build_document(dataset: Dataset, options: CalibrateOptions, fit: ModelFit) -> dict[str, Any]:
     """The whole calibration document as plain JSON data."""
     rig = dataset.rig
@@ -105,7 +170,10 @@ def build_document(dataset: Dataset, options: CalibrateOptions, fit: ModelFit) -
     raw = fit.height_raw_m(grid) * 1e3 if fit.height_raw_m is not None else None
     if raw is not None and not np.any(raw < 0):
         raw = None  # the formula never went below zero: it is height_mm itself
+    surface = height_surface(dataset, fit, grid)
+    extension = {} if surface is None else {"height_surface": surface}
     return {
+        **extension,
         "schema": SCHEMA,
         "schema_version": SCHEMA_VERSION,
         "model": fit.model,

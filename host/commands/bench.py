@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import textwrap
 
+import numpy as np
+
 HELP = "run the virtual bench (physics rig) and write a dataset + truth.json"
 
 DESCRIPTION = """\
@@ -84,6 +86,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="trials per contraction and launch setting (default: protocol's 5 and 8)",
     )
+    parser.add_argument(
+        "--supply-kpa",
+        default=None,
+        metavar="P1,P2,...",
+        help="run every contraction and launch setting at each of these supply pressures "
+        "(e.g. 150,200,250,300; default: the regulated supply only)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
@@ -109,6 +118,7 @@ def run(args: argparse.Namespace) -> int:
     from host.bench import effects, generate
 
     chosen = effects.parse(args.effect)
+    levels = _levels(args.supply_kpa)
     session = generate(
         args.out,
         preset=args.preset or "paper",
@@ -116,15 +126,41 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         trials=args.trials,
         progress=not args.quiet,
+        supply_kpa=levels,
     )
     _print_heights(session.launch)
     print(f"wrote {args.out}")
     return 0
 
 
+def _levels(text: str | None) -> list[float] | None:
+    """``--supply-kpa 150,200,250``: the pressures, or None."""
+    if text is None:
+        return None
+    from host.errors import InputError
+
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise InputError(f"--supply-kpa {text!r}: expected comma-separated kPa") from None
+
+
 def _print_heights(launch: dict) -> None:
-    for angle in sorted(set(launch["angle_deg"].tolist())):
-        h = launch["height_mm"][launch["angle_deg"] == angle]
+    from host.dataset.supply import level_index, level_means
+
+    supply = launch.get("supply_kpa", np.zeros(len(launch["height_mm"])))
+    level = level_index(supply)
+    means = level_means(supply)
+    for lv, mean in enumerate(means):
+        if len(means) > 1:
+            print(f"supply {mean:.0f} kPa:")
+        for angle in sorted(set(launch["angle_deg"].tolist())):
+            k = (launch["angle_deg"] == angle) & (level == lv)
+            _print_setting(angle, launch["height_mm"][k])
+
+
+def _print_setting(angle: float, h: np.ndarray) -> None:
+    if h.size:
         sd = float(h.std(ddof=1)) if h.size > 1 else 0.0
         print(
             f"angle {angle:6.1f} deg: launch height {h.mean():7.1f} mm (sd {sd:4.1f}, n={h.size})"

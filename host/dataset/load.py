@@ -198,10 +198,13 @@ def load_contraction(path: Path, rig: Rig) -> ContractionData:
             Column("time_s"),
             Column("displacement_mm"),
             Column("sequence", "int", required=False),
+            Column("supply_kpa", required=False),
         ],
     )
     _check_positive_int(t, "trial")
     _check_positive_int(t, "sequence")
+    _check_gauge(t, "supply_kpa", rig)
+    supply = _floats(t, "supply_kpa", KPA) if "supply_kpa" in t.present else None
     valves = [str(v).lower() for v in t.columns["valve"]]
     for row, valve in enumerate(valves):
         if valve not in VALVES:
@@ -242,6 +245,9 @@ def load_contraction(path: Path, rig: Rig) -> ContractionData:
         seqs = {seq[r] for r in rows if seq[r] is not None}
         if len(seqs) > 1:
             raise t.error(rows[0], "sequence", f"trial {trial} has more than one sequence number")
+        trial_supply = None
+        if supply is not None and np.isfinite(supply[idx]).any():
+            trial_supply = float(np.nanmean(supply[idx]))
         trials.append(
             Trial(
                 valve=valve,
@@ -251,6 +257,7 @@ def load_contraction(path: Path, rig: Rig) -> ContractionData:
                 displacement_m=disp[idx],
                 sequence=int(next(iter(seqs))) if seqs else None,  # type: ignore[call-overload]
                 first_line=t.lines[rows[0]],
+                supply_pa=trial_supply,
             )
         )
     return ContractionData(tuple(trials))

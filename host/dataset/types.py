@@ -122,6 +122,9 @@ class Trial:
     displacement_m: FloatArray
     sequence: int | None
     first_line: int
+    supply_pa: float | None = None
+    """The supply reading before this stroke (Pa gauge; contraction.csv's optional
+    ``supply_kpa``, an extension), or None: the rig's nominal supply."""
 
     @property
     def key(self) -> tuple[str, float, int]:

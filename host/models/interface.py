@@ -104,6 +104,9 @@ class ModelFit:
     height_sd_m: HeightFn | None = None
     details: dict[str, Any] = field(default_factory=dict)
     height_raw_m: HeightFn | None = None
+    height_at_supply_m: Callable[[np.ndarray, float], np.ndarray] | None = None
+    """``(angle_deg, supply_pa_gauge) -> height_m``: the physical height when primed at
+    another supply pressure (models that take the supply as an input); None otherwise."""
 
 
 def no_flight(raw_height_m: np.ndarray) -> np.ndarray:

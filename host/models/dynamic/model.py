@@ -438,13 +438,16 @@ class DynamicModel:
         return None
 
     # --- predictions at arbitrary settings (the ModelFit callables) ----------------
-    def height_at(self, theta: np.ndarray, angle_deg: np.ndarray) -> np.ndarray:
-        """Launch height of a fresh run at each commanded angle (nominal supply, payload)."""
+    def height_at(
+        self, theta: np.ndarray, angle_deg: np.ndarray, supply_pa: float | None = None
+    ) -> np.ndarray:
+        """Launch height of a fresh run at each commanded angle (rig payload), primed at
+        ``supply_pa`` (gauge; None: the rig's nominal supply)."""
         rig = self.characterisation.dataset.rig
         a = np.atleast_1d(np.asarray(angle_deg, float))
+        p0 = rig.supply_pressure_pa if supply_pa is None else float(supply_pa)
         runs = fresh_runs(
-            "sofd", a, launch=True, p0_gauge_pa=rig.supply_pressure_pa,
-            payload_kg=rig.payload_mass_kg,
+            "sofd", a, launch=True, p0_gauge_pa=p0, payload_kg=rig.payload_mass_kg,
         )  # fmt: skip
         res, idx, _ = self.simulate_runs(theta, runs)
         return res.height_m(rig.plate_travel_per_stroke)[idx]

@@ -98,6 +98,10 @@ def model_fit(result: FitResult, wall_s: float) -> ModelFit:
         # optimiser sees a slope below zero too); a prediction is physical
         return no_flight(raw_height_m(angle_deg))
 
+    def height_at_supply_m(angle_deg: np.ndarray, supply_pa: float) -> np.ndarray:
+        a = np.asarray(angle_deg, float)
+        return no_flight(model.height_at(theta, a.ravel(), supply_pa).reshape(a.shape))
+
     def contraction_m(valve: str, setting: float, time_s: np.ndarray) -> np.ndarray:
         return model.contraction_at(theta, valve, float(setting), np.asarray(time_s, float))
 
@@ -110,6 +114,7 @@ def model_fit(result: FitResult, wall_s: float) -> ModelFit:
         height_sd_m=None,
         details={"fit": result},
         height_raw_m=raw_height_m,
+        height_at_supply_m=height_at_supply_m,
     )
 
 

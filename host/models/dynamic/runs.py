@@ -97,8 +97,10 @@ def dataset_runs(dataset: Dataset) -> RunTable:
     """The dataset's runs: every contraction trial, then every launch.
 
     Launches prime at launch.csv's measured supply where it has one (nominal
-    elsewhere) and carry its payload (rig.toml's where it has none). Each
-    contraction trial is integrated only as far as its setting's longest record.
+    elsewhere) and carry its payload (rig.toml's where it has none); contraction
+    trials at contraction.csv's supply reading where it has one (a session over
+    several supply pressures), nominal elsewhere. Each contraction trial is
+    integrated only as far as its setting's longest record.
     """
     trials = dataset.contraction.trials
     launch = dataset.launch
@@ -126,6 +128,9 @@ def dataset_runs(dataset: Dataset) -> RunTable:
         p0_l = np.where(np.isfinite(p0_l), p0_l, nominal)
         payload_l = launch.payload_kg if launch.has_payload else np.full(nl, np.nan)
         payload_l = np.where(np.isfinite(payload_l), payload_l, rig.payload_mass_kg)
+    p0_c = np.array(
+        [rig.supply_pressure_pa if t.supply_pa is None else t.supply_pa for t in trials], float
+    )
     sequence = np.array(seq, int)
     keys = [("L" if il else "C", v, s) for il, v, s in zip(is_launch, valve, setting, strict=True)]
     pos = _block_positions(keys, sequence, np.array(tr))
@@ -145,8 +150,10 @@ def dataset_runs(dataset: Dataset) -> RunTable:
         sequence=sequence,
         block_pos=pos,
         session_frac=frac,
-        p0_gauge_pa=np.concatenate([np.full(nc, rig.supply_pressure_pa), p0_l]),
-        p0_measured=np.concatenate([np.zeros(nc, bool), np.full(nl, measured)]),
+        p0_gauge_pa=np.concatenate([p0_c, p0_l]),
+        p0_measured=np.concatenate(
+            [np.array([t.supply_pa is not None for t in trials], bool), np.full(nl, measured)]
+        ),
         payload_kg=np.concatenate([np.zeros(nc), payload_l]),
         t_end_s=t_end,
     )
