@@ -102,12 +102,15 @@ def simulate_launch(
     effects: Mapping[str, float] | None = None,
     seed: int | None = None,
     duration_after_s: float = 0.4,
+    supply_pa: float | None = None,
 ) -> PlantResult:
     """Run a command timeline on the launch rig (payload on the plate).
 
     The rig starts at rest, unpressurised, servo at the first command's angle.
     ``seed`` draws one launch's physical scatter (deadband, seat leak, friction,
     tilt, fold pattern, regulator); None gives the scatter-free rig.
+    ``supply_pa`` (gauge) primes from another source than the regulated supply:
+    a tank at the pressure it and the tube settle at (:mod:`host.bench.tank`).
     """
     rig = _rig(preset)
     eff = fx.validate(effects or {})
@@ -121,6 +124,8 @@ def simulate_launch(
     rack_offset, leak_scale = 0.0, float(nominal["leak_scale"])
     coulomb, tilt = float(nominal["coulomb_n"]), float(nominal["tilt_friction"])
     fold, supply = float(nominal["fold_limit_m"]), float(nominal["supply_pa"])
+    if supply_pa is not None:
+        supply = float(supply_pa)
     if seed is not None:
         rng = noise.stream(seed, "plant")
         rack_offset = rng.uniform(-1, 1) * sc.rack_deg * math.sqrt(3)

@@ -77,8 +77,10 @@ def height_surface(dataset: Dataset, fit: ModelFit, grid: np.ndarray) -> dict[st
     levels = supply_levels_kpa(dataset)
     if levels.size < 2 or fit.height_at_supply_m is None:
         return None
-    lo = math.ceil(levels[0] / SURFACE_STEP_KPA - 1e-9) * SURFACE_STEP_KPA
-    hi = math.floor(levels[-1] / SURFACE_STEP_KPA + 1e-9) * SURFACE_STEP_KPA
+    # from the lowest level to the highest, each rounded to the grid: the readings of
+    # a level set at 150 kPa scatter around it by a kPa or so
+    lo = round(levels[0] / SURFACE_STEP_KPA) * SURFACE_STEP_KPA
+    hi = round(levels[-1] / SURFACE_STEP_KPA) * SURFACE_STEP_KPA
     kpa = np.arange(lo, hi + SURFACE_STEP_KPA / 2, SURFACE_STEP_KPA)
     return {
         "supply_kpa": [float(k) for k in kpa],

@@ -101,11 +101,14 @@ class Flight:
         return self.height_mm - self.target_mm
 
 
-def fly(jump: SimJump, preset: str = "paper", seed: int | None = None) -> Flight:
-    """Hand the firmware's timeline to the virtual bench plant."""
+def fly(
+    jump: SimJump, preset: str = "paper", seed: int | None = None, supply_pa: float | None = None
+) -> Flight:
+    """Hand the firmware's timeline to the virtual bench plant (primed from the regulated
+    supply, or from a tank settling at ``supply_pa`` gauge)."""
     from host.bench.plant import simulate_launch
 
-    result = simulate_launch(jump.commands, preset=preset, seed=seed)
+    result = simulate_launch(jump.commands, preset=preset, seed=seed, supply_pa=supply_pa)
     return Flight(jump, float(result.height_mm), bool(result.separated))
 
 
