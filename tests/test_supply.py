@@ -221,3 +221,19 @@ def test_contraction_supply_column_is_read_and_optional(tmp_path: Path) -> None:
     assert supplies == [150.0, 250.0]
     bench(tmp_path / "one", seed=3, trials=1)
     assert all(t.supply_pa is None for t in load_dataset(tmp_path / "one").contraction.trials)
+
+
+def test_hil_checks_of_the_sensor_and_the_low_supply_refusal_pass_on_a_2d_build(surface) -> None:
+    from host.board import Board
+    from host.board.generated import load_generated
+    from host.hil.checks_protocol import check_low_supply_refused, check_pressure
+    from host.hil.context import HilContext
+    from host.sim import FirmwareSim, SimLink
+
+    generated = load_generated(surface[1])
+    assert generated.supply is not None and generated.crc == surface[0].crc32
+    board = Board(SimLink(FirmwareSim(table_dir=surface[1])))
+    board.drain(0.01)
+    ctx = HilContext(board, generated)
+    assert check_pressure(ctx).startswith("OK PRESSURE 231.")
+    assert check_low_supply_refused(ctx).startswith("ERR PRESSURE LOW 13")

@@ -22,9 +22,15 @@
  *       OCR1A <us> <value>          the firmware wrote OCR1A
  *       TICK <us>                   every 10 ms of simulated time, so a reader
  *                                   knows how far the simulation has got
- *   - runs at --speed times real time (0 = as fast as the host can).
+ *   - runs at --speed times real time (0 = as fast as the host can);
+ *   - feeds the ADC (AVcc = 5.000 V) from --adc-file: lines "<channel>
+ *     <mV at EXHAUST> <mV at SUPPLY>", read again at every conversion, so a
+ *     host can change the supply-pressure sensor's voltage while the rig runs
+ *     (the bench's tank: the tank before a prime, the settled pressure once the
+ *     valve is at SUPPLY); channels not listed read 0 mV.
  *
- * Usage: rig [--speed X] [--log FILE] [--link PATH] [--mcu NAME] [--freq HZ] ELF
+ * Usage: rig [--speed X] [--log FILE] [--link PATH] [--mcu NAME] [--freq HZ]
+ *            [--adc-file FILE] ELF
  */
 #define _DEFAULT_SOURCE
 #include <errno.h>
@@ -41,6 +47,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "avr_adc.h"
 #include "avr_ioport.h"
 #include "avr_timer.h"
 #include "avr_uart.h"
@@ -78,6 +85,8 @@ static int xoff;
 static pwm_track_t pwm_timer = {.src = 'T'}, pwm_pin = {.src = 'P'};
 static int timer_seen;
 static uint64_t reset_cycle = UINT64_MAX;
+static const char *adc_path;
+static uint8_t valve_level;
 
 static uint64_t sim_us(void) { return avr->cycle * 1000000ull / avr->frequency; }
 
@@ -123,7 +132,30 @@ static void on_pin(struct avr_irq_t *irq, uint32_t value, void *param) {
     uint8_t level = value & 1u;
     if (last[which] == level) return;
     last[which] = level;
+    if (which == 0) valve_level = level;
     log_line("PIN %llu %s %u\n", (unsigned long long)sim_us(), which ? "LED" : "VALVE", level);
+}
+
+/* A conversion starts: give the channel the voltage --adc-file names for the
+ * valve's state now. */
+static void on_adc_trigger(struct avr_irq_t *irq, uint32_t value, void *param) {
+    (void)irq;
+    (void)param;
+    union {
+        avr_adc_mux_t mux;
+        uint32_t v;
+    } e = {.v = value}; /* as simavr's ADC packs it */
+    unsigned channel = e.mux.src;
+    uint32_t mv = 0;
+    FILE *f = adc_path ? fopen(adc_path, "r") : NULL;
+    if (f) {
+        unsigned ch, exhaust, supply;
+        while (fscanf(f, "%u %u %u", &ch, &exhaust, &supply) == 3) {
+            if (ch == channel) mv = valve_level ? supply : exhaust;
+        }
+        fclose(f);
+    }
+    if (channel < 8) avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0 + channel), mv);
 }
 
 static int same_width(uint64_t a, uint64_t b) { return a + 2 >= b && a <= b + 2; }
@@ -237,7 +269,8 @@ static int client_present(int master) {
 
 static void usage(void) {
     fprintf(stderr,
-            "usage: rig [--speed X] [--log FILE] [--link PATH] [--mcu NAME] [--freq HZ] ELF\n");
+            "usage: rig [--speed X] [--log FILE] [--link PATH] [--mcu NAME] [--freq HZ] "
+            "[--adc-file FILE] ELF\n");
 }
 
 int main(int argc, char **argv) {
@@ -250,6 +283,7 @@ int main(int argc, char **argv) {
         else if (!strcmp(argv[i], "--link") && i + 1 < argc) link_path = argv[++i];
         else if (!strcmp(argv[i], "--mcu") && i + 1 < argc) mcu = argv[++i];
         else if (!strcmp(argv[i], "--freq") && i + 1 < argc) freq = (uint32_t)atol(argv[++i]);
+        else if (!strcmp(argv[i], "--adc-file") && i + 1 < argc) adc_path = argv[++i];
         else if (argv[i][0] == '-') { usage(); return 2; }
         else elf = argv[i];
     }
@@ -271,6 +305,7 @@ int main(int argc, char **argv) {
     avr_load_firmware(avr, &fw);
     avr->frequency = freq;
     avr->sleep = no_sleep;
+    avr->vcc = avr->avcc = avr->aref = 5000; /* mV: a ratiometric sensor on the 5 V rail */
 
     if (log_path) {
         logf = fopen(log_path, "w");
@@ -297,6 +332,8 @@ int main(int argc, char **argv) {
     avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('B'), 1), on_pb1, NULL);
 
     avr_register_io_write(avr, OCR1AL_ADDR, on_ocr1a_write, NULL);
+    avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_OUT_TRIGGER),
+                            on_adc_trigger, NULL);
 
     struct termios raw;
     memset(&raw, 0, sizeof raw);

@@ -12,7 +12,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from codegen.lookup import JumpTable, table_crc32
+from codegen.lookup import JumpTable, SupplyTable, supply_crc32, table_crc32
 from host.errors import InputError
 
 FIRMWARE_DIR = Path(__file__).resolve().parents[2] / "firmware"
@@ -32,6 +32,8 @@ class GeneratedTable:
     cal_sha: str = ""
     servo_min_deg: int = 0
     servo_max_deg: int = 180
+    supply: SupplyTable | None = None
+    """A 2-D table's rows (``table`` then holds all their points); None for 1-D."""
 
 
 def _text_define(header: str, name: str) -> str:
@@ -68,9 +70,21 @@ def load_generated(firmware_dir: Path = FIRMWARE_DIR) -> GeneratedTable:
         _array(source, "jump_table_slope", c_path),
     )
     crc = _define(header, "JUMP_TABLE_CRC32", h_path)
-    if table_crc32(table) != crc:
+    supply = None
+    if re.search(r"#define\s+JUMP_TABLE_PRESSURES\s", header):
+        supply = SupplyTable(
+            table,
+            _array(source, "jump_table_row", c_path),
+            _array(source, "jump_table_pressure", c_path),
+            _array(source, "jump_table_row_margin", c_path),
+            _array(source, "jump_table_row_min", c_path),
+            _array(source, "jump_table_row_max", c_path),
+            _array(source, "jump_table_pressure_inv", c_path),
+        )
+    computed = table_crc32(table) if supply is None else supply_crc32(supply)
+    if computed != crc:
         raise InputError(
-            f"stamped CRC {crc:08x} != CRC {table_crc32(table):08x} of the arrays in {c_path}",
+            f"stamped CRC {crc:08x} != CRC {computed:08x} of the arrays in {c_path}",
             file=h_path,
         )
     return GeneratedTable(
@@ -84,4 +98,5 @@ def load_generated(firmware_dir: Path = FIRMWARE_DIR) -> GeneratedTable:
         _text_define(header, "JUMP_TABLE_CAL_SHA256"),
         _define(header, "JUMP_TABLE_SERVO_MIN_DEG", h_path),
         _define(header, "JUMP_TABLE_SERVO_MAX_DEG", h_path),
+        supply,
     )

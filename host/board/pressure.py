@@ -37,6 +37,11 @@ def kpa_tenths_from_counts(total: int, n: int, s: SensorSettings) -> int:
     return min(0xFFFF, ((mean_dmv - zero_dmv) * s.full_kpa + span // 2) // span)
 
 
+def mv_at_kpa(kpa: float, s: SensorSettings = SensorSettings()) -> int:
+    """The sensor's output (mV at a 5.000 V supply, nearest mV) at ``kpa`` gauge."""
+    return round(s.zero_mv + (s.full_mv - s.zero_mv) * max(kpa, 0.0) / s.full_kpa)
+
+
 def counts_at_kpa(kpa: float, s: SensorSettings = SensorSettings()) -> int:
     """What the ADC reads (nearest count, 0..1023) from a sensor at ``kpa`` gauge."""
     mv = s.zero_mv + (s.full_mv - s.zero_mv) * max(kpa, 0.0) / s.full_kpa

@@ -190,6 +190,45 @@ def check_burst(ctx: HilContext) -> str:
     return f"{size} bytes, {len(lines)} lines, {len(lines)} replies"
 
 
+def check_pressure(ctx: HilContext) -> str:
+    """PRESSURE? reads the supply sensor: a set input reads back within a kPa or two."""
+    got = ctx.ok("PRESSURE?", "PRESSURE")
+    expect(len(got.args) == 3 and got.args[1] == "ADC", f"PRESSURE? -> {got.raw!r}")
+    try:
+        ctx.set_supply(231.4)
+    except Skip:
+        return f"{got.raw} (the sensor's input is the board's own)"
+    got = ctx.ok("PRESSURE?", "PRESSURE")
+    kpa = float(got.args[0])
+    expect(abs(kpa - 231.4) <= 2.0, f"sensor at 231.4 kPa reads {got.raw!r}")
+    return got.raw
+
+
+def check_low_supply_refused(ctx: HilContext) -> str:
+    """2-D table: a JUMP below the lowest tabled pressure is ERR PRESSURE LOW and the
+    valve never leaves EXHAUST."""
+    supply = ctx.generated.supply
+    if supply is None:
+        raise Skip("a 1-D table: JUMP does not read the sensor")
+    lowest = supply.pressure[0] / 10
+    ctx.set_supply(lowest - 20.0)
+    edges = len(ctx.rig.trace().valve) if ctx.rig is not None else 0
+    obstacle = format_tenths(supply.min_obstacle[0])
+    got = ctx.reply(f"JUMP {obstacle}")
+    expect(
+        got.raw.startswith("ERR PRESSURE LOW ") and got.raw.endswith(f" {lowest:.1f}"),
+        f"JUMP {obstacle} at {lowest - 20:.1f} kPa -> {got.raw!r}, expected "
+        f"'ERR PRESSURE LOW <kPa> {lowest:.1f}'",
+    )
+    status = parse_status(ctx.ok("STATUS?", "STATUS"))
+    expect(status.valve == "EXHAUST", f"valve {status.valve} after a refused JUMP")
+    if ctx.rig is not None:
+        late = ctx.rig.trace().valve[edges:]
+        expect(not any(v for _, v in late), "the valve pin went HIGH on a refused JUMP")
+    ctx.set_supply(supply.pressure[-1] / 10)
+    return got.raw
+
+
 CHECKS = [
     ("banner", check_banner),
     ("info", check_info),
@@ -203,4 +242,6 @@ CHECKS = [
     ("line_endings", check_line_endings),
     ("garbage", check_garbage),
     ("burst_10k", check_burst),
+    ("pressure", check_pressure),
+    ("low_supply_refused", check_low_supply_refused),
 ]

@@ -114,6 +114,21 @@ class HilContext:
         lo, hi = self.setting("servo_min_us"), self.setting("servo_max_us")
         return lo + (hi - lo) * angle_tenths / 1800.0
 
+    def set_supply(self, kpa: float, primed_kpa: float | None = None) -> None:
+        """Put the default supply-pressure sensor at ``kpa`` (and at ``primed_kpa`` once
+        the valve is at SUPPLY): the simavr rig's ADC input or the host build's; a
+        real board's sensor reads its own tank (Skip)."""
+        from host.board.pressure import counts_at_kpa
+
+        if self.rig is not None:
+            self.rig.set_supply_kpa(kpa, primed_kpa)
+            return
+        sim = getattr(self.board.link, "sim", None)
+        if sim is None or not hasattr(sim, "set_adc"):
+            raise Skip("needs the simavr rig or the host build to set the sensor's input")
+        primed = kpa if primed_kpa is None else primed_kpa
+        sim.set_adc(0, counts_at_kpa(kpa), counts_at_kpa(primed))
+
     def need_rig(self) -> Rig:
         if self.rig is None:
             raise Skip("pin-level check: needs the simavr rig (--sim)")

@@ -44,7 +44,9 @@ class Rig:
 
     def start(self) -> Rig:
         binary = rig_binary()
-        cmd = [str(binary), "--speed", str(self.speed), "--log", str(self.log_path), str(self.elf)]
+        self.set_adc_mv(0, 0, 0)
+        cmd = [str(binary), "--speed", str(self.speed), "--log", str(self.log_path),
+               "--adc-file", str(self.adc_path), str(self.elf)]  # fmt: skip
         # stdout/stderr go to files, not pipes: simavr prints loader chatter and a
         # pipe nobody drains would eventually block the simulation.
         self._out = self.log_path.with_suffix(".stdout")
@@ -76,6 +78,27 @@ class Rig:
             raise RigUnavailable(f"{link} exists and is not a link to a rig; pick another path")
         link.unlink(missing_ok=True)
         link.symlink_to(self.port)
+
+    @property
+    def adc_path(self) -> Path:
+        """The file the rig reads its analog inputs from at every conversion."""
+        return self.log_path.with_suffix(".adc")
+
+    def set_adc_mv(self, channel: int, exhaust_mv: int, supply_mv: int | None = None) -> None:
+        """What ADC ``channel`` sees (mV at AVcc = 5 V): ``exhaust_mv`` while the valve is
+        at EXHAUST, ``supply_mv`` (default the same) while it is at SUPPLY; written
+        atomically, so a running rig never reads half a file."""
+        supply_mv = exhaust_mv if supply_mv is None else supply_mv
+        tmp = self.adc_path.with_suffix(".adc.tmp")
+        tmp.write_text(f"{channel} {int(exhaust_mv)} {int(supply_mv)}\n")
+        os.replace(tmp, self.adc_path)
+
+    def set_supply_kpa(self, kpa: float, primed_kpa: float | None = None) -> None:
+        """The default supply-pressure sensor on A0 at ``kpa`` (the tank), and at
+        ``primed_kpa`` (default the same) once the valve is at SUPPLY."""
+        from host.board.pressure import mv_at_kpa
+
+        self.set_adc_mv(0, mv_at_kpa(kpa), mv_at_kpa(kpa if primed_kpa is None else primed_kpa))
 
     def trace(self) -> RigTrace:
         """Parse the log as written so far (the rig flushes every line)."""
