@@ -7,6 +7,11 @@ table segment's edges and middle, both clamps and random targets, and
 firmware/tools/lookup_cycles.c counts the CPU cycles of each call. The angles
 are checked against the Python reference (codegen/lookup.py) on the way.
 
+With a 2-D table (``--table-dir`` of a ``host codegen -o`` output made from a
+calibration with ``height_surface``) the timed call is table_at_pressure() then
+table_lookup_at() over (pressure, target) pairs: every gap's ends and middle at
+the rows' points, below the lowest row, and random pairs.
+
 Exit status 0 within budget, 1 over budget or a mismatch, 2 a tool missing.
 Usage: python benchmarks/firmware_budget.py [--skip-build] [--table-dir DIR]
 """
@@ -27,11 +32,17 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from codegen.lookup import table_lookup, table_make  # noqa: E402
+from codegen.lookup import supply_at, supply_lookup, table_lookup, table_make  # noqa: E402
+from host.board.generated import load_generated  # noqa: E402
 
 FLASH_BUDGET = 12 * 1024
 RAM_BUDGET = 1024
 CYCLE_BUDGET = 400
+CYCLE_BUDGET_2D = 3000
+"""A 2-D lookup (0.19 ms at 16 MHz): the pressure's row (a scan of the rows), two
+1-D lookups, one 32-bit division (~600 cycles on the AVR) and five Q15/Q16
+multiplies. It runs twice per JUMP (at the command and at the end of priming),
+never in a loop, beside a 16-conversion sensor reading of 1.7 ms."""
 FIRMWARE = REPO / "firmware"
 SIMAVR_FLAGS = [
     "-I/usr/include/simavr",
@@ -75,15 +86,36 @@ def inputs_make(apex: list[int], count: int = 200) -> list[int]:
     return sorted(picks)
 
 
-def lookup_cycles(inputs: list[int], table_dir: Path, work: Path) -> list[tuple[int, int]]:
+def inputs_make_2d(supply: object) -> list[tuple[int, int]]:
+    """(pressure, target) pairs: per gap its ends and middle, per row its points' edges,
+    below the lowest row, and seeded random pairs."""
+    rng = random.Random(328)
+    pairs = {(supply.pressure[0] - 1, 500)}  # type: ignore[attr-defined]
+    for j in range(supply.rows - 1):  # type: ignore[attr-defined]
+        lo, hi = supply.pressure[j], supply.pressure[j + 1]  # type: ignore[attr-defined]
+        apex = sorted(set(supply.row(j).apex) | set(supply.row(j + 1).apex))  # type: ignore[attr-defined]
+        for p in (lo, (lo + hi) // 2, hi - 1):
+            pairs |= {(p, a) for a in apex[:: max(1, len(apex) // 6)]}
+    top = supply.pressure[-1]  # type: ignore[attr-defined]
+    pairs |= {(rng.randint(supply.pressure[0], top + 50), rng.randint(0, 2500)) for _ in range(200)}  # type: ignore[attr-defined]
+    return sorted(pairs)
+
+
+def lookup_cycles(
+    inputs: list[int], table_dir: Path, work: Path, pressures: list[int] | None = None
+) -> list[tuple[int, int]]:
     """(cycles, angle) per input, from the AVR build on simavr."""
     header = work / "bench_inputs.h"
     values = ", ".join(f"{v}u" for v in inputs)
-    header.write_text(
+    text = (
         "#include <avr/pgmspace.h>\n#include <stdint.h>\n"
         f"#define BENCH_INPUT_COUNT {len(inputs)}u\n"
         f"static const uint16_t bench_inputs[] PROGMEM = {{{values}}};\n"
     )
+    if pressures is not None:
+        kpa = ", ".join(f"{v}u" for v in pressures)
+        text += f"static const uint16_t bench_pressures[] PROGMEM = {{{kpa}}};\n"
+    header.write_text(text)
     elf = work / "lookup_bench.elf"
     sources = [FIRMWARE / "tools" / "lookup_bench.c"]
     sources += [FIRMWARE / "src" / n for n in ("table_lookup.c", "crc32.c")]
@@ -134,6 +166,11 @@ def main() -> int:
         failed |= over
         verdict = "OVER BUDGET" if over else "ok"
         print(f"{env:<6} {flash:>7} {FLASH_BUDGET:>7} {ram:>6} {RAM_BUDGET:>7}  {verdict}")
+    supply = load_generated(args.table_dir).supply
+    if supply is not None:
+        failed |= lookup_2d(supply, args.table_dir)
+        print(figures_line(measured, -1, len(supply.points.apex)))
+        return 1 if failed else 0
     apex, angle = table_read(args.table_dir)
     table = table_make(apex, angle)
     inputs = inputs_make(apex)
@@ -155,6 +192,28 @@ def main() -> int:
     return 1 if failed else 0
 
 
+def lookup_2d(supply: object, table_dir: Path) -> bool:
+    """Time the 2-D lookup and check it against codegen/lookup.py; True on a failure."""
+    pairs = inputs_make_2d(supply)
+    with tempfile.TemporaryDirectory(prefix="lookup-bench.") as tmp:
+        results = lookup_cycles([t for _, t in pairs], table_dir, Path(tmp), [p for p, _ in pairs])
+    want = []
+    for p, t in pairs:
+        at = supply_at(supply, p)  # type: ignore[arg-type]
+        want.append(0xFFFF if at is None else supply_lookup(supply, at, t))  # type: ignore[arg-type]
+    mismatches = [(pt, a) for pt, (_, a), w in zip(pairs, results, want, strict=True) if a != w]
+    worst, at = max((c, pt) for pt, (c, _) in zip(pairs, results, strict=True))
+    over = worst > CYCLE_BUDGET_2D
+    print(
+        f"2-D lookup ({supply.rows} rows, {len(supply.points.apex)} points): worst {worst} "  # type: ignore[attr-defined]
+        f"cycles (at {at[0] / 10:.1f} kPa, target {at[1] / 10:.1f} mm) over {len(pairs)} inputs, "
+        f"budget {CYCLE_BUDGET_2D}: {'OVER BUDGET' if over else 'ok'}"
+    )
+    agreement = "identical" if not mismatches else f"{len(mismatches)} MISMATCHES {mismatches[:3]}"
+    print(f"AVR angles vs codegen/lookup.py: {agreement}")
+    return over or bool(mismatches) or len(results) != len(pairs)
+
+
 def figures_line(measured: dict[str, tuple[int, int]], cycles: int, points: int) -> str:
     """The one line docs/FIRMWARE.md quotes (tests/test_firmware_avr.py keeps it current)."""
     if len(set(measured.values())) == 1:
@@ -167,6 +226,8 @@ def figures_line(measured: dict[str, tuple[int, int]], cycles: int, points: int)
             for env, (f, r) in measured.items()
         )
     lookup = f"table_lookup {cycles} cycles worst of {CYCLE_BUDGET}, {points} points"
+    if cycles < 0:
+        lookup = f"2-D table, {points} points (lookup above)"
     return f"figures: {sizes_text}; {lookup}"
 
 
