@@ -25,7 +25,9 @@ def test_suite_passes_on_the_firmware() -> None:
     statuses = {r.name: r.status for r in results}
     assert statuses["servo_pulses"] == "skip"  # pin checks need the rig
     assert statuses["jump_timing"] == "pass"
-    assert sum(s == "pass" for s in statuses.values()) == len(results) - 2
+    assert statuses["pressure"] == "pass"  # the host build's sensor input is set
+    assert statuses["low_supply_refused"] == "skip"  # the shipped table is 1-D
+    assert sum(s == "pass" for s in statuses.values()) == len(results) - 3
     root = ET.fromstring(junit_xml(results, "host"))
     assert root.get("tests") == str(len(results))
     assert root.get("failures") == "0"
