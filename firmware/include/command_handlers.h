@@ -11,4 +11,10 @@
 COMMAND_LIST_BUILT(COMMAND_PROTOTYPE)
 #undef COMMAND_PROTOTYPE
 
+/* The end of every JUMP (1-D in commands_motion.c, 2-D in supply.c): ERR LIMIT
+ * when `angle` is outside the servo limits, else the reply's OBSTACLE TARGET
+ * ANGLE fields and the sequence started. */
+#include <stdint.h>
+status_t jump_start(uint32_t obstacle, uint16_t target, uint16_t angle);
+
 #endif /* COMMAND_HANDLERS_H */

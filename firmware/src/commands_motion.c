@@ -11,6 +11,21 @@
 #include "supply.h"
 #include "table_lookup.h"
 
+status_t jump_start(uint32_t obstacle, uint16_t target, uint16_t angle)
+{
+    if (angle < servo_min_angle() || angle > servo_max_angle()) {
+        reply_tenths(angle);
+        return STATUS_LIMIT;
+    }
+    reply_tenths(obstacle);
+    reply_str(FSTR("TARGET"));
+    reply_tenths(target);
+    reply_str(FSTR("ANGLE"));
+    reply_tenths(angle);
+    sequencer_jump(angle);
+    return STATUS_OK;
+}
+
 status_t command_jump(char **argv)
 {
     uint32_t obstacle;
@@ -34,18 +49,7 @@ status_t command_jump(char **argv)
         return STATUS_BUSY; /* a manual prime is running */
     }
     uint16_t target = (uint16_t)(obstacle + JUMP_TABLE_MARGIN_TENTHS);
-    uint16_t angle = table_lookup(target);
-    if (angle < servo_min_angle() || angle > servo_max_angle()) {
-        reply_tenths(angle);
-        return STATUS_LIMIT;
-    }
-    reply_tenths(obstacle);
-    reply_str(FSTR("TARGET"));
-    reply_tenths(target);
-    reply_str(FSTR("ANGLE"));
-    reply_tenths(angle);
-    sequencer_jump(angle);
-    return STATUS_OK;
+    return jump_start(obstacle, target, table_lookup(target));
 #endif
 }
 

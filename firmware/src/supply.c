@@ -6,6 +6,7 @@
 #include "events.h"
 #include "hal_flash.h"
 #include "pressure.h"
+#include "command_handlers.h"
 #include "reply.h"
 #include "sequencer.h"
 #include "servo.h"
@@ -13,13 +14,12 @@
 
 static uint16_t jump_obstacle; /* of the JUMP now priming */
 
-/* The target apex and its angle for `obstacle` at `at`; false when the angle is
- * outside the servo limits (`angle` is set all the same). */
-static bool aim(const table_at_t *at, uint16_t obstacle, uint16_t *target, uint16_t *angle)
+/* The target apex and its angle for `obstacle` at `at`. */
+static uint16_t aim(const table_at_t *at, uint16_t obstacle, uint16_t *angle)
 {
-    *target = (uint16_t)(obstacle + table_margin_at(at));
-    *angle = table_lookup_at(at, *target);
-    return *angle >= servo_min_angle() && *angle <= servo_max_angle();
+    uint16_t target = (uint16_t)(obstacle + table_margin_at(at));
+    *angle = table_lookup_at(at, target);
+    return target;
 }
 
 status_t supply_jump(uint32_t obstacle)
@@ -39,22 +39,15 @@ status_t supply_jump(uint32_t obstacle)
     if (sequencer_state() != SEQ_IDLE) {
         return STATUS_BUSY; /* a manual prime is running */
     }
-    uint16_t target;
     uint16_t angle;
-    if (!aim(&at, (uint16_t)obstacle, &target, &angle)) {
-        reply_tenths(angle);
-        return STATUS_LIMIT;
-    }
-    reply_tenths(obstacle);
-    reply_str(FSTR("TARGET"));
-    reply_tenths(target);
-    reply_str(FSTR("ANGLE"));
-    reply_tenths(angle);
-    reply_str(FSTR("SUPPLY"));
-    reply_tenths(kpa);
+    uint16_t target = aim(&at, (uint16_t)obstacle, &angle);
     jump_obstacle = (uint16_t)obstacle;
-    sequencer_jump(angle);
-    return STATUS_OK;
+    status_t status = jump_start(obstacle, target, angle);
+    if (status == STATUS_OK) {
+        reply_str(FSTR("SUPPLY"));
+        reply_tenths(kpa);
+    }
+    return status;
 }
 
 bool supply_primed(uint32_t now, uint16_t *angle)
@@ -71,7 +64,7 @@ bool supply_primed(uint32_t now, uint16_t *angle)
         event_emit_tenths(now, FSTR("RANGE"), highest);
         return false;
     }
-    uint16_t target;
-    return aim(&at, jump_obstacle, &target, angle);
+    aim(&at, jump_obstacle, angle);
+    return *angle >= servo_min_angle() && *angle <= servo_max_angle();
 }
 #endif
