@@ -8,11 +8,13 @@ fly. Prints one row per obstacle and the RMS apex error (target <= 3 mm).
 Usage: python benchmarks/closed_loop.py [--model dynamic] [--step-mm 5] [--calibration C]
                                        [--set prime_timeout_ms=6000 --set prime_ms=3000]
        python benchmarks/closed_loop.py --tank [--jumps 36] [--seed 0] [--calibration C2D]
+                                       [--set KEY=VALUE ...]
 
 --tank: a session of jumps at random obstacle heights from a tank that drains
 from 300 kPa while its pump refills it (host/hil/tank_loop.py), flown by the
 firmware with a 2-D table (calibrated on a bench supply sweep, 150-300 kPa, or
---calibration) and by the firmware with today's shipped 1-D table, side by side.
+--calibration) and by the firmware with today's shipped 1-D table, side by side,
+both with the demo's priming (prime_ms=3000, prime_timeout_ms=6000) unless --set.
 Target: 2-D apex RMS <= 3 mm, every obstacle cleared.
 """
 
@@ -70,6 +72,7 @@ SWEEP_KPA = [150.0, 200.0, 250.0, 300.0]
 def tank_main(args: argparse.Namespace) -> int:
     from codegen.generate import generate, summary, write_files
     from host.bench import generate as bench
+    from host.commands.demo import REFERENCE_RIG_SETTINGS
     from host.hil.sil import calibrate
     from host.hil.tank_loop import tank_loop, tank_session
     from host.sim import FirmwareSim
@@ -91,8 +94,12 @@ def tank_main(args: argparse.Namespace) -> int:
             say(line)
         sim_2d = FirmwareSim(table_dir=Path(tmp) / "fw2d")
         sim_1d = FirmwareSim()  # the shipped table (data/reference_calibration.json)
+        # the bench's tube needs ~3 s of priming to settle (docs/BENCH.md, "Plant"),
+        # as in the demo; both firmwares get the same settings
+        settings = parse_settings(args.set or list(REFERENCE_RIG_SETTINGS))
+        say(f"settings for both firmwares: {settings}")
         for sim in (sim_2d, sim_1d):
-            apply_settings(sim, parse_settings(args.set))
+            apply_settings(sim, settings)
         shots = tank_session(gen.surface.table, args.jumps, args.seed, args.preset)
         report = tank_loop(sim_2d, sim_1d, shots, args.preset)
     print("\n".join(report.lines()))

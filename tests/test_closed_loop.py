@@ -44,3 +44,33 @@ def test_closed_loop_clears_within_margin(report) -> None:
 @pytest.mark.slow
 def test_closed_loop_rms_target(report) -> None:
     assert report.rms_mm <= 3.0, "\n".join(report.lines())
+
+
+@pytest.mark.slow
+def test_a_draining_tank_the_2d_table_holds_and_the_1d_table_does_not(tmp_path: Path) -> None:
+    """12 jumps from a tank draining from 300 kPa: the 2-D table (shipped
+    data/supply_calibration.json) clears every one near its target; today's 1-D
+    table overshoots at high pressure and falls short below ~230 kPa."""
+    from codegen.generate import generate, write_files
+    from host.hil.closed_loop import apply_settings
+    from host.hil.tank_loop import tank_loop, tank_session
+    from host.sim import FirmwareSim
+
+    gen = generate(REFERENCE.parent / "supply_calibration.json")
+    write_files(gen, tmp_path)
+    sim_2d, sim_1d = FirmwareSim(table_dir=tmp_path), FirmwareSim()
+    for sim in (sim_2d, sim_1d):
+        apply_settings(sim, RIG_SETTINGS)
+    shots = tank_session(gen.surface.table, 12, seed=1)
+    assert shots[0].primed_kpa < shots[0].tank_kpa == 300.0
+    assert min(s.primed_kpa for s in shots) < 230.0  # the tank really drains
+    report = tank_loop(sim_2d, sim_1d, shots)
+    text = "\n".join(report.lines())
+    assert report.cleared(report.two_d) == len(shots), text
+    # within the margin of every shot; this session (199-277 kPa) measured 4.0 mm RMS,
+    # +5-6 mm at 250-277 kPa, where the model predicts the bench low (docs/HIL.md)
+    assert report.rms(report.two_d) <= 5.0, text
+    assert all(abs(f.error_mm) < 8.0 for f in report.two_d if f is not None), text
+    assert report.rms(report.one_d) > 3 * report.rms(report.two_d), text
+    assert report.cleared(report.one_d) < len(shots), text
+    assert any(j is not None and " SUPPLY " in j.jump.reply for j in report.two_d)
