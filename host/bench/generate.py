@@ -153,6 +153,11 @@ def readme(session: Session, preset_name: str) -> str:
         cmd += " --supply-kpa " + ",".join(f"{p / 1e3:g}" for p in levels)
     cmd += "".join(f" --effect {k}={v:g}" for k, v in eff.items())
     n_launch = len(session.launch["height_mm"])
+    supply_text = (
+        "each of " + ", ".join(f"{p / 1e3:g}" for p in levels) + " kPa (with the gauge reading)"
+        if levels
+        else "250 kPa"
+    )
     lines = [
         "# Bench dataset (synthesized by the virtual bench)",
         "",
@@ -185,7 +190,7 @@ def readme(session: Session, preset_name: str) -> str:
         "| `static.csv` | displacement at held pressures 0 to 300 kPa, 3 trials, sensor noise |",
         "| `orifice_drop.csv` | steady pressure drop across the 8 orifice meters, 0 to 300 kPa |",
         "| `sofd_drop.csv` | the same through the SOFD at 0, 10, ..., 100 % open |",
-        "| `contraction.csv` | tracked strokes from 250 kPa at 960 fps (jitter, dropped "
+        f"| `contraction.csv` | tracked strokes from {supply_text} at 960 fps (jitter, dropped "
         "frames), each orifice meter and each of the six SOFD settings |",
         f"| `launch.csv` | {n_launch} launches over the six SOFD settings, in session order "
         "(`sequence`), with the supply reading, the payload mass and the primed "
