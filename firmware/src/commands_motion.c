@@ -8,7 +8,23 @@
 #include "reply.h"
 #include "sequencer.h"
 #include "servo.h"
+#include "supply.h"
 #include "table_lookup.h"
+
+status_t jump_start(uint32_t obstacle, uint16_t target, uint16_t angle)
+{
+    if (angle < servo_min_angle() || angle > servo_max_angle()) {
+        reply_tenths(angle);
+        return STATUS_LIMIT;
+    }
+    reply_tenths(obstacle);
+    reply_str(FSTR("TARGET"));
+    reply_tenths(target);
+    reply_str(FSTR("ANGLE"));
+    reply_tenths(angle);
+    sequencer_jump(angle);
+    return STATUS_OK;
+}
 
 status_t command_jump(char **argv)
 {
@@ -22,6 +38,9 @@ status_t command_jump(char **argv)
     if (!table_ok()) {
         return STATUS_TABLE_CRC;
     }
+#ifdef JUMP_TABLE_PRESSURES
+    return supply_jump(obstacle);
+#else
     const uint32_t lowest = JUMP_TABLE_MIN_OBSTACLE_TENTHS; /* may be 0: no constant compare */
     if (obstacle < lowest || obstacle > JUMP_TABLE_MAX_OBSTACLE_TENTHS) {
         return reply_range(lowest, JUMP_TABLE_MAX_OBSTACLE_TENTHS, true);
@@ -30,18 +49,8 @@ status_t command_jump(char **argv)
         return STATUS_BUSY; /* a manual prime is running */
     }
     uint16_t target = (uint16_t)(obstacle + JUMP_TABLE_MARGIN_TENTHS);
-    uint16_t angle = table_lookup(target);
-    if (angle < servo_min_angle() || angle > servo_max_angle()) {
-        reply_tenths(angle);
-        return STATUS_LIMIT;
-    }
-    reply_tenths(obstacle);
-    reply_str(FSTR("TARGET"));
-    reply_tenths(target);
-    reply_str(FSTR("ANGLE"));
-    reply_tenths(angle);
-    sequencer_jump(angle);
-    return STATUS_OK;
+    return jump_start(obstacle, target, table_lookup(target));
+#endif
 }
 
 status_t command_angle(char **argv)
