@@ -33,6 +33,7 @@ TRUE = {
     "fold_limit_m": -0.021,
     "fold_damping_n_s_per_m": 20.0,
     "primed_offset_m": 0.0003,
+    "tracking_offset_m": 0.0004,
 }
 
 
@@ -124,6 +125,8 @@ def test_recovers_its_own_parameters(self_data: Path) -> None:
     # the dead volume trades against Cd and the polytropic index (|r| ~ 0.95): 20 %
     assert res.value("dead_volume_m3") == pytest.approx(TRUE["dead_volume_m3"], rel=0.20)
     assert abs(res.value("fold_limit_m") - TRUE["fold_limit_m"]) < 1e-3
+    # the camera's origin: the stroke ends at rest, so the offset is read off them
+    assert abs(res.value("tracking_offset_m") - TRUE["tracking_offset_m"]) < 0.1e-3
     rms = np.sqrt(
         np.mean(
             np.concatenate(

@@ -89,3 +89,70 @@ def test_area_factor_is_exp_delta_at_the_angles_and_between_them(
     np.testing.assert_allclose(g.scale(d, angles), np.exp(d))
     f = float(g.scale(d, np.array([angle]))[0])
     assert np.exp(d.min()) - 1e-12 <= f <= np.exp(d.max()) + 1e-12
+
+
+def _copy_reference(tmp_path):
+    import shutil
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    out = tmp_path / "ds"
+    shutil.copytree(root / "data" / "reference", out)
+    return out
+
+
+def _rewrite_drop(path, setting: float, drop_over_supply: float) -> None:
+    """Every point of one setting of a drop file reads drop = supply x the factor."""
+    import csv
+
+    with path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    key = next(iter(rows[0]))  # radius_mm or angle_deg: the setting column
+    for row in rows:
+        if float(row[key]) == setting:
+            row["drop_kpa"] = f"{float(row['supply_kpa']) * drop_over_supply:.2f}"
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+@pytest.mark.parametrize("reads", [1.01, 0.0])
+def test_an_unresolved_sofd_angle_gets_a_bounded_area_and_a_wide_prior(tmp_path, reads) -> None:
+    """A gauge a kPa high makes a shut gate read drop >= supply at every point (a wide
+    open one, drop = 0): the angle's area is bounded by the test, not refused."""
+    from host.dataset import load_dataset
+    from host.models.dynamic.characterisation import (
+        UNRESOLVED_LOG_SD,
+        characterise,
+        point_log_ratios,
+    )
+
+    ds_dir = _copy_reference(tmp_path)
+    angle = 0.0 if reads > 1 else 160.0
+    before = characterise(load_dataset(ds_dir)).sofd
+    _rewrite_drop(ds_dir / "sofd_drop.csv", angle, reads)
+    after = characterise(load_dataset(ds_dir)).sofd
+    i = int(np.flatnonzero(after.setting == angle)[0])
+    s = float(np.max(load_dataset(ds_dir).sofd_drop.select(angle).supply_pa))
+    edge = 0.995 * s if reads > 1 else 0.01 * s
+    bound = float(np.exp(point_log_ratios(np.array([s]), np.array([edge]))[0][0]))
+    if reads > 1:  # shut: below what the test resolves
+        assert after.ratio[i] == pytest.approx(bound / np.e)
+    else:  # wide open: above it
+        assert after.ratio[i] == pytest.approx(bound * np.e)
+    assert after.command_sd[i] == after.rel_sd[i] == UNRESOLVED_LOG_SD
+    others = np.arange(after.setting.size) != i
+    np.testing.assert_array_equal(after.ratio[others], before.ratio[others])
+
+
+def test_an_unresolved_orifice_meter_is_left_out(tmp_path) -> None:
+    from host.dataset import load_dataset
+    from host.models.dynamic.characterisation import characterise
+
+    ds_dir = _copy_reference(tmp_path)
+    before = characterise(load_dataset(ds_dir)).resolved_meters
+    _rewrite_drop(ds_dir / "orifice_drop.csv", 0.425, 1.01)
+    after = characterise(load_dataset(ds_dir)).resolved_meters
+    assert 0.425e-3 not in after[0]
+    np.testing.assert_array_equal(after[0], [r for r in before[0] if r != 0.425e-3])

@@ -23,7 +23,7 @@ Two things come from the static and drop tests, with no free parameter:
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 from pathlib import Path
 
@@ -336,26 +336,63 @@ class Characterisation:
         return np.where(r > rat[-1], above, np.where(r < rat[0], below, inside))
 
 
-def _unmeasured(ratios: AreaRatios, file: str, label: str, unit: str, scale: float) -> None:
-    """InputError for a device whose drop test gives no area (no usable point)."""
-    bad = np.flatnonzero(~(np.isfinite(ratios.ratio) & (ratios.ratio > 0)))
-    if bad.size:
-        setting = ratios.setting[bad[0]] * scale
+UNRESOLVED_LOG_SD = 1.0
+"""sd of log(area) given to a SOFD angle the drop test cannot resolve: its area is
+known only to lie beyond the test's range (a factor e either way of the bound), so
+its gate-area correction is left to the strokes at that angle."""
+
+
+def _bound_unresolved(ratios: AreaRatios, drop: DropData, file: Path) -> AreaRatios:
+    """SOFD angles whose drop test has no usable point, given an area from its bound.
+
+    A gate nearly shut passes so little air that the chamber reads the supply: with
+    a gauge's offset every point then has drop >= supply, and the area is only known
+    to be below what the test resolves (the ratio at drop = 0.995 x supply). A gate
+    wide open likewise reads drop <= 0: above the ratio at drop = 0.01 x supply. Such
+    an angle gets the bound moved a factor e inward, with log sd
+    :data:`UNRESOLVED_LOG_SD`. Only when no angle at all is measured is it an error
+    (then the columns are likely swapped).
+    """
+    bad = ~(np.isfinite(ratios.ratio) & (ratios.ratio > 0))
+    if not bad.any():
+        return ratios
+    if bad.all():
         raise InputError(
-            f"{label} {setting:g} {unit}: no drop point with 0 < drop_kpa < supply_kpa, "
-            "so its flow area cannot be measured (are the two columns swapped?)",
+            "no SOFD angle has a drop point with 0 < drop_kpa < supply_kpa, so no flow "
+            "area can be measured (are the two columns swapped?)",
             file=file,
         )
+    ratio, rel_sd, command_sd = ratios.ratio.copy(), ratios.rel_sd.copy(), ratios.command_sd.copy()
+    for i in np.flatnonzero(bad):
+        sel = drop.select(float(ratios.setting[i]))
+        s = float(np.max(sel.supply_pa))
+        shut = bool(np.median(sel.drop_pa) >= 0.5 * np.median(sel.supply_pa))
+        edge = np.array([0.995 * s if shut else 0.01 * s])
+        lr, _ = point_log_ratios(np.array([s]), edge)
+        ratio[i] = float(np.exp(lr[0] + (-1.0 if shut else 1.0)))
+        rel_sd[i] = command_sd[i] = max(float(command_sd[i]), UNRESOLVED_LOG_SD)
+    return replace(ratios, ratio=ratio, rel_sd=rel_sd, command_sd=command_sd)
 
 
 def characterise(dataset: Dataset) -> Characterisation:
     """The characterisation the dynamic model needs; InputError (naming the file) when a
-    drop test cannot give an area: the model would have nothing to vent through."""
+    drop test cannot give an area: the model would have nothing to vent through.
+
+    An orifice meter or a SOFD angle the test cannot resolve is not an error: the
+    meters that are resolved carry the scale (:func:`resolved_meters`) and an
+    unresolved angle gets an area from the test's bound (:func:`_bound_unresolved`).
+    """
     base = Path(dataset.path)
-    orifice = area_ratios(dataset.orifice_drop)
-    sofd = area_ratios(dataset.sofd_drop)
-    _unmeasured(orifice, base / "orifice_drop.csv", "orifice meter", "mm", 1e3)
-    _unmeasured(sofd, base / "sofd_drop.csv", "SOFD angle", "deg", 1.0)
+    orifice = area_ratios(dataset.orifice_drop)  # unresolved meters: resolved_meters
+    sofd = _bound_unresolved(
+        area_ratios(dataset.sofd_drop), dataset.sofd_drop, base / "sofd_drop.csv"
+    )
+    if not np.any(np.isfinite(orifice.ratio) & (orifice.ratio > 0)):
+        raise InputError(
+            "no orifice meter has a drop point with 0 < drop_kpa < supply_kpa, so no flow "
+            "area can be measured (are the two columns swapped?)",
+            file=base / "orifice_drop.csv",
+        )
     if resolved_meters(orifice)[0].size == 0:
         raise InputError(
             "no orifice meter's drop test resolves its area (each ratio must grow with the radius)",

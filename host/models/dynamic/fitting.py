@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
+from scipy.optimize import OptimizeResult, least_squares
 
 from host.jobs import run_all
 from host.models.dynamic.model import DynamicModel, Prediction
@@ -39,6 +39,18 @@ POLISH_TOL = 1e-8
 """The joint polish must not stop on a relative cost change: launches are a small
 part of the total cost, and an improvement of the launch fit alone would look
 like convergence. It is bounded by its evaluation budget instead."""
+REANCHOR_M = 0.2e-3
+REANCHOR_PASSES = 2
+"""When the last polish moves the tracking offset by more than REANCHOR_M from where
+the structure was fitted, the stages run again with the offset held there (at most
+REANCHOR_PASSES times; the lower cost is kept): the structure found with a wrong
+offset sits elsewhere in the Cd / trapped-air valley, and one polish does not walk
+it back (tracks shifted by 0.9 mm came back 0.64 mm, tests/test_tracking_offset.py)."""
+FINAL_NFEV = 30
+"""Budget of the last polish, which releases the gate corrections and the tracking
+offset: the offset moves the structure along the fit's Cd / trapped-air valley,
+and with the joint polish's 12 evaluations the fit stopped short of its optimum
+(a profile then found lower costs; tests/test_dynamic_model.py)."""
 
 
 @dataclass
@@ -136,6 +148,19 @@ def gate_params(model: DynamicModel) -> np.ndarray:
     """Mask of the gate-area corrections (:mod:`host.models.dynamic.gate_areas`)."""
     names = {p.name for p in model.gates.params}
     return np.array([n in names for n in model.names])
+
+
+def tracking_param(model: DynamicModel) -> np.ndarray:
+    """Mask of the tracking offset, which a staged fit holds (at 0) until its last polish.
+
+    Released earlier, it trades against the primed offset and the tube's stiffness:
+    on one foreign world, fitted with the contraction trajectories alone (stage A), it
+    went to +0.95 mm while the primed offset went to its -3 mm bound, and the
+    launches were left with no flight at four of six angles (docs/DYNAMIC_MODEL.md,
+    "Tracking offset"). Like the gate corrections it then refines the structural
+    optimum instead of steering it.
+    """
+    return np.array([n == "tracking_offset_m" for n in model.names])
 
 
 def _solve(
@@ -242,7 +267,8 @@ def fit(
     heights; (C) a joint polish of all parameters on all data, whose Jacobian
     also gives the covariance. The gate-area corrections are held at their start
     through (A)-(C) and released in (D), a last joint polish (docs/DYNAMIC_MODEL.md:
-    released from the start they steered the structural fit into other basins).
+    released from the start they steered the structural fit into other basins), and
+    so is the tracking offset (:func:`tracking_param`).
     ``staged=False`` is one joint polish from ``theta0``, corrections included.
     Weights are fixed scales (``Weights``) so the
     objective does not move under the optimiser; the residual scales and the
@@ -255,28 +281,46 @@ def fit(
     w = weights or Weights.start()
     lmask = launch_only(model)
     # staged fits hold the gate-area corrections at their start (the prior's mean,
-    # the drop test taken as exact) until the last stage: the nuisance parameters
-    # then refine the structural optimum instead of steering the structural fit
-    # into a basin they imitate
-    hold = gate_params(model) if staged else np.zeros(theta.size, bool)
+    # the drop test taken as exact) and the tracking offset (at 0) until the last
+    # stage: the nuisance parameters then refine the structural optimum instead of
+    # steering the structural fit into a basin they imitate
+    hold = (gate_params(model) | tracking_param(model)) if staged else np.zeros(theta.size, bool)
     movable = lo < hi  # a held parameter (measured on the rig) has equal bounds
-    nfev = 0
     no_l = Selection(sel.trials, np.zeros_like(sel.launches))
     no_c = Selection(np.zeros_like(sel.trials), sel.launches)
     stage_a = ~lmask & ~hold & movable
-    if staged and sel.trials.any() and stage_a.any():
-        theta, res = _solve(model, theta, stage_a, no_l, w, STAGE_A_NFEV, STAGE_A_TOL)
-        nfev += res.nfev
-    if staged and sel.launches.any() and (lmask & movable).any():
-        theta, res = _solve(model, theta, lmask & movable, no_c, w, max_nfev, 1e-6)
-        nfev += res.nfev
-    everything = movable
     budget = max_nfev if not staged else POLISH_NFEV
-    theta, res = _solve(model, theta, everything & ~hold, sel, w, budget, POLISH_TOL)
-    nfev += res.nfev
-    if hold.any():
-        theta, res = _solve(model, theta, everything, sel, w, budget, POLISH_TOL)
+
+    def stages(theta: np.ndarray) -> tuple[np.ndarray, OptimizeResult, int]:
+        nfev = 0
+        if staged and sel.trials.any() and stage_a.any():
+            theta, res = _solve(model, theta, stage_a, no_l, w, STAGE_A_NFEV, STAGE_A_TOL)
+            nfev += res.nfev
+        if staged and sel.launches.any() and (lmask & movable).any():
+            theta, res = _solve(model, theta, lmask & movable, no_c, w, max_nfev, 1e-6)
+            nfev += res.nfev
+        theta, res = _solve(model, theta, movable & ~hold, sel, w, budget, POLISH_TOL)
         nfev += res.nfev
+        if hold.any():
+            last = budget if not staged else FINAL_NFEV
+            theta, res = _solve(model, theta, movable, sel, w, last, POLISH_TOL)
+            nfev += res.nfev
+        return theta, res, nfev
+
+    start = theta.copy()
+    theta, res, nfev = stages(start)
+    # the structure was found with the offset held at its start; when the last polish
+    # moved it far, find the structure again with the offset held where it went
+    track = np.flatnonzero(tracking_param(model) & movable)
+    for _ in range(REANCHOR_PASSES if staged else 0):
+        if track.size == 0 or abs(theta[track[0]] - start[track[0]]) <= REANCHOR_M:
+            break
+        start = start.copy()
+        start[track[0]] = theta[track[0]]
+        again, res_again, n = stages(start)
+        nfev += n
+        if res_again.cost < res.cost:
+            theta, res = again, res_again
     scale = _scales(model)
     pred = model.predict(theta)
     w_est = estimate_weights(model, pred, sel)

@@ -43,6 +43,7 @@ BASE_PARAMS: tuple[Param, ...] = (
     Param("plate_coulomb_n", "N", 0.0, 10.0, 0.0, 0.2, 1.0, "N"),
     Param("primed_offset_m", "mm", -0.003, 0.003, 0.0, 0.0, 1e3, "m"),
     Param("fold_damping_n_s_per_m", "N s/m", 0.0, 100.0, 0.0, 5.0, 1.0, "N s/m"),
+    Param("tracking_offset_m", "mm", -0.003, 0.003, 0.0, 0.0, 1e3, "m"),
 )
 """Base parameters of the dynamic model (beyond the causes).
 
@@ -75,7 +76,17 @@ layers rub. It acts only while the cap is past the fold limit, ramping in over
 the first 0.3 mm of penetration. A lossless contact returns a hard stroke's
 energy as a bounce, which the fit would tame with any cause that slows the
 hardest strokes (a series restriction; docs/DYNAMIC_MODEL.md).
+``tracking_offset_m``: the tracked point's constant offset from the origin the
+static test measures extension from. Video tracking places its origin by hand on
+a marker that sits off the end cap, while the static test reads the cap itself;
+the offset moves every tracked frame and every tracked launch primed displacement
+alike, the rest position at the end of a stroke included, which the primed offset
+(a shift of the primed start only) cannot do. Without it a rig whose origin is a
+millimetre off fits its stroke ends with the tube's stiffness and mass, and hands
+the rest to a cause that shifts primed extensions (a pre-stretch, a softening).
 """
+_TRACKING_INDEX = [p.name for p in BASE_PARAMS].index("tracking_offset_m")
+"""Where ``tracking_offset_m`` sits in every ``theta`` (the base parameters lead)."""
 
 
 def _distinct_rows(mat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -417,9 +428,14 @@ class DynamicModel:
             idx[keep] = idx_k
         else:
             res, idx, x0 = self.simulate_runs(theta, runs)
-        x0_l = np.asarray(x0, float)[nc:]
+        # what the camera reads: the simulated cap position plus the tracked point's
+        # constant offset from the static test's origin (``tracking_offset_m``)
+        track_m = float(theta[_TRACKING_INDEX])
+        x0_l = np.asarray(x0, float)[nc:] + track_m
         trials = self.characterisation.dataset.contraction.trials
         sampled = self._frames(res.t_s).curves(res.x_m, idx[:nc]) if res is not None else None
+        if sampled is not None:
+            sampled = [c + track_m for c in sampled]
         curves = []
         for i, trial in enumerate(trials):
             if idx[i] >= 0 and sampled is not None:
