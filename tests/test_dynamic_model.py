@@ -377,11 +377,12 @@ def test_tracked_primed_displacement_separates_prestretch_from_plate(
     truth = model.predict(_theta(model, prestretch_m=0.004))
     assert np.max(np.abs(launch_primed_residuals(model, truth))) < 1e-6
     res = fit(model)
-    # the tracked block pins the launches' primed extension: pre-stretch plus the
-    # offset every run shares, to the um; the offset itself comes from the noisy
-    # contraction trials (measured: 0.348 mm for 0.300, so 3.95 mm for 4.00)
-    pinned = res.value("prestretch_m") + res.value("primed_offset_m")
-    assert pinned == pytest.approx(0.004 + TRUE["primed_offset_m"], abs=5e-6)
+    # the tracked block pins what the camera reads of the launches' primed extension:
+    # pre-stretch plus the offset every run shares plus the tracking offset, to the
+    # um; the two offsets themselves come from the noisy contraction trials
+    pinned = sum(res.value(n) for n in ("prestretch_m", "primed_offset_m", "tracking_offset_m"))
+    truth_pinned = 0.004 + TRUE["primed_offset_m"] + TRUE["tracking_offset_m"]
+    assert pinned == pytest.approx(truth_pinned, abs=5e-6)
     assert res.value("prestretch_m") == pytest.approx(0.004, abs=0.1e-3)
     lo, hi = res.ci95("prestretch_m")
     assert hi - lo < 0.2e-3 and lo > 0.0035
