@@ -33,6 +33,7 @@ TRUE = {
     "fold_limit_m": -0.021,
     "fold_damping_n_s_per_m": 20.0,
     "primed_offset_m": 0.0003,
+    "tracking_offset_m": 0.0004,
 }
 
 
@@ -124,6 +125,8 @@ def test_recovers_its_own_parameters(self_data: Path) -> None:
     # the dead volume trades against Cd and the polytropic index (|r| ~ 0.95): 20 %
     assert res.value("dead_volume_m3") == pytest.approx(TRUE["dead_volume_m3"], rel=0.20)
     assert abs(res.value("fold_limit_m") - TRUE["fold_limit_m"]) < 1e-3
+    # the camera's origin: the stroke ends at rest, so the offset is read off them
+    assert abs(res.value("tracking_offset_m") - TRUE["tracking_offset_m"]) < 0.1e-3
     rms = np.sqrt(
         np.mean(
             np.concatenate(
@@ -374,11 +377,12 @@ def test_tracked_primed_displacement_separates_prestretch_from_plate(
     truth = model.predict(_theta(model, prestretch_m=0.004))
     assert np.max(np.abs(launch_primed_residuals(model, truth))) < 1e-6
     res = fit(model)
-    # the tracked block pins the launches' primed extension: pre-stretch plus the
-    # offset every run shares, to the um; the offset itself comes from the noisy
-    # contraction trials (measured: 0.348 mm for 0.300, so 3.95 mm for 4.00)
-    pinned = res.value("prestretch_m") + res.value("primed_offset_m")
-    assert pinned == pytest.approx(0.004 + TRUE["primed_offset_m"], abs=5e-6)
+    # the tracked block pins what the camera reads of the launches' primed extension:
+    # pre-stretch plus the offset every run shares plus the tracking offset, to the
+    # um; the two offsets themselves come from the noisy contraction trials
+    pinned = sum(res.value(n) for n in ("prestretch_m", "primed_offset_m", "tracking_offset_m"))
+    truth_pinned = 0.004 + TRUE["primed_offset_m"] + TRUE["tracking_offset_m"]
+    assert pinned == pytest.approx(truth_pinned, abs=5e-6)
     assert res.value("prestretch_m") == pytest.approx(0.004, abs=0.1e-3)
     lo, hi = res.ci95("prestretch_m")
     assert hi - lo < 0.2e-3 and lo > 0.0035
