@@ -75,7 +75,7 @@ def causes_report(
                 ],
                 "acts_on": cause.acts_on,
                 "explanation": cause.explanation,
-                "signature_expected": cause.signature,
+                "signature_expected": cause.signature.claim,
                 "evidence": {
                     "round": tr.round,
                     "delta_bic": tr.d_bic,
@@ -110,7 +110,7 @@ def causes_report(
                 "parameters": [],
                 "acts_on": cause.acts_on,
                 "explanation": cause.explanation,
-                "signature_expected": cause.signature,
+                "signature_expected": cause.signature.claim,
                 "evidence": {
                     "round": 1,
                     "screen_score": sc,

@@ -47,7 +47,7 @@ def inherent_report(base: FitResult) -> list[dict[str, Any]]:
                 "name": name,
                 "parameters": [param_entry(base, p.name) for p in cause.params],
                 "explanation": cause.explanation,
-                "signature_expected": cause.signature,
+                "signature_expected": cause.signature.claim,
             }
         )
     return out

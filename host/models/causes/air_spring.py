@@ -7,7 +7,7 @@ rebounds. The dead volume sets how much air is trapped, the polytropic index
 how stiff it is.
 """
 
-from host.models.causes.base import Cause, Param, RunInputs
+from host.models.causes.base import Cause, Param, RunInputs, Signature
 
 
 def _apply(inp: RunInputs, v: dict[str, float]) -> None:
@@ -25,8 +25,10 @@ CAUSE = Cause(
     explanation="Air the exhaust has not yet removed is compressed by the contracting "
     "tube and pushes it back: the stroke slows and rebounds (paper: over-prediction "
     "at low openings).",
-    signature="contraction: model too fast in the main stroke at small openings, "
-    "missing rebound; launch: paper model over-predicts at low openings.",
+    signature=Signature(
+        "contraction: model too fast in the main stroke at small openings, "
+        "missing rebound; launch: paper model over-predicts at low openings."
+    ),
     apply=_apply,
     inherent=True,
 )

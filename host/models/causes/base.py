@@ -2,7 +2,10 @@
 
 A cause owns one or two parameters (unit, bounds, a default that means "off"),
 says which data it acts on, explains itself in one line, and states the
-residual signature it explains. Its ``apply`` edits the per-run inputs of a
+signature it claims as a testable claim (:class:`Signature`: the claim in words,
+the residual blocks that carry it, and the placebo that breaks it; the test is
+:mod:`host.diagnose.signatures`), and the magnitude in a unit that survives a
+change of the cause's form (:class:`Comparable`). Its ``apply`` edits the per-run inputs of a
 simulation (opening, priming pressure, delay, stiffness, series area, leak)
 or the inputs every run shares (:class:`SharedInputs`), all typed fields the
 model reads. The dynamic model composes the active causes in catalogue
@@ -109,13 +112,87 @@ Apply = Callable[[RunInputs, dict[str, float]], None]
 
 
 @dataclass(frozen=True)
+class Permute:
+    """Placebo: the cause's covariate, a :class:`RunTable` field, shuffled among runs.
+
+    ``within="block"``: among the runs of each block (one setting of one kind:
+    contraction trials at one valve and setting, or the launches at one angle),
+    so every block keeps its own values and only their order within it is
+    broken. ``within="kind"``: whole blocks exchange their values among the
+    blocks of the same kind (contraction blocks among themselves, launch blocks
+    among themselves), the k-th run of a block taking the k-th value of the
+    other: what is broken is which block came when in the session.
+    """
+
+    field: str
+    within: str = "block"
+
+
+@dataclass(frozen=True)
+class SignFlip:
+    """Placebo: the cause's effect on each block's runs times a random sign.
+
+    For a cause with no covariate (the same on every run): its claim that the
+    effect is the same at every setting is what random signs per block break
+    (``per="block"``); ``per="run"`` breaks the claim that every run of a kind
+    shares it (a launch's pre-stretch against the contraction trials').
+    """
+
+    runs: str = "all"  # which runs get a sign: "all", "contraction", "sofd", "launch"
+    per: str = "block"  # one sign per "block", or per "run"
+
+
+@dataclass(frozen=True)
+class Signature:
+    """The residual signature a cause claims, as a claim the data can refuse.
+
+    ``claim`` says it in words. ``evidence`` names the residual blocks
+    (:data:`host.models.dynamic.residuals.BLOCKS`) that carry it, ``placebo`` how a
+    placebo breaks it (:class:`Permute`, :class:`SignFlip`): the cause is accepted
+    only if its gain on the evidence beats its placebos'. ``needs`` names residual
+    blocks that must hold rows for the claim to be testable at all (a pre-stretch
+    is told apart from the plate's weight only by the launches' tracked primed
+    displacement). ``placebo=None``: stated, not tested (the inherent dynamics,
+    ``none``).
+    """
+
+    claim: str
+    evidence: tuple[str, ...] = ()
+    placebo: Permute | SignFlip | None = None
+    needs: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Comparable:
+    """A cause's magnitude in a unit that survives a change of its form.
+
+    A real rig's drift saturates, its droop recovers at its own rate, its valve lags
+    rather than waits: the catalogue's parameter belongs to the catalogue's form.
+    ``of(value, runs)`` turns the magnitude in its reported unit into what the form
+    implies for this dataset's runs in ``unit`` (``meaning`` says what it measures),
+    monotone in the value so an interval maps end to end.
+    """
+
+    unit: str
+    meaning: str
+    of: Callable[[float, RunTable], float]
+
+
+def identity(value: float, runs: RunTable) -> float:
+    """:attr:`Comparable.of` of a cause whose reported unit already survives the form."""
+    del runs
+    return float(value)
+
+
+@dataclass(frozen=True)
 class Cause:
     name: str
     params: tuple[Param, ...]
     acts_on: str  # "contraction" | "launch" | "both"
     explanation: str
-    signature: str
+    signature: Signature
     apply: Apply
+    comparable: Comparable | None = None
     inherent: bool = False  # part of the dynamic model itself (air_spring, overshoot)
     blocked_cv: bool = False  # drifts: hold out blocks of consecutive sequence numbers
 

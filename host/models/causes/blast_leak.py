@@ -2,7 +2,15 @@
 
 import numpy as np
 
-from host.models.causes.base import Cause, Param, RunInputs
+from host.models.causes.base import (
+    Cause,
+    Comparable,
+    Param,
+    RunInputs,
+    Signature,
+    SignFlip,
+    identity,
+)
 
 PER_100KPA = 1e-5  # (m2 per Pa) per (m2 per 100 kPa)
 
@@ -29,7 +37,19 @@ CAUSE = Cause(
     acts_on="both",
     explanation="The exhaust blast lifts the SOFD gate off its seat, adding leak area that "
     "grows with chamber pressure; the slow steady drop test does not lift it.",
-    signature="SOFD contraction and launch: small openings faster and higher than the "
-    "drop-test areas predict; orifice runs unchanged.",
+    signature=Signature(
+        claim="strokes disagree with the drop test at small SOFD openings only: faster "
+        "and higher than the drop-test areas predict there, the orifice meters "
+        "unchanged; the leak must explain the SOFD runs better than placebos that leak "
+        "at some SOFD settings and seal the others (random signs per setting).",
+        evidence=("contraction", "launch"),
+        placebo=SignFlip(runs="sofd", per="block"),
+    ),
+    comparable=Comparable(
+        "mm2 per 100 kPa",
+        "extra leak area over a stroke per 100 kPa of its mean gauge pressure, SOFD runs "
+        "at 0-40 % open",
+        identity,
+    ),
     apply=_apply,
 )

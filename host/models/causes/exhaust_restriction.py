@@ -12,7 +12,15 @@ import math
 
 import numpy as np
 
-from host.models.causes.base import Cause, Param, RunInputs
+from host.models.causes.base import (
+    Cause,
+    Comparable,
+    Param,
+    RunInputs,
+    RunTable,
+    Signature,
+    SignFlip,
+)
 
 MAX_FRACTION = 0.95
 """The most the fit allows to be blocked (the bench's hard limit is 0.97, its realistic
@@ -34,6 +42,13 @@ def _apply(inp: RunInputs, v: dict[str, float]) -> None:
     inp.inv_series_area2 += np.full(inp.inv_series_area2.shape, k / inp.bore_area_m2**2)
 
 
+def open_fraction(value: float, runs: RunTable) -> float:
+    """The open-area fraction of the restriction, ``A_open / A_bore``, of a reported
+    blocked fraction (falls as the blocked fraction rises)."""
+    del runs
+    return 1.0 - float(value)
+
+
 CAUSE = Cause(
     name="exhaust_restriction",
     params=(
@@ -51,7 +66,19 @@ CAUSE = Cause(
     acts_on="both",
     explanation="A muffler or fitting in the exhaust path, absent when the restrictions were "
     "characterised, throttles the stroke in series with the valve and the SOFD.",
-    signature="contraction and launch: large openings slower and lower than the drop-test "
-    "areas predict; small openings unchanged.",
+    signature=Signature(
+        claim="strokes disagree with the drop test, most at large openings of every valve "
+        "(orifice meters and SOFD alike): slower and lower than the drop-test areas "
+        "predict, small openings unchanged; the restriction must explain more than "
+        "placebos that restrict some settings and open the others (random signs per "
+        "setting).",
+        evidence=("contraction", "launch"),
+        placebo=SignFlip(runs="all", per="block"),
+    ),
+    comparable=Comparable(
+        "open-area fraction",
+        "the restriction's open area / the bore's area (1 = no restriction)",
+        open_fraction,
+    ),
     apply=_apply,
 )

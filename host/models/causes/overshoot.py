@@ -9,7 +9,7 @@ only sets how briefly the cap bounces). The contact's loss is a base parameter
 of the dynamic model (``fold_damping_n_s_per_m``, host/models/dynamic/model.py).
 """
 
-from host.models.causes.base import Cause, Param, RunInputs
+from host.models.causes.base import Cause, Param, RunInputs, Signature
 
 
 def _apply(inp: RunInputs, v: dict[str, float]) -> None:
@@ -27,8 +27,10 @@ CAUSE = Cause(
     explanation="The tube's momentum carries it past rest length where the folded wall "
     "is soft; the plate travels further and faster (paper: under-prediction at high "
     "openings).",
-    signature="contraction: displacement goes negative at large openings; launch: paper "
-    "model under-predicts at high openings.",
+    signature=Signature(
+        "contraction: displacement goes negative at large openings; launch: paper "
+        "model under-predicts at high openings."
+    ),
     apply=_apply,
     inherent=True,
 )

@@ -2,7 +2,15 @@
 
 import numpy as np
 
-from host.models.causes.base import Cause, Param, RunInputs
+from host.models.causes.base import (
+    Cause,
+    Comparable,
+    Param,
+    RunInputs,
+    Signature,
+    SignFlip,
+    identity,
+)
 
 
 def _apply(inp: RunInputs, v: dict[str, float]) -> None:
@@ -15,7 +23,17 @@ CAUSE = Cause(
     acts_on="launch",
     explanation="Pressing the payload onto the plate pushes the end cap beyond its static "
     "extension, so the primed tube stores extra elastic energy.",
-    signature="launch: every height higher than the static curve allows, most at large "
-    "openings; contraction runs unaffected.",
+    signature=Signature(
+        claim="the launches' primed extension exceeds the contraction trials' (same "
+        "pressure, same static curve) by the pre-stretch, launch after launch: the "
+        "tracked launch primed displacements must show it, better than placebos that "
+        "stretch some launches and shorten the others (random signs per launch); "
+        "without tracked launch primed displacements a pre-stretch cannot be told from "
+        "a heavier plate or any other error of the heights.",
+        evidence=("primed", "launch_primed"),
+        placebo=SignFlip(runs="launch", per="run"),
+        needs=("launch_primed",),
+    ),
+    comparable=Comparable("mm", "mean pre-stretch of the launches", identity),
     apply=_apply,
 )

@@ -11,7 +11,15 @@ directly and this cause only acts on the contraction runs.
 
 import numpy as np
 
-from host.models.causes.base import Cause, Param, RunInputs
+from host.models.causes.base import (
+    Cause,
+    Comparable,
+    Param,
+    Permute,
+    RunInputs,
+    RunTable,
+    Signature,
+)
 
 RECOVERY_RATIO = 0.6
 
@@ -22,14 +30,34 @@ def _apply(inp: RunInputs, v: dict[str, float]) -> None:
     inp.p0_gauge_pa -= np.where(inp.runs.p0_measured, 0.0, deficit)
 
 
+def droop_share(runs: RunTable) -> float:
+    """Mean of ``1 - r^k`` over the dynamic runs (k the position in the block)."""
+    return float(np.mean(1.0 - RECOVERY_RATIO ** runs.block_pos.astype(float)))
+
+
+def mean_droop_kpa(value: float, runs: RunTable) -> float:
+    """Mean droop of the priming pressure over the dynamic runs (kPa), of a droop ``value``
+    (kPa) in the catalogue's form."""
+    return float(value) * droop_share(runs)
+
+
 CAUSE = Cause(
     name="supply_droop",
     params=(Param("supply_droop_pa", "kPa", 0.0, 100e3, 0.0, 3e3, 1e-3, "Pa"),),
     acts_on="both",
     explanation="The regulator's tank has not recovered when a run follows the previous "
     "one within seconds, so later runs of a block start below the nominal pressure.",
-    signature="contraction: primed extension falls with trial number within a setting; "
-    "launch: heights fall with position in the block.",
+    signature=Signature(
+        claim="primed extensions and launch heights fall with the run's index after a "
+        "pause (its position in the block), in contraction trials and launches alike: "
+        "the droop must explain more than placebos with the block positions shuffled "
+        "within each block (same setting means, no build-up).",
+        evidence=("contraction", "primed", "launch", "launch_primed"),
+        placebo=Permute("block_pos", within="block"),
+    ),
+    comparable=Comparable(
+        "kPa", "mean droop of the priming pressure over the dynamic runs", mean_droop_kpa
+    ),
     apply=_apply,
     blocked_cv=True,
 )

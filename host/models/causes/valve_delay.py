@@ -2,7 +2,15 @@
 
 import numpy as np
 
-from host.models.causes.base import Cause, Param, RunInputs
+from host.models.causes.base import (
+    Cause,
+    Comparable,
+    Param,
+    RunInputs,
+    Signature,
+    SignFlip,
+    identity,
+)
 
 
 def _apply(inp: RunInputs, v: dict[str, float]) -> None:
@@ -15,7 +23,15 @@ CAUSE = Cause(
     acts_on="contraction",
     explanation="Coil inductance and spool stiction delay the solenoid: the exhaust opens "
     "after the command, the whole stroke shifts later in time.",
-    signature="contraction: displacement stays primed after t = 0, the stroke is shifted "
-    "in time at every setting; launch heights unchanged.",
+    signature=Signature(
+        claim="the onset of every stroke is late by the same time: displacement stays "
+        "primed after t = 0 at every setting of both valves, so the delay must explain "
+        "more than placebos that delay some settings' strokes and advance the others' "
+        "(random signs per setting); launch heights unchanged.",
+        evidence=("contraction",),
+        placebo=SignFlip(runs="contraction", per="block"),
+    ),
+    # a dead time delays the stroke's 10 % point by itself
+    comparable=Comparable("ms", "mean delay to 10 % of the stroke (contraction runs)", identity),
     apply=_apply,
 )
