@@ -30,6 +30,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = ROOT / "data" / "reference"
+NULL_A = ROOT / "data" / "foreign" / "null-a"
+"""A rig this project did not build, no hidden effect (its README): a measurement."""
 BENCH_EFFECTS = (
     "rack_drift",
     "supply_droop",
@@ -47,7 +49,9 @@ NULL_SEEDS = range(1, 11)
 HIDDEN_TEST = "test_hidden_effect_is_named_first"
 REFERENCE_TEST = "test_reference_attributes_the_error_to_inherent_dynamics"
 NULL_TEST = "test_null_datasets_accept_no_bench_effect"
-POOLED_TESTS = frozenset({HIDDEN_TEST, REFERENCE_TEST, NULL_TEST})
+NULL_A_TEST = "test_foreign_null_names_no_cause_and_reports_the_discrepancy"
+NULL_A_CASE = "null-a"
+POOLED_TESTS = frozenset({HIDDEN_TEST, REFERENCE_TEST, NULL_TEST, NULL_A_TEST})
 WORKERS = 2  # the CI machine has two cores
 WORKER_NICE = 10
 
@@ -107,10 +111,12 @@ def reference_case(workdir: Path) -> dict[str, Any]:
     return {"doc": doc, "files": sorted(p.name for p in out.iterdir()), "same": doc == written}
 
 
-def null_accepted(seed: int, workdir: Path) -> list[str]:
-    """Causes forward selection accepts on a bench dataset with no hidden effect."""
+def null_accepted(seed: int, workdir: Path) -> dict[str, Any]:
+    """On a bench dataset with no hidden effect: the causes forward selection accepts
+    (``accepted``) and the discrepancy section of the result (``discrepancy``)."""
     from host.bench import generate
     from host.dataset import load_dataset
+    from host.diagnose.discrepancy import discrepancy_report
     from host.diagnose.selection import forward_select
     from host.models.dynamic.characterisation import characterise
     from host.models.dynamic.fitting import fit_multistart
@@ -118,9 +124,18 @@ def null_accepted(seed: int, workdir: Path) -> list[str]:
 
     out = workdir / f"null{seed}"
     generate(out, preset="paper", effects={}, seed=seed, trials=4)
+    dataset = load_dataset(out)
     # forward_select would refit a single-start base from the same starts anyway
-    base = fit_multistart(DynamicModel(characterise(load_dataset(out))))
-    return forward_select(base, max_causes=1).accepted
+    base = fit_multistart(DynamicModel(characterise(dataset)))
+    sel = forward_select(base, max_causes=1)
+    return {"accepted": sel.accepted, "discrepancy": discrepancy_report(dataset, sel)}
+
+
+def null_a_case(workdir: Path) -> dict[str, Any]:
+    """data/foreign/null-a diagnosed (one selection round: the question is whether a
+    cause is named at all)."""
+    del workdir
+    return diagnose_doc(NULL_A, max_causes=1)
 
 
 def wanted(items: list[Any]) -> list[tuple[Any, Any, tuple]]:
@@ -138,6 +153,8 @@ def wanted(items: list[Any]) -> list[tuple[Any, Any, tuple]]:
     if REFERENCE_TEST in names and REFERENCE.is_dir():
         cases.append((REFERENCE_CASE, reference_case, ()))
     cases += [(e, hidden_effect_case, (e,)) for e in effects]
+    if NULL_A_TEST in names:
+        cases.append((NULL_A_CASE, null_a_case, ()))
     if NULL_TEST in names:
         cases += [(("null", seed), null_accepted, (seed,)) for seed in NULL_SEEDS]
     return cases
@@ -172,6 +189,13 @@ class Pooled:
                 out[key] = self.futures[key].result()
             else:
                 out[key] = fn(*args, self.workdir)
+        dump = os.environ.get("DIAG_DUMP")
+        if dump:  # keep what the tests read, to quote the figures (docs/DIAGNOSE.md)
+            Path(dump).mkdir(parents=True, exist_ok=True)
+            for key, value in out.items():
+                name = "-".join(map(str, key)) if isinstance(key, tuple) else str(key)
+                text = json.dumps(value, default=str, indent=1)
+                (Path(dump) / f"{name}.json").write_text(text, encoding="utf-8")
         return out
 
     def close(self) -> None:

@@ -9,7 +9,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from diagnose_cases import BENCH_EFFECTS, NULL_SEEDS, POOLED_KEY, REFERENCE, REFERENCE_CASE
+from diagnose_cases import (
+    BENCH_EFFECTS,
+    NULL_A,
+    NULL_A_CASE,
+    NULL_SEEDS,
+    POOLED_KEY,
+    REFERENCE,
+    REFERENCE_CASE,
+)
 
 from host.diagnose.breakdown import (
     error_pattern,
@@ -176,6 +184,11 @@ def test_hidden_effect_is_named_first(effect: str, pooled_diagnoses: dict) -> No
     lo, hi = first["ci95"] or (first["magnitude"], first["magnitude"])
     found = lo <= true <= hi or abs(first["magnitude"] - true) <= 0.3 * true
     assert found, (first, true)
+    # accepted because the data show its signature: it beat every placebo but one
+    sig = first["evidence"]["signature_test"]
+    assert sig["testable"] and sig["passed"], sig
+    # an accepted cause leaves no discrepancy beyond the noise
+    assert not doc["discrepancy"]["present"], doc["discrepancy"]["statement"]
     # a named cause's interval is its profile (docs/DIAGNOSE.md, section 4-5)
     assert first["evidence"]["ci95_method"] == "profile"
     assert first["evidence"]["profile_open_ends"] == [False, False]
@@ -193,8 +206,43 @@ def test_hidden_effect_is_named_first(effect: str, pooled_diagnoses: dict) -> No
 def test_null_datasets_accept_no_bench_effect(pooled_diagnoses: dict) -> None:
     """Ten seeds without a hidden effect: no bench effect may be accepted (FP rate 0)."""
     assert len(NULL_SEEDS) >= 10
-    false = [(seed, c) for seed in NULL_SEEDS for c in pooled_diagnoses["null", seed]]
+    false = [(seed, c) for seed in NULL_SEEDS for c in pooled_diagnoses["null", seed]["accepted"]]
     assert false == []
+    # a clean bench dataset is fitted within its own noise: no discrepancy to report
+    present = [
+        (seed, pooled_diagnoses["null", seed]["discrepancy"]["statement"])
+        for seed in NULL_SEEDS
+        if pooled_diagnoses["null", seed]["discrepancy"]["present"]
+    ]
+    assert present == []
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not NULL_A.is_dir(), reason="data/foreign/null-a not present")
+def test_foreign_null_names_no_cause_and_reports_the_discrepancy(pooled_diagnoses: dict) -> None:
+    """A rig we did not build, nothing hidden: its misfit lowers a cause's cost (the
+    premise: before the signature test, rack_drift was named here), and the signature
+    test refuses every such cause; what is left is reported as a discrepancy."""
+    doc = pooled_diagnoses[NULL_A_CASE]
+    assert doc["accepted"] == []
+    fitted = [c for c in doc["causes"] if c["evidence"].get("signature_test")]
+    better = [c for c in fitted if c["evidence"]["fits_better"]]
+    assert better, "no cause lowers the cost here any more: the refusal is not tested"
+    for c in better:
+        assert not c["evidence"]["signature_test"]["passed"], c["name"]
+    disc = doc["discrepancy"]
+    assert disc["present"] and disc["contraction_beyond_noise"]
+    assert disc["contraction"]["misfit_over_noise"] > 1.0
+    assert disc["where"]["contraction_groups"]
+    assert disc["closest"] in {c["name"] for c in fitted}
+    from types import SimpleNamespace
+
+    from host.diagnose.report import markdown, summary_line
+
+    assert "unexplained discrepancy" in summary_line(doc)
+    page = markdown(SimpleNamespace(doc=doc), ["discrepancy.png"])  # type: ignore[arg-type]
+    assert "## Unexplained discrepancy" in page and "![discrepancy.png]" in page
+    assert "## Signature tests" in page
 
 
 @pytest.mark.slow
@@ -202,7 +250,13 @@ def test_null_datasets_accept_no_bench_effect(pooled_diagnoses: dict) -> None:
 def test_reference_attributes_the_error_to_inherent_dynamics(pooled_diagnoses: dict) -> None:
     ref = pooled_diagnoses[REFERENCE_CASE]
     # the CLI wrote the report, its figures and diagnosis.json, which is what --json printed
-    figures = ["contractions.png", "launch.png", "peak_speed.png", "residuals.png"]
+    figures = [
+        "contractions.png",
+        "discrepancy.png",
+        "launch.png",
+        "peak_speed.png",
+        "residuals.png",
+    ]
     assert ref["files"] == sorted(["diagnosis.json", "report.md", "selection.png", *figures])
     assert ref["same"]
     doc = ref["doc"]

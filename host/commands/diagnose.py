@@ -11,9 +11,11 @@ DESCRIPTION = """\
 Fit the paper model and the dynamic model to a bench dataset, break their
 residuals down by setting and phase, try every catalogued cause as an
 extension of the dynamic model (forward selection: a cause is accepted only if
-it lowers both the held-out error and the BIC), and report the accepted
-causes with magnitudes, 95 % intervals and evidence, plus the held-out launch
-error and contraction RMSE of the paper, dynamic and extended models.
+it lowers both the held-out error and the BIC and the data show its own
+signature against placebos), and report the accepted causes with magnitudes,
+95 % intervals and evidence, any unexplained discrepancy (misfit beyond the
+data's own noise that no cause explains), plus the held-out launch error and
+contraction RMSE of the paper, dynamic and extended models.
 
 Writes DIR/report.md, PNG figures and DIR/diagnosis.json (schema:
 docs/DIAGNOSE.md) atomically. --json prints diagnosis.json on stdout.
@@ -80,8 +82,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         sys.stdout.write(report.to_json(diag))
     else:
-        acc = diag.doc["accepted"]
-        print("named cause(s): " + (", ".join(acc) if acc else "none (inherent dynamics only)"))
+        print(report.summary_line(diag.doc))
         for key in ("paper", "dynamic", "dynamic_with_causes"):
             g = diag.doc["gain"].get(key, {}).get("launch")
             if g:

@@ -65,18 +65,22 @@ def contraction_table(
         e = e[np.isfinite(e)]
         if e.size == 0:
             continue
-        rows.append(
-            {
-                "valve": valve,
-                "setting": setting * 1e3 if valve == "orifice" else setting,
-                "setting_unit": "mm" if valve == "orifice" else "deg",
-                "phase": ph,
-                "frames": int(e.size),
-                "mean_error_mm": float(e.mean() * 1e3),
-                "rmse_mm": float(np.sqrt(np.mean(e**2)) * 1e3),
-            }
-        )
+        rows.append(error_row(valve, setting, ph, e))
     return rows
+
+
+def error_row(valve: str, setting: float, phase: str, err_m: np.ndarray) -> dict[str, Any]:
+    """One contraction group's row: the setting in its reported unit (orifice radius in
+    mm, servo angle in deg), frames, mean error and RMSE (model - data) in mm."""
+    return {
+        "valve": valve,
+        "setting": setting * 1e3 if valve == "orifice" else setting,
+        "setting_unit": "mm" if valve == "orifice" else "deg",
+        "phase": phase,
+        "frames": int(err_m.size),
+        "mean_error_mm": float(err_m.mean() * 1e3),
+        "rmse_mm": float(np.sqrt(np.mean(err_m**2)) * 1e3),
+    }
 
 
 def phase_summary(rows: list[dict[str, Any]]) -> dict[str, dict[str, float]]:

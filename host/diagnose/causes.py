@@ -16,7 +16,7 @@ import numpy as np
 
 from host.dataset import Dataset
 from host.diagnose import breakdown
-from host.diagnose.parameters import confounded_rows, param_entry
+from host.diagnose.parameters import at_bounds, confounded_rows, param_entry
 from host.diagnose.selection import SelectionResult, magnitude, ranking
 from host.models.causes import CATALOGUE
 from host.models.dynamic.fitting import FitResult
@@ -73,6 +73,7 @@ def causes_report(
                     else entry
                     for entry in (param_entry(tr.result, p.name) for p in cause.params)
                 ],
+                "comparable": comparable_entry(tr.name, tr.result, v, lo, hi),
                 "acts_on": cause.acts_on,
                 "explanation": cause.explanation,
                 "signature_expected": cause.signature.claim,
@@ -81,17 +82,23 @@ def causes_report(
                     "delta_bic": tr.d_bic,
                     "held_out_error_removed_percent": 100.0 * tr.cv_gain,
                     "cv_scheme": tr.scheme,
+                    "fits_better": tr.fits_better,
+                    "signature_test": tr.signature.to_json() if tr.signature else None,
                     "contraction_rmse_mm": breakdown.rmse_mm(
                         dataset, tr.result.prediction.contraction_m
                     ),
                     "signature_seen": _signature(base, tr.result) if accepted else [],
                     **interval,
                 },
-                "confounded": [
-                    c
-                    for c in confounded_rows(tr.result)
-                    if any(c[k] in {p.name for p in cause.params} for k in ("a", "b"))
-                ],
+                "confounded": (
+                    confounded := [
+                        c
+                        for c in confounded_rows(tr.result)
+                        if any(c[k] in {p.name for p in cause.params} for k in ("a", "b"))
+                    ]
+                ),
+                "at_bound": (bounded := at_bounds(tr.result, {p.name for p in cause.params})),
+                "flags": [f for f, on in (("confounded", confounded), ("at_bound", bounded)) if on],
             }
         )
     fitted = {c["name"] for c in causes}
@@ -108,6 +115,7 @@ def causes_report(
                 "unit": cause.magnitude_param.unit,
                 "ci95": None,
                 "parameters": [],
+                "comparable": None,
                 "acts_on": cause.acts_on,
                 "explanation": cause.explanation,
                 "signature_expected": cause.signature.claim,
@@ -116,9 +124,12 @@ def causes_report(
                     "screen_score": sc,
                     "delta_bic": None,
                     "held_out_error_removed_percent": None,
+                    "signature_test": None,
                     "note": "screened out: too small a linearised score to be refitted",
                 },
                 "confounded": [],
+                "at_bound": [],
+                "flags": [],
             }
         )
     for c in causes:
@@ -126,6 +137,21 @@ def causes_report(
             "screen_score", sel.scores.get(c["evidence"]["round"], {}).get(c["name"])
         )
     return causes
+
+
+def comparable_entry(
+    name: str, result: FitResult, value: float, lo: float | None, hi: float | None
+) -> dict[str, Any] | None:
+    """The magnitude in the unit that survives a change of the cause's form
+    (:class:`~host.models.causes.base.Comparable`), its interval mapped end to end."""
+    comp = CATALOGUE[name].comparable
+    if comp is None:
+        return None
+    runs = result.model.runs
+    ci = None
+    if lo is not None and hi is not None:
+        ci = sorted((comp.of(lo, runs), comp.of(hi, runs)))
+    return {"value": comp.of(value, runs), "unit": comp.unit, "meaning": comp.meaning, "ci95": ci}
 
 
 def _signature(base: FitResult, extended: FitResult) -> list[dict[str, Any]]:

@@ -32,6 +32,30 @@ def param_entry(result: FitResult, name: str) -> dict[str, Any]:
     }
 
 
+BOUND_TOL = 1e-3
+"""Fraction of a parameter's range within which it counts as run to a bound."""
+
+
+def at_bounds(result: FitResult, names: set[str]) -> list[dict[str, Any]]:
+    """The parameters among ``names`` that ran to a bound other than their "off" value.
+
+    A parameter pinned at a bound is not estimated: the fit wanted it further, so
+    its value and interval say where the bound is, not what the data show (a cause
+    at its upper bound is absorbing more than its own effect)."""
+    out = []
+    for p, v in zip(result.model.params, result.theta, strict=True):
+        if p.name not in names:
+            continue
+        tol = BOUND_TOL * (p.upper - p.lower)
+        for side, bound in (("lower", p.lower), ("upper", p.upper)):
+            if abs(v - bound) <= tol and bound != p.default:
+                out.append(
+                    {"parameter": p.name, "bound": side, "value": p.reported(v),
+                     "bound_value": p.reported(bound), "unit": p.unit}
+                )  # fmt: skip
+    return out
+
+
 def confounded_rows(result: FitResult) -> list[dict[str, Any]]:
     """Parameter pairs correlated beyond :data:`CONFOUNDED_R`."""
     return [{"a": a, "b": b, "r": r} for a, b, r in result.confounded(CONFOUNDED_R)]

@@ -42,6 +42,52 @@ def _save_xy(fig: Any, ax: Any, xlabel: str, ylabel: str, path: Path) -> str:
     return path.name
 
 
+def _discrepancy_figure(disc: dict[str, Any], path: Path) -> str:
+    """The extended model's misfit by setting and phase (and by launch angle) against
+    the noise band the data's own replicates set."""
+    import matplotlib.pyplot as plt
+
+    from host.diagnose.discrepancy import BEYOND
+
+    rows = disc["contraction"]["rows"]
+    settings = sorted({(r["valve"], r["setting"], r["setting_unit"]) for r in rows})
+    lau = disc["launch"]
+    fig, axes = plt.subplots(1, 2 if lau else 1, figsize=(11.0 if lau else 6.4, 3.8))
+    axes = np.atleast_1d(axes)
+    ax = axes[0]
+    width = 0.8 / len(PHASES)
+    x = np.arange(len(settings))
+    for k, ph in enumerate(PHASES):
+        vals = np.full(len(settings), np.nan)
+        for r in rows:
+            if r["phase"] == ph:
+                i = settings.index((r["valve"], r["setting"], r["setting_unit"]))
+                vals[i] = r["misfit_over_noise"] or 0.0
+        ax.bar(x + (k - 1.5) * width, vals, width, label=ph)
+    ax.axhline(BEYOND, color="k", ls="--", lw=0.8, label="noise")
+    ax.set_xticks(x, [f"{v} {s:g}" for v, s, _u in settings], rotation=60, fontsize=7)
+    ax.set_ylabel("contraction misfit / noise")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3, axis="y")
+    if lau:
+        ax = axes[1]
+        a = [r["angle_deg"] for r in lau["rows"]]
+        ax.fill_between(a, -lau["scatter_mm"], lau["scatter_mm"], color="0.85",
+                        label="launch scatter (1 sd)")  # fmt: skip
+        ax.plot(a, [r["mean_error_mm"] for r in lau["rows"]], "o-", label="mean error")
+        ax.axhline(0, color="k", lw=0.8)
+        ax.set_xlabel("servo angle (deg)")
+        ax.set_ylabel("launch height error model - data (mm)")
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+    fig.suptitle("extended model: " + ("unexplained discrepancy" if disc["present"]
+                                       else "within the noise"), fontsize=9)  # fmt: skip
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path.name
+
+
 def write_figures(diag: Diagnosis, out: Path) -> list[str]:
     import matplotlib
 
@@ -149,6 +195,9 @@ def write_figures(diag: Diagnosis, out: Path) -> list[str]:
     fig.savefig(out / "contractions.png", dpi=110)
     plt.close(fig)
     names.append("contractions.png")
+    disc = doc.get("discrepancy")
+    if disc:
+        names.append(_discrepancy_figure(disc, out / "discrepancy.png"))
     # selection
     first = [r for r in doc["selection"]["rounds"] if r["round"] == 1]
     if first:
@@ -172,6 +221,139 @@ def write_figures(diag: Diagnosis, out: Path) -> list[str]:
     return names
 
 
+def _comparable_lines(comp: dict[str, Any] | None) -> list[str]:
+    """An accepted cause's magnitude in the unit that survives a change of its form."""
+    if not comp:
+        return []
+    span = _span(comp["ci95"], lambda v: _fmt(v, ".3g"))
+    return [
+        f"Comparable magnitude ({comp['meaning']}): {_fmt(comp['value'], '.3g')} "
+        f"{comp['unit']}, 95 % interval {span}.",
+        "",
+    ]
+
+
+def _signature_cell(test: dict[str, Any] | None) -> str:
+    """The ranking table's signature column: shown / not shown (p), or untestable."""
+    if test is None:
+        return "-"
+    if not test["testable"]:
+        return "untestable"
+    return f"{'shown' if test['passed'] else 'not shown'} (p {_fmt(test['p'], '.3f')})"
+
+
+def _signature_section(causes: list[dict[str, Any]]) -> list[str]:
+    """Every fitted cause's signature test: its gain on its evidence against its placebos'."""
+    tested = [c for c in causes if c["evidence"].get("signature_test")]
+    if not tested:
+        return []
+    lines = [
+        "## Signature tests",
+        "",
+        "A cause is accepted only if the data show its own signature: its gain on the "
+        "residual blocks that carry its claim must beat the gains of placebos in which "
+        "that claim is broken (docs/DIAGNOSE.md, section 3). Gains in weighted SSE units.",
+        "",
+        "| cause | evidence | placebo | gain | placebos: median / max | p | shown |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for c in tested:
+        t = c["evidence"]["signature_test"]
+        if not t["testable"]:
+            lines.append(
+                f"| `{c['name']}` | {', '.join(t['evidence'])} | {t['placebo']} | - | - | - | "
+                f"untestable: {t['reason_untestable']} |"
+            )
+            continue
+        lines.append(
+            f"| `{c['name']}` | {', '.join(t['evidence'])} | {t['placebo']} | "
+            f"{_fmt(t['gain'], '.3g')} | {_fmt(t['placebo_gain_median'], '.3g')} / "
+            f"{_fmt(t['placebo_gain_max'], '.3g')} | {_fmt(t['p'], '.3f')} | "
+            f"{'yes' if t['passed'] else 'no'} |"
+        )
+    lines.append("")
+    return lines
+
+
+def summary_line(doc: dict[str, Any]) -> str:
+    """The command's one-line verdict: the named causes, and an unexplained discrepancy."""
+    acc = doc["accepted"]
+    text = "named cause(s): " + (", ".join(acc) if acc else "none (inherent dynamics only)")
+    disc = doc.get("discrepancy") or {}
+    if disc.get("present"):
+        text += "; unexplained discrepancy"
+        kinds = [k for k in ("contraction", "launch") if disc.get(f"{k}_beyond_noise")]
+        sizes = ", ".join(f"{k} misfit {disc[k]['misfit_over_noise']:.1f}x noise" for k in kinds)
+        text += f" ({sizes}"
+        like = (disc.get("resembles") or [None])[0]
+        if like:
+            text += f"; closest {like['cause']}: {like['share_removed']:.0%} of it, not named"
+        text += ")"
+    return text
+
+
+def _discrepancy_section(disc: dict[str, Any] | None, figures: list[str]) -> list[str]:
+    if not disc:
+        return []
+    lines = ["## Unexplained discrepancy" if disc["present"] else "## Discrepancy", ""]
+    lines += [disc["statement"] + ".", ""]
+    con, lau = disc["contraction"], disc["launch"]
+    lines += [
+        "| data | noise (from the data) | model RMSE | misfit beyond the noise | misfit / noise |",
+        "|---|---|---|---|---|",
+        f"| contraction | {con['noise_mm']:.2f} mm (replicate scatter; tracking jitter "
+        f"{con['tracking_jitter_mm']:.2f} mm) | {con['rmse_mm']:.2f} mm | "
+        f"{con['misfit_mm']:.2f} mm | {_fmt(con['misfit_over_noise'], '.2f')} |",
+    ]
+    if lau is not None:
+        lines.append(
+            f"| launch | {lau['scatter_mm']:.1f} mm (replicate scatter) | - | "
+            f"{lau['misfit_mm']:.1f} mm | {_fmt(lau['misfit_over_noise'], '.2f')} |"
+        )
+    lines.append("")
+    if disc["present"]:
+        where = disc["where"]
+        share = ", ".join(
+            f"{ph} {x:.0%}" for ph, x in where["contraction_share_by_phase"].items() if x > 0
+        )
+        lines += [f"Contraction misfit by phase: {share}.", ""]
+        if where["contraction_groups"]:
+            lines += ["| setting | phase | mean error (mm) | misfit (mm) | misfit / noise |",
+                      "|---|---|---|---|---|"]  # fmt: skip
+            for g in where["contraction_groups"]:
+                lines.append(
+                    f"| {g['valve']} {g['setting']:g} {g['setting_unit']} | {g['phase']} | "
+                    f"{g['mean_error_mm']:+.2f} | {g['misfit_mm']:.2f} | "
+                    f"{_fmt(g['misfit_over_noise'], '.1f')} |"
+                )
+            lines.append("")
+        if where["launch_angles"]:
+            lines.append(
+                "Launch angles beyond the noise: "
+                + ", ".join(
+                    f"{a['angle_deg']:g} deg ({_fmt(a['error_percent'], '+.1f')} %)"
+                    for a in where["launch_angles"]
+                )
+                + "."
+            )
+            lines.append("")
+        if disc["resembles"]:
+            lines.append(
+                "Resembles (share of the misfit on the cause's evidence its direction would "
+                "remove; none is named without its signature): "
+                + ", ".join(
+                    f"`{r['cause']}` {r['share_removed']:.0%} (signature "
+                    f"{'shown' if r['signature_passed'] else 'not shown'})"
+                    for r in disc["resembles"]
+                )
+                + "."
+            )
+            lines.append("")
+    if "discrepancy.png" in figures:
+        lines += ["![discrepancy.png](discrepancy.png)", ""]
+    return lines
+
+
 def markdown(diag: Diagnosis, figures: list[str]) -> str:
     d = diag.doc
     lines = [f"# Diagnosis of `{d['dataset']['path']}`", ""]
@@ -185,13 +367,15 @@ def markdown(diag: Diagnosis, figures: list[str]) -> str:
         )
     )
     lines.append("")
+    lines += _discrepancy_section(d.get("discrepancy"), figures)
     if d.get("attribution"):
         lines += ["## The paper model's error pattern", "", d["attribution"]["statement"] + ".", ""]
     lines += [
         "## Causes, ranked",
         "",
-        "| rank | cause | accepted | magnitude | 95 % interval | dBIC | held-out error removed |",
-        "|---|---|---|---|---|---|---|",
+        "| rank | cause | accepted | magnitude | 95 % interval | dBIC | held-out error removed "
+        "| signature | flags |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for c in d["causes"]:
         ci_s = _span(c["ci95"], lambda v: _fmt(v, ".3g"))
@@ -201,9 +385,12 @@ def markdown(diag: Diagnosis, figures: list[str]) -> str:
             f"| {c['rank']} | `{c['name']}` | {'yes' if c['accepted'] else 'no'} | "
             f"{_fmt(c['magnitude'], '.3g')} {c['unit']} | {ci_s} | "
             f"{_fmt(c['evidence']['delta_bic'])} | "
-            f"{_fmt(c['evidence']['held_out_error_removed_percent'])} % |"
+            f"{_fmt(c['evidence']['held_out_error_removed_percent'])} % | "
+            f"{_signature_cell(c['evidence'].get('signature_test'))} | "
+            f"{', '.join(c.get('flags', [])) or '-'} |"
         )
     lines.append("")
+    lines += _signature_section(d["causes"])
     for c in d["causes"]:
         if c["accepted"]:
             lines += [
@@ -213,6 +400,7 @@ def markdown(diag: Diagnosis, figures: list[str]) -> str:
                 "",
                 f"Expected signature: {c['signature_expected']}",
                 "",
+                *_comparable_lines(c.get("comparable")),
                 "Seen (largest error removed):",
                 "",
             ]
@@ -220,6 +408,13 @@ def markdown(diag: Diagnosis, figures: list[str]) -> str:
                 lines.append(
                     f"- {s['group']}: RMSE {s['rmse_mm_before']:.2f} -> {s['rmse_mm_after']:.2f} mm"
                 )
+            for b in c.get("at_bound", []):
+                lines += [
+                    "",
+                    f"Flag: `{b['parameter']}` ran to its {b['bound']} bound "
+                    f"({_fmt(b['bound_value'], '.3g')} {b['unit']}): not estimated, the fit "
+                    "wanted it further.",
+                ]
             if c["confounded"]:
                 lines.append("")
                 lines.append(
@@ -312,7 +507,8 @@ def markdown(diag: Diagnosis, figures: list[str]) -> str:
         lines += [f"- {x['a']} ~ {x['b']}: r = {x['r']:+.3f}" for x in d["confounded"]]
         lines.append("")
     for f in figures:
-        lines += [f"![{f}]({f})", ""]
+        if f != "discrepancy.png":  # shown in its section
+            lines += [f"![{f}]({f})", ""]
     lines.append(f"Wall time {d['wall_time_s']:.0f} s. Schema: docs/DIAGNOSE.md.")
     return "\n".join(lines) + "\n"
 

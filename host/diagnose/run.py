@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from host.dataset import Dataset
-from host.diagnose import breakdown, causes, gain, parameters, selection
+from host.diagnose import breakdown, causes, discrepancy, gain, parameters, selection
 from host.jsonclean import clean
 from host.models.causes import EXTENSIONS
 from host.models.dynamic.characterisation import characterise
@@ -90,6 +90,7 @@ def diagnose(
         "schema": SCHEMA,
         "dataset": {"path": dataset.path, "sha256": dataset.sha256},
         "accepted": list(sel.accepted),
+        "discrepancy": discrepancy.discrepancy_report(dataset, sel),
         "causes": causes.causes_report(sel, dataset, say, jobs=jobs),
         "inherent": parameters.inherent_report(base),
         "gate_areas": parameters.gate_area_report(sel.final),

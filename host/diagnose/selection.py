@@ -1,8 +1,11 @@
-"""Forward selection of causes: accept one only if held-out error AND BIC both fall.
+"""Forward selection of causes: accept one only if held-out error AND BIC both fall
+AND the data show the cause's own signature.
 
 Each round tries every remaining cause of the catalogue as an extension of the
 current model (warm-started from its fit), and keeps the one with the lowest
-BIC among those that also lower the cross-validated error. Drift-type causes
+BIC among those that also lower the cross-validated error, exclude "off" from
+their interval and pass their signature's placebo test
+(:mod:`host.diagnose.signatures`: a cost gain is not yet evidence of the cause). Drift-type causes
 are cross-validated with blocks of consecutive sequence numbers, the others
 leave one trial out; the current model is scored with the same folds. The BIC
 uses the effective sample size of the base fit, fixed for all comparisons, so
@@ -23,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from host.diagnose.crossval import cv_score
+from host.diagnose.signatures import ALPHA, SignatureTest, signature_test
 from host.jobs import Task, run_all
 from host.models.causes import CATALOGUE, EXTENSIONS
 from host.models.dynamic.fitting import (
@@ -58,6 +62,7 @@ class Candidate:
     cv: float
     cv_current: float
     scheme: str
+    signature: SignatureTest | None = None
 
     @property
     def d_bic(self) -> float:
@@ -80,8 +85,18 @@ class Candidate:
         return ci is not None and ci[0] > p.default + tol
 
     @property
-    def passes(self) -> bool:
+    def fits_better(self) -> bool:
+        """The cost side of acceptance: held-out error and BIC fall, "off" excluded."""
         return self.cv < self.cv_current and self.d_bic < -BIC_STRONG and self.excludes_off
+
+    @property
+    def signature_passed(self) -> bool:
+        return self.signature is not None and self.signature.passed
+
+    @property
+    def passes(self) -> bool:
+        """Accepted if chosen: it fits better AND the data show its signature."""
+        return self.fits_better and self.signature_passed
 
 
 @dataclass
@@ -306,10 +321,17 @@ def forward_select(
                 cv=cv_score(res, scheme),
                 cv_current=_nested_cv(current, res, name, scheme),
                 scheme=scheme,
+                signature=signature_test(res, name),
+            )
+            sig = t.signature
+            sig_text = (
+                f"signature p {sig.p:.3f} ({'shown' if sig.passed else 'not shown'})"
+                if sig.testable and sig.p is not None
+                else f"signature untestable ({sig.reason})"
             )
             say(
                 f"diagnose: round {rnd} {name}: dBIC {t.d_bic:+.1f}, held-out error "
-                f"{-100 * t.cv_gain:+.1f} %"
+                f"{-100 * t.cv_gain:+.1f} %, {sig_text}"
             )
             round_candidates.append(t)
         tried.extend(round_candidates)
@@ -343,9 +365,10 @@ def magnitude(result: FitResult, name: str) -> tuple[float, float | None, float 
 
 
 SELECTION_RULE = (
-    "accept a cause only if it lowers the held-out error (leave-one-trial-out; "
-    "blocked by sequence for drifts) AND the BIC (effective sample size); "
-    "forward, best BIC first"
+    "accept a cause only if it lowers the held-out error (leave-one-trial-out) AND the "
+    f"BIC by more than {BIC_STRONG:g} (effective sample size), its 95 % interval excludes "
+    "off, AND its signature test passes (its gain on its evidence beats its placebos', "
+    f"p <= {ALPHA:g}); forward, best BIC first"
 )
 
 
@@ -359,6 +382,9 @@ def selection_report(sel: SelectionResult) -> dict[str, Any]:
                 "name": t.name,
                 "delta_bic": t.d_bic,
                 "held_out_error_removed_percent": 100 * t.cv_gain,
+                "fits_better": t.fits_better,
+                "signature_p": t.signature.p if t.signature is not None else None,
+                "signature_passed": t.signature_passed,
                 "passes": t.passes,
             }
             for t in sel.candidates

@@ -10,10 +10,16 @@ that carry it, the placebo that breaks it). Here the claim meets the data:
 
 * the cause's **effect** at the extended fit is ``e = r(theta) - r(theta, cause
   off)``, every other parameter where the extended fit put it (weighted residuals);
-* its **gain** on the evidence rows is what the best multiple of ``e`` removes from
-  the residual ``r_n`` of the model without it, after a linear re-fit of the other
-  parameters on those rows (``(e' P r_n)^2 / (e' P e)``, ``P`` the projector off
-  their Jacobian columns): the cost a linearised re-fit would save;
+* its **gain** is what the best non-negative multiple of ``e`` on its evidence rows
+  (``e`` zeroed elsewhere) removes from the residual ``r_n`` of the model without
+  it, after a linear re-fit of the other free parameters on *every* row
+  (``(e' P r_n)^2 / (e' P e)`` when that multiple is positive, else 0; ``P`` the
+  projector off their Jacobian columns): the cost a linearised re-fit would save.
+  The re-fit uses every row because on the evidence rows alone the other
+  parameters would have a freedom the other rows deny them (twenty-odd parameters
+  against two dozen launches absorbed a true rack drift's trend). One-sided because
+  a cause's magnitude only goes from "off" towards "on": a placebo that reverses a
+  drift is no evidence for it;
 * a **placebo** is the same cause with its signature broken: its covariate
   shuffled where the claim says it matters and nothing else changed
   (:class:`~host.models.causes.base.Permute`, simulated: a drift's block positions
@@ -21,9 +27,15 @@ that carry it, the placebo that breaks it). Here the claim meets the data:
   a cause with no covariate, its effect given random signs block by block or run by
   run (:class:`~host.models.causes.base.SignFlip`, from the per-run parts of ``e``:
   runs are simulated independently, so ``e`` splits into them exactly);
-* the claim holds when the cause's gain beats every one of :data:`PLACEBOS`
-  placebos' gains (a permutation test at :data:`ALPHA`; ``p = (1 + #placebos at or
-  above) / (1 + PLACEBOS)``).
+* what every placebo keeps of the effect (a drift's block means: the part the
+  claim does not speak of) is estimated from :data:`SHARED_DRAWS` placebo draws of
+  its own (for random signs it is exactly the rows no sign touches) and re-fitted
+  with the other parameters, so the cause and its placebos
+  are compared on the claim alone (without it, on a bench rack drift the shared
+  part gave the placebos a median gain of 19.6 against the cause's 38.2);
+* the claim holds when the cause's gain beats all of :data:`PLACEBOS` placebos'
+  gains but at most one (a permutation test at :data:`ALPHA`; ``p = (1 + #placebos
+  at or above) / (1 + PLACEBOS)``).
 
 Under the null the claim denies (the cost gain comes from structure the placebo
 keeps), the cause is one draw among its placebos and passes with probability
@@ -58,6 +70,9 @@ PLACEBOS = 39
 level.)"""
 ALPHA = 0.05
 """Level of the placebo test: the share of placebos a cause may lose to, plus one."""
+SHARED_DRAWS = 20
+"""Placebo draws (apart from the tested ones) that estimate what every placebo keeps
+of the cause's effect."""
 SEED = 19
 """Seeds the placebos' random draws (with the cause's name): fixed, so a diagnosis
 is reproducible and does not depend on the number of jobs."""
@@ -76,6 +91,7 @@ class SignatureTest:
     gain: float = 0.0  # the cause's gain on the evidence rows (weighted SSE units)
     placebo_gains: np.ndarray = field(default_factory=lambda: np.zeros(0))
     total_gain: float = 0.0  # its gain on every row, for the share its evidence carries
+    residual_ss: float = 0.0  # the evidence rows' residual without the cause, re-fitted
 
     @property
     def p(self) -> float | None:
@@ -99,6 +115,9 @@ class SignatureTest:
             "testable": self.testable,
             "reason_untestable": self.reason,
             "gain": self.gain,
+            "share_of_evidence_misfit": (
+                self.gain / self.residual_ss if self.residual_ss > 0 else None
+            ),
             "placebo_gain_median": float(np.median(g)) if g.size else None,
             "placebo_gain_max": float(np.max(g)) if g.size else None,
             "placebos": int(g.size),
@@ -143,13 +162,21 @@ def _projector(jac: np.ndarray) -> np.ndarray:
     return u[:, s > 1e-10 * s.max()]
 
 
-def _gain(col: np.ndarray, resid: np.ndarray, basis: np.ndarray) -> float:
-    """Cost a linear re-fit saves by adding ``col`` (others' span projected out)."""
+def _gain(col: np.ndarray, resid: np.ndarray, basis: np.ndarray, one_sided: bool = False) -> float:
+    """Cost a linear re-fit saves by adding ``col`` (others' span projected out).
+
+    ``one_sided``: the multiple of ``col`` may not be negative (a cause's magnitude
+    only goes from "off" towards "on"; a drift fitted on may not be re-fitted as a
+    drift the other way, and a placebo that reverses the order is no evidence)."""
     pc = col - basis @ (basis.T @ col)
     den = float(pc @ pc)
-    if den <= 1e-300:
+    # what is left of a direction the others span is rounding, not a direction
+    if den <= 1e-10 * float(col @ col) or den <= 1e-300:
         return 0.0
-    return float(pc @ resid) ** 2 / den
+    along = float(pc @ resid)
+    if one_sided and along >= 0.0:  # the best multiple would be <= 0
+        return 0.0
+    return along**2 / den
 
 
 def _untestable(name: str, sig: Signature, reason: str) -> SignatureTest:
@@ -227,32 +254,41 @@ def signature_test(extended: FitResult, name: str) -> SignatureTest:
     lo, hi = model.bounds()
     tol = 1e-6 * (hi - lo)
     free = ~((extended.theta - lo <= tol) | (hi - extended.theta <= tol))
-    others = extended.jac_fit[:, free & ~is_cause]
-    basis = _projector(others[rows])
-    resid = r_off[rows] - basis @ (basis.T @ r_off[rows])
-    gain = _gain(effect[rows], resid, basis)
-    total = _gain(effect, r_off - (b := _projector(others)) @ (b.T @ r_off), b)
+    # the others re-fit on every row: on the evidence rows alone they would have a
+    # freedom the other rows deny them (and absorb a true drift's trend)
+    basis = _projector(extended.jac_fit[:, free & ~is_cause])
     rng = np.random.default_rng([SEED, zlib.crc32(name.encode())])
-    gains = np.empty(PLACEBOS)
     if isinstance(sig.placebo, Permute):
-        for k in range(PLACEBOS):
-            gains[k] = _gain(
-                _placebo_effect(model, extended, sig.placebo, rng, r_off, every)[rows],
-                resid,
-                basis,
-            )
+
+        def draw() -> np.ndarray:
+            return _placebo_effect(model, extended, sig.placebo, rng, r_off, every)
     else:
         unit = _sign_units(model.runs, sig.placebo)
         row_unit = np.where(layout.run >= 0, unit[np.maximum(layout.run, 0)], -1)
         units = np.unique(unit[unit >= 0])
         if units.size < 2:
             return _untestable(name, sig, "fewer than two blocks to give signs to")
-        for k in range(PLACEBOS):
-            signs = rng.choice((-1.0, 1.0), size=units.size)
+        on = row_unit >= 0
+        at = np.searchsorted(units, row_unit[on])
+
+        def draw() -> np.ndarray:
             per_row = np.ones(layout.size)
-            on = row_unit >= 0
-            per_row[on] = signs[np.searchsorted(units, row_unit[on])]
-            gains[k] = _gain((effect * per_row)[rows], resid, basis)
+            per_row[on] = rng.choice((-1.0, 1.0), size=units.size)[at]
+            return effect * per_row
+
+    # What every placebo keeps of the effect (a drift's block means, the rows no sign
+    # touches) is estimated from draws of its own and re-fitted like the others: the
+    # cause and its placebos are then compared on what the claim says, not on a part
+    # they share.
+    if isinstance(sig.placebo, Permute):
+        shared = np.mean([draw() * rows for _ in range(SHARED_DRAWS)], axis=0)
+    else:  # random signs keep, in expectation, exactly the rows no sign touches
+        shared = np.where(on, 0.0, effect) * rows
+    basis = _projector(np.column_stack([basis, shared])) if np.any(shared) else basis
+    resid = r_off - basis @ (basis.T @ r_off)
+    gain = _gain(effect * rows, resid, basis, one_sided=True)
+    gains = np.array([_gain(draw() * rows, resid, basis, True) for _ in range(PLACEBOS)])
+    total = _gain(effect, resid, basis, one_sided=True)
     return SignatureTest(
         name,
         sig.claim,
@@ -262,6 +298,7 @@ def signature_test(extended: FitResult, name: str) -> SignatureTest:
         gain=gain,
         placebo_gains=gains,
         total_gain=total,
+        residual_ss=float(resid @ resid),
     )
 
 
