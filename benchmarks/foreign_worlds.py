@@ -20,8 +20,12 @@ affine map from the catalogue's unit onto it. The coverage printed here maps the
 reported interval through that map and compares it with the truth in the
 comparable unit; both values are printed.
 
-All scoring is in :func:`score`, which reads one diagnosis.json and one truth.json
-(when diagnosis.json gains a ``discrepancy`` section, extend it there). This is a
+All scoring is in :func:`score`, which reads one diagnosis.json and one truth.json.
+A null world where nothing is named is a correct "none", whether or not the
+diagnosis reports an unexplained discrepancy (counted apart); an effect world is
+a hit when the right cause is named first. Coverage is printed twice: the
+reported interval mapped by truth.json's map, and the diagnosis's own
+``comparable`` interval (host/models/causes: each cause's Comparable). This is a
 measurement, not a test: the datasets' truth is read only to score.
 """
 
@@ -77,13 +81,25 @@ def score(diagnosis: Mapping[str, Any], truth: Mapping[str, Any]) -> dict[str, A
                 out["ci95_catalogue"] = ci
                 out["ci95"] = [lo, hi]
                 out["inside"] = lo <= eff["magnitude"] <= hi
+            # the diagnosis's own comparable magnitude (host/models/causes: Comparable)
+            comp = cause.get("comparable") or {}
+            if comp.get("value") is not None:
+                out["comparable"] = comp["value"]
+                if comp.get("ci95"):
+                    out["comparable_ci95"] = comp["ci95"]
+                    out["inside_comparable"] = (
+                        comp["ci95"][0] <= eff["magnitude"] <= comp["ci95"][1]
+                    )
     gain = diagnosis.get("gain", {})
     for label in ("dynamic", "dynamic_with_causes"):
         launch = (gain.get(label) or {}).get("launch") or {}
         out[f"{label}_mean_pct"] = launch.get("mean_abs_percent")
         out[f"{label}_max_pct"] = launch.get("max_abs_percent")
-    if "discrepancy" in diagnosis:
-        out["discrepancy"] = diagnosis["discrepancy"]
+    disc = diagnosis.get("discrepancy") or {}
+    out["discrepancy"] = bool(disc.get("present"))
+    out["resembles"] = disc.get("closest")
+    # a null world: correct when nothing is named, an unexplained discrepancy or not
+    out["correct"] = named == true
     return out
 
 
@@ -129,11 +145,19 @@ def _line(r: Mapping[str, Any]) -> str:
     if r["case"] != "none":
         text += f" truth {_fmt(r['truth'])} (catalogue {_fmt(r['truth_catalogue'])})"
     text += f": named {','.join(r['accepted']) or 'none'}"
+    if r.get("discrepancy"):
+        text += f" + unexplained discrepancy (resembles {r.get('resembles') or '-'})"
     if "reported" in r:
         ci = r.get("ci95")
         text += f"; {r['true']} {_fmt(r['reported'])}"
         text += f" [{_fmt(ci[0])}, {_fmt(ci[1])}]" if ci else " [-]"
         text += f" (catalogue {_fmt(r['reported_catalogue'])}); inside: {r.get('inside')}"
+        if "comparable_ci95" in r:
+            lo, hi = r["comparable_ci95"]
+            text += (
+                f"; diagnosis's comparable {_fmt(r['comparable'])} [{_fmt(lo)}, {_fmt(hi)}]"
+                f" inside: {r.get('inside_comparable')}"
+            )
     text += (
         f"; launch held out {_fmt(r['dynamic_mean_pct'], '.1f')} / "
         f"{_fmt(r['dynamic_max_pct'], '.1f')} %, with causes "
@@ -158,6 +182,11 @@ def report(results: list[dict[str, Any]], cases: list[str], wall_s: float, jobs:
     if nulls:
         fp = sum(1 for r in nulls if r["accepted"])
         lines.append(f"\nfalse-positive rate on nulls: {fp}/{len(nulls)} = {fp / len(nulls):.0%}")
+        disc = sum(1 for r in nulls if not r["accepted"] and r.get("discrepancy"))
+        lines.append(
+            f"nulls with no cause named: {len(nulls) - fp}/{len(nulls)} (correct 'none'), "
+            f"of which {disc} report an unexplained discrepancy"
+        )
         for r in nulls:
             if r["accepted"]:
                 lines.append(f"  seed {r['seed']}: named {', '.join(r['accepted'])}")
@@ -173,9 +202,15 @@ def report(results: list[dict[str, Any]], cases: list[str], wall_s: float, jobs:
             rows = [r for r in ok if r["case"] == case]
             first = [r for r in rows if r["ranked_first"]]
             inside = [r for r in first if r.get("inside")]
+            own = [r for r in first if r.get("inside_comparable")]
             lines.append(
                 f"  {case:20s} first {len(first)}/{len(rows)}"
-                + (f", inside {len(inside)}/{len(first)}" if first else "")
+                + (
+                    f", inside {len(inside)}/{len(first)} (truth's map), "
+                    f"{len(own)}/{len(first)} (the diagnosis's comparable interval)"
+                    if first
+                    else ""
+                )
                 + f"   [{EFFECTS[case].unit}]"
             )
     for label in ("dynamic", "dynamic_with_causes"):
