@@ -45,6 +45,8 @@ disagree by."""
 CLOSE = 0.5
 """Share of a misfit a cause's direction must be able to remove (on its evidence
 rows) to be called what the misfit resembles "closely"."""
+FAINT = 0.05
+"""Below this share, the misfit resembles no catalogued cause."""
 
 
 def _jitter_m(trials: list[Any]) -> float:
@@ -242,12 +244,19 @@ def discrepancy_report(dataset: Dataset, sel: SelectionResult) -> dict[str, Any]
             f"unexplained discrepancy in {kinds}: the extended model misfits beyond the noise"
         )
         if closest is not None:
-            grade = "closely" if closest["share_removed"] >= CLOSE else "loosely at most"
+            share = closest["share_removed"]
+            grade = (
+                "closely"
+                if share >= CLOSE
+                else "loosely"
+                if share >= FAINT
+                else "hardly: it resembles no catalogued cause"
+            )
             shown = "shown" if closest["signature_passed"] else "not shown"
             statement += (
-                f"; the closest cause, {closest['cause']}, resembles it {grade}: its "
-                f"direction would remove {closest['share_removed']:.0%} of the misfit on its "
-                f"evidence (signature {shown}); no cause is named for it"
+                f"; the closest cause, {closest['cause']}, resembles it {grade} (its "
+                f"direction would remove {share:.0%} of the misfit on its evidence, "
+                f"signature {shown}); no cause is named for it"
             )
     return {
         "present": present,
