@@ -1,15 +1,17 @@
 """The slow diagnoses that tests/test_diagnose.py scores, computed in the background.
 
-Eighteen independent diagnoses (seven hidden effects, data/reference, ten null
-seeds) are most of the suite's CPU time. ``conftest.py`` starts them in a pool of
-two processes as soon as collection has finished and moves the tests that read
-them to the end of the run, so the pool works while the rest of the suite runs;
+Nineteen independent diagnoses (seven hidden effects, data/reference,
+data/foreign/null-a, ten null seeds) are most of the suite's CPU time.
+``conftest.py`` starts them in a pool of two processes as soon as collection has
+finished and moves the tests that read them to the end of the run, so the pool
+works while the rest of the suite runs;
 the ``pooled_diagnoses`` fixture then only waits. The workers run at a lower
 priority (nice 10) so that the suite's timing-sensitive tests (serial timeouts,
 the simavr rig) still get a core when they need one.
 
 The bench makes the datasets and its truth.json is read only to score; the
-library under test never sees either.
+library under test never sees either. ``DIAG_DUMP=DIR`` keeps every result the
+tests read as JSON in DIR (the figures docs/DIAGNOSE.md quotes).
 """
 
 from __future__ import annotations
