@@ -342,6 +342,15 @@ known only to lie beyond the test's range (a factor e either way of the bound), 
 its gate-area correction is left to the strokes at that angle."""
 
 
+def _no_usable_point(device: str, file: Path) -> InputError:
+    """The error for a drop file in which no device has a usable point."""
+    return InputError(
+        f"no {device} has a drop point with 0 < drop_kpa < supply_kpa, so no flow area "
+        "can be measured (are the two columns swapped?)",
+        file=file,
+    )
+
+
 def _bound_unresolved(ratios: AreaRatios, drop: DropData, file: Path) -> AreaRatios:
     """SOFD angles whose drop test has no usable point, given an area from its bound.
 
@@ -357,11 +366,7 @@ def _bound_unresolved(ratios: AreaRatios, drop: DropData, file: Path) -> AreaRat
     if not bad.any():
         return ratios
     if bad.all():
-        raise InputError(
-            "no SOFD angle has a drop point with 0 < drop_kpa < supply_kpa, so no flow "
-            "area can be measured (are the two columns swapped?)",
-            file=file,
-        )
+        raise _no_usable_point("SOFD angle", file)
     ratio, rel_sd, command_sd = ratios.ratio.copy(), ratios.rel_sd.copy(), ratios.command_sd.copy()
     for i in np.flatnonzero(bad):
         sel = drop.select(float(ratios.setting[i]))
@@ -388,11 +393,7 @@ def characterise(dataset: Dataset) -> Characterisation:
         area_ratios(dataset.sofd_drop), dataset.sofd_drop, base / "sofd_drop.csv"
     )
     if not np.any(np.isfinite(orifice.ratio) & (orifice.ratio > 0)):
-        raise InputError(
-            "no orifice meter has a drop point with 0 < drop_kpa < supply_kpa, so no flow "
-            "area can be measured (are the two columns swapped?)",
-            file=base / "orifice_drop.csv",
-        )
+        raise _no_usable_point("orifice meter", base / "orifice_drop.csv")
     if resolved_meters(orifice)[0].size == 0:
         raise InputError(
             "no orifice meter's drop test resolves its area (each ratio must grow with the radius)",

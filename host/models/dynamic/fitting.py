@@ -307,16 +307,18 @@ def fit(
             nfev += res.nfev
         return theta, res, nfev
 
-    start = theta.copy()
+    start = theta
     theta, res, nfev = stages(start)
     # the structure was found with the offset held at its start; when the last polish
     # moved it far, find the structure again with the offset held where it went
     track = np.flatnonzero(tracking_param(model) & movable)
-    for _ in range(REANCHOR_PASSES if staged else 0):
-        if track.size == 0 or abs(theta[track[0]] - start[track[0]]) <= REANCHOR_M:
+    passes = REANCHOR_PASSES if staged and track.size else 0
+    for _ in range(passes):
+        i = int(track[0])
+        if abs(theta[i] - start[i]) <= REANCHOR_M:
             break
         start = start.copy()
-        start[track[0]] = theta[track[0]]
+        start[i] = theta[i]
         again, res_again, n = stages(start)
         nfev += n
         if res_again.cost < res.cost:
