@@ -3,6 +3,7 @@ and the hooks that run the slow diagnoses in the background (tests/diagnose_case
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import host  # noqa: F401  first: BLAS single-threaded before numpy loads (host/__init__.py)
@@ -11,7 +12,14 @@ import host  # noqa: F401  first: BLAS single-threaded before numpy loads (host/
 import diagnose_cases
 import pytest
 
+from host.models.dynamic.integrate import KERNEL_THREADS_ENV
 from host.sim import BuildError, FirmwareSim, library_build
+
+# The suite keeps both cores busy on its own (the pooled diagnoses beside the rest),
+# so a simulation's kernel threads would only add their start-up and hand-off CPU
+# (measured in docs/DIAGNOSE.md, "Speed"). Results do not depend on the thread
+# count (tests/test_fast_paths.py), so the suite and every process it starts use one.
+os.environ.setdefault(KERNEL_THREADS_ENV, "1")
 
 
 @pytest.fixture(scope="module")

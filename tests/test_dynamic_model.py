@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from host.dataset import load_dataset
 from host.models.dynamic.characterisation import characterise
-from host.models.dynamic.fitting import fit
+from host.models.dynamic.fitting import FitResult, fit
 from host.models.dynamic.model import DynamicModel
 from host.models.dynamic.profile import PROFILE_CHI2_95, profile_ci95
 
@@ -112,14 +112,21 @@ def self_data(skeleton: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
     return _self_simulated(skeleton, tmp_path_factory.mktemp("dyn") / "self", noise_m=0.2e-3)
 
 
-def test_recovers_its_own_parameters(self_data: Path) -> None:
+@pytest.fixture(scope="session")
+def self_fit(self_data: Path) -> FitResult:
+    """The staged fit to the self-simulated data, made once: three tests read it (a fit
+    costs ~10 s; the determinism test makes its own second one to compare)."""
+    return fit(DynamicModel(characterise(load_dataset(self_data))))
+
+
+def test_recovers_its_own_parameters(self_data: Path, self_fit: FitResult) -> None:
     """Fitted to its own (noisy) output, the model returns the parameters it was run with.
 
     Well-identified parameters must come back within 10 % (fold limit within 1 mm);
     the confounded Cd / dead volume / polytropic index through what they predict.
     """
     ds = load_dataset(self_data)
-    res = fit(DynamicModel(characterise(ds)))
+    res = self_fit
     for name in ("moving_mass_kg", "viscous_n_s_per_m", "plate_mass_kg"):
         assert res.value(name) == pytest.approx(TRUE[name], rel=0.10), name
     # the dead volume trades against Cd and the polytropic index (|r| ~ 0.95): 20 %
@@ -157,12 +164,12 @@ def test_a_pinned_parameter_stays_where_it_is_pinned(self_data: Path) -> None:
 
 
 @pytest.mark.slow
-def test_profile_interval_reaches_the_threshold_at_its_ends(self_data: Path) -> None:
+def test_profile_interval_reaches_the_threshold_at_its_ends(self_fit: FitResult) -> None:
     """At each end of the profile interval, refitting with the parameter pinned
     there raises the objective by about chi2(1, 95 %) in units of the fit's
     residual variance; for a well-identified parameter the interval is close to
     the covariance one."""
-    res = fit(DynamicModel(characterise(load_dataset(self_data))))
+    res = self_fit
     name = "moving_mass_kg"
     prof = profile_ci95(res, name)
     lo, hi = prof.ci95
@@ -180,11 +187,11 @@ def test_profile_interval_reaches_the_threshold_at_its_ends(self_data: Path) -> 
     assert 0.5 < (hi - lo) / (c_hi - c_lo) < 2.0, (prof.ci95, (c_lo, c_hi))
 
 
-def test_fit_is_deterministic(self_data: Path) -> None:
-    ds = load_dataset(self_data)
-    a = fit(DynamicModel(characterise(ds)))
-    b = fit(DynamicModel(characterise(ds)))
-    assert np.array_equal(a.theta, b.theta)
+def test_fit_is_deterministic(self_data: Path, self_fit: FitResult) -> None:
+    """A second fit, from a freshly loaded dataset and a new model, lands on the first
+    one's parameters bit for bit."""
+    again = fit(DynamicModel(characterise(load_dataset(self_data))))
+    assert np.array_equal(again.theta, self_fit.theta)
 
 
 def test_step_halving_changes_little(skeleton: Path) -> None:
