@@ -48,14 +48,38 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from host.dataset.rigfile import load_rig  # noqa: E402
 from host.worlds.effects import EFFECTS, to_comparable  # noqa: E402
 
 CAUSES = ["none", *EFFECTS]
 
 
-def score(diagnosis: Mapping[str, Any], truth: Mapping[str, Any]) -> dict[str, Any]:
+def exhaust_path_m2(truth: Mapping[str, Any]) -> float:
+    """The world's own exhaust path before the valve under test, as one area (m2).
+
+    In a stroke the gas leaves through the tube's end fitting, the hose (into the
+    valve body, on a 3-node world) and the 3/2 valve's exhaust port before it
+    reaches the orifice meter or the SOFD; the drop test measures the device alone.
+    Quasi-steady, restrictions in series add as ``1 / a^2``. Part of every world's
+    topology, not a hidden effect, but it is the physics the catalogue's
+    ``exhaust_restriction`` describes; read only to score.
+    """
+    pn = truth["world"]["pneumatics"]
+    inv2 = 1.0 / pn["join1_area_m2"] ** 2 + 1.0 / pn["port_area_m2"] ** 2
+    if int(pn["nodes"]) == 3:
+        inv2 += 1.0 / pn["join2_area_m2"] ** 2
+    return float(inv2**-0.5)
+
+
+def score(
+    diagnosis: Mapping[str, Any], truth: Mapping[str, Any], bore_area_m2: float | None = None
+) -> dict[str, Any]:
     """One world's result: what was named, whether it is the truth, the interval in
-    the comparable unit, and the held-out launch errors."""
+    the comparable unit, and the held-out launch errors.
+
+    ``bore_area_m2`` (the dataset's rig.toml tube bore) turns a named
+    ``exhaust_restriction`` (an open-area fraction of that bore) into an area, printed
+    beside the world's own exhaust path (:func:`exhaust_path_m2`)."""
     hidden = list(truth["effects"])
     true = hidden[0] if hidden else "none"
     accepted = list(diagnosis.get("accepted", []))
@@ -95,6 +119,16 @@ def score(diagnosis: Mapping[str, Any], truth: Mapping[str, Any]) -> dict[str, A
         launch = (gain.get(label) or {}).get("launch") or {}
         out[f"{label}_mean_pct"] = launch.get("mean_abs_percent")
         out[f"{label}_max_pct"] = launch.get("max_abs_percent")
+    if "pneumatics" in truth.get("world", {}):
+        out["exhaust_path_mm2"] = 1e6 * exhaust_path_m2(truth)
+    restriction = next(
+        (c for c in diagnosis.get("causes", []) if c["name"] == "exhaust_restriction"), None
+    )
+    comp = (restriction or {}).get("comparable") or {}
+    if bore_area_m2 and "exhaust_restriction" in accepted and comp.get("value") is not None:
+        out["restriction_mm2"] = 1e6 * bore_area_m2 * comp["value"]
+        if comp.get("ci95"):
+            out["restriction_ci95_mm2"] = sorted(1e6 * bore_area_m2 * v for v in comp["ci95"])
     disc = diagnosis.get("discrepancy") or {}
     out["discrepancy"] = bool(disc.get("present"))
     out["resembles"] = disc.get("closest")
@@ -128,7 +162,8 @@ def _run(task: dict[str, Any], work: Path, timeout: float) -> dict[str, Any]:
         return {**task, "error": f"diagnose: {ran.stderr.strip()[-300:]}"}
     diagnosis = json.loads(ran.stdout)
     truth = json.loads((data / "truth.json").read_text())
-    result = {**task, **score(diagnosis, truth), "structure": truth["structure"]}
+    bore = load_rig(data / "rig.toml").bore_area_m2
+    result = {**task, **score(diagnosis, truth, bore), "structure": truth["structure"]}
     result["bench_s"], result["diagnose_s"] = t1 - t0, time.perf_counter() - t1
     print(_line(result), file=sys.stderr, flush=True)
     return result
@@ -145,6 +180,10 @@ def _line(r: Mapping[str, Any]) -> str:
     if r["case"] != "none":
         text += f" truth {_fmt(r['truth'])} (catalogue {_fmt(r['truth_catalogue'])})"
     text += f": named {','.join(r['accepted']) or 'none'}"
+    if "restriction_mm2" in r:
+        ci = r.get("restriction_ci95_mm2")
+        text += f" ({_fmt(r['restriction_mm2'])} mm2"
+        text += f" [{_fmt(ci[0])}, {_fmt(ci[1])}])" if ci else ")"
     if r.get("discrepancy"):
         text += f" + unexplained discrepancy (resembles {r.get('resembles') or '-'})"
     if "reported" in r:
@@ -165,6 +204,8 @@ def _line(r: Mapping[str, Any]) -> str:
         f"{_fmt(r['dynamic_with_causes_max_pct'], '.1f')} %"
         f" ({r['bench_s']:.0f} + {r['diagnose_s']:.0f} s)"
     )
+    if r["case"] == "none" and "exhaust_path_mm2" in r:
+        text += f"; its exhaust path {_fmt(r['exhaust_path_mm2'])} mm2"
     return text
 
 
@@ -190,6 +231,12 @@ def report(results: list[dict[str, Any]], cases: list[str], wall_s: float, jobs:
         for r in nulls:
             if r["accepted"]:
                 lines.append(f"  seed {r['seed']}: named {', '.join(r['accepted'])}")
+                if "restriction_mm2" in r:
+                    lines.append(
+                        f"    its exhaust_restriction, {_fmt(r['restriction_mm2'])} mm2, against "
+                        f"the world's own exhaust path (end fitting, hose, valve port in series; "
+                        f"not in its drop test): {_fmt(r.get('exhaust_path_mm2'))} mm2"
+                    )
     effects = [c for c in cases if c != "none"]
     if effects:
         lines += [

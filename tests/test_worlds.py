@@ -444,3 +444,33 @@ def test_kernel_layout_is_read_from_the_c_source():
     with pytest.raises(KeyError, match="missing"):
         kernel.world_array({"p_atm": 1.0})
     assert math.isfinite(kernel.world_array(lab.session.kernel_world(draw(0)))[0])
+
+
+def test_the_benchmark_sets_a_named_restriction_beside_the_worlds_exhaust_path() -> None:
+    """benchmarks/foreign_worlds.py scores a null world's named ``exhaust_restriction``
+    against the world's own exhaust path (fitting, hose, valve port in series, which its
+    drop test does not include): both in mm2, the 3-node join counted only on 3 nodes."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import foreign_worlds
+
+    pn = {"nodes": 2, "join1_area_m2": 20e-6, "join2_area_m2": 10e-6, "port_area_m2": 15e-6}
+    truth = {"effects": {}, "world": {"pneumatics": pn}}
+    assert foreign_worlds.exhaust_path_m2(truth) == pytest.approx(12e-6)  # 1/20^2 + 1/15^2
+    three = {"effects": {}, "world": {"pneumatics": {**pn, "nodes": 3}}}
+    assert foreign_worlds.exhaust_path_m2(three) == pytest.approx(
+        (1 / 144 + 1 / 100) ** -0.5 * 1e-6
+    )
+    cause = {
+        "name": "exhaust_restriction",
+        "magnitude": 0.8,
+        "ci95": [0.7, 0.9],
+        "comparable": {"value": 0.2, "ci95": [0.15, 0.25]},
+    }
+    diagnosis = {"accepted": ["exhaust_restriction"], "causes": [cause], "gain": {}}
+    r = foreign_worlds.score(diagnosis, truth, bore_area_m2=60e-6)
+    assert r["named"] == "exhaust_restriction" and not r["correct"]
+    assert r["restriction_mm2"] == pytest.approx(12.0)
+    assert r["restriction_ci95_mm2"] == pytest.approx([9.0, 15.0])
+    assert r["exhaust_path_mm2"] == pytest.approx(12.0)
+    quiet = foreign_worlds.score({"accepted": [], "causes": [cause], "gain": {}}, truth, 60e-6)
+    assert "restriction_mm2" not in quiet and quiet["correct"]
