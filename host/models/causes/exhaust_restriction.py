@@ -64,8 +64,11 @@ CAUSE = Cause(
         ),
     ),
     acts_on="both",
-    explanation="A muffler or fitting in the exhaust path, absent when the restrictions were "
-    "characterised, throttles the stroke in series with the valve and the SOFD.",
+    explanation="A restriction in series in the exhaust path that the drop tests did not "
+    "include throttles the stroke in series with the valve and the SOFD: a muffler or "
+    "fitting added since they were made, or the rig's own plumbing (the tube's end "
+    "fitting, the hose, the 3/2 valve's exhaust port) where it is narrow against the "
+    "largest openings tested.",
     signature=Signature(
         claim="strokes disagree with the drop test, most at large openings of every valve "
         "(orifice meters and SOFD alike): slower and lower than the drop-test areas "
