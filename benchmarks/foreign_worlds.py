@@ -2,6 +2,7 @@
 
 Usage: python benchmarks/foreign_worlds.py --worlds N --jobs 2
            [--effects all|none|NAME,...] [--seed S] [--keep DIR] [--timeout S]
+       python benchmarks/foreign_worlds.py --rescore DIR [--rescore DIR ...]
 
 For each case ("none", and each hidden effect asked for) N random foreign worlds
 are drawn (``host bench DIR --world random --seed K [--effect NAME=MAG]``, the
@@ -72,14 +73,19 @@ def exhaust_path_m2(truth: Mapping[str, Any]) -> float:
 
 
 def score(
-    diagnosis: Mapping[str, Any], truth: Mapping[str, Any], bore_area_m2: float | None = None
+    diagnosis: Mapping[str, Any],
+    truth: Mapping[str, Any],
+    bore_area_m2: float | None = None,
+    end_stop_deg: float | None = None,
 ) -> dict[str, Any]:
     """One world's result: what was named, whether it is the truth, the interval in
     the comparable unit, and the held-out launch errors.
 
     ``bore_area_m2`` (the dataset's rig.toml tube bore) turns a named
     ``exhaust_restriction`` (an open-area fraction of that bore) into an area, printed
-    beside the world's own exhaust path (:func:`exhaust_path_m2`)."""
+    beside the world's own exhaust path (:func:`exhaust_path_m2`). ``end_stop_deg``
+    (rig.toml's ``servo_min_deg``, where the rack drives the gate onto its stop) gives
+    the held-out launch error over the other angles too (``*_open_mean_pct``)."""
     hidden = list(truth["effects"])
     true = hidden[0] if hidden else "none"
     accepted = list(diagnosis.get("accepted", []))
@@ -119,6 +125,10 @@ def score(
         launch = (gain.get(label) or {}).get("launch") or {}
         out[f"{label}_mean_pct"] = launch.get("mean_abs_percent")
         out[f"{label}_max_pct"] = launch.get("max_abs_percent")
+        rows = [r for r in launch.get("by_angle", []) if r.get("angle_deg") != end_stop_deg]
+        if end_stop_deg is not None and rows:
+            errors = [abs(r["error_percent"]) for r in rows]
+            out[f"{label}_open_mean_pct"] = float(np.mean(errors))
     if "pneumatics" in truth.get("world", {}):
         out["exhaust_path_mm2"] = 1e6 * exhaust_path_m2(truth)
     restriction = next(
@@ -160,13 +170,36 @@ def _run(task: dict[str, Any], work: Path, timeout: float) -> dict[str, Any]:
         return {**task, "error": f"diagnose: timed out after {timeout:g} s"}
     if ran.returncode != 0:
         return {**task, "error": f"diagnose: {ran.stderr.strip()[-300:]}"}
-    diagnosis = json.loads(ran.stdout)
-    truth = json.loads((data / "truth.json").read_text())
-    bore = load_rig(data / "rig.toml").bore_area_m2
-    result = {**task, **score(diagnosis, truth, bore), "structure": truth["structure"]}
+    result = _scored(task, data, json.loads(ran.stdout))
     result["bench_s"], result["diagnose_s"] = t1 - t0, time.perf_counter() - t1
     print(_line(result), file=sys.stderr, flush=True)
     return result
+
+
+def _scored(task: dict[str, Any], data: Path, diagnosis: Mapping[str, Any]) -> dict[str, Any]:
+    """One world's line of results: its diagnosis scored against the truth beside it."""
+    truth = json.loads((data / "truth.json").read_text())
+    rig = load_rig(data / "rig.toml")
+    scored = score(diagnosis, truth, rig.bore_area_m2, rig.servo_min_deg)
+    return {**task, **scored, "structure": truth["structure"]}
+
+
+def rescored(dirs: list[Path]) -> tuple[list[dict[str, Any]], list[str]]:
+    """Every world kept by earlier ``--keep DIR`` runs, scored again (nothing is re-run):
+    ``DIR/<case>-<seed>`` with its ``DIR/<case>-<seed>-diagnosis/diagnosis.json``."""
+    results = []
+    for work in dirs:
+        for diag in sorted(work.glob("*-diagnosis/diagnosis.json")):
+            data = work / diag.parent.name.removesuffix("-diagnosis")
+            case, _, seed = data.name.rpartition("-")
+            truth = json.loads((data / "truth.json").read_text())
+            effect = truth["effects"].get(case, {})
+            task = {"case": case, "seed": int(seed), "magnitude": effect.get("magnitude", 0.0)}
+            result = _scored(task, data, json.loads(diag.read_text()))
+            result["bench_s"] = result["diagnose_s"] = float("nan")
+            results.append(result)
+    cases = [c for c in CAUSES if any(r["case"] == c for r in results)]
+    return results, cases
 
 
 def _fmt(v: Any, spec: str = ".3g") -> str:
@@ -202,8 +235,10 @@ def _line(r: Mapping[str, Any]) -> str:
         f"{_fmt(r['dynamic_max_pct'], '.1f')} %, with causes "
         f"{_fmt(r['dynamic_with_causes_mean_pct'], '.1f')} / "
         f"{_fmt(r['dynamic_with_causes_max_pct'], '.1f')} %"
-        f" ({r['bench_s']:.0f} + {r['diagnose_s']:.0f} s)"
+        f" (off the end stop {_fmt(r.get('dynamic_open_mean_pct'), '.1f')} %)"
     )
+    if np.isfinite(r["bench_s"]):  # a rescored world has no timings
+        text += f" ({r['bench_s']:.0f} + {r['diagnose_s']:.0f} s)"
     if r["case"] == "none" and "exhaust_path_mm2" in r:
         text += f"; its exhaust path {_fmt(r['exhaust_path_mm2'])} mm2"
     return text
@@ -263,10 +298,12 @@ def report(results: list[dict[str, Any]], cases: list[str], wall_s: float, jobs:
     for label in ("dynamic", "dynamic_with_causes"):
         means = [r[f"{label}_mean_pct"] for r in ok if r[f"{label}_mean_pct"] is not None]
         maxes = [r[f"{label}_max_pct"] for r in ok if r[f"{label}_max_pct"] is not None]
+        opens = [r[f"{label}_open_mean_pct"] for r in ok if f"{label}_open_mean_pct" in r]
         if means:
             lines.append(
                 f"held-out launch error, {label}: mean over worlds {np.mean(means):.1f} % "
                 f"(worst world {np.max(means):.1f} %), max per world up to {np.max(maxes):.1f} %"
+                + (f"; off the end stop {np.mean(opens):.1f} %" if opens else "")
             )
     errors = [r for r in results if "error" in r]
     if errors:
@@ -299,7 +336,20 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=2026, help="draws the worlds (default 2026)")
     ap.add_argument("--keep", default=None, help="keep the datasets and diagnoses in DIR")
     ap.add_argument("--timeout", type=float, default=3600.0, help="per diagnosis, s")
+    ap.add_argument(
+        "--rescore",
+        action="append",
+        type=Path,
+        metavar="DIR",
+        help="score the worlds kept in DIR by earlier --keep runs again, run nothing "
+        "(repeat to pool several runs)",
+    )
     args = ap.parse_args()
+    if args.rescore:
+        t0 = time.perf_counter()
+        results, cases = rescored(args.rescore)
+        print(report(results, cases, time.perf_counter() - t0, 0))
+        return 0
     if args.effects == "all":
         cases = CAUSES
     elif args.effects == "none":

@@ -449,7 +449,8 @@ def test_kernel_layout_is_read_from_the_c_source():
 def test_the_benchmark_sets_a_named_restriction_beside_the_worlds_exhaust_path() -> None:
     """benchmarks/foreign_worlds.py scores a null world's named ``exhaust_restriction``
     against the world's own exhaust path (fitting, hose, valve port in series, which its
-    drop test does not include): both in mm2, the 3-node join counted only on 3 nodes."""
+    drop test does not include): both in mm2, the 3-node join counted only on 3 nodes;
+    and the held-out launch error off the end stop is the mean over the other angles."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
     import foreign_worlds
 
@@ -466,11 +467,43 @@ def test_the_benchmark_sets_a_named_restriction_beside_the_worlds_exhaust_path()
         "ci95": [0.7, 0.9],
         "comparable": {"value": 0.2, "ci95": [0.15, 0.25]},
     }
-    diagnosis = {"accepted": ["exhaust_restriction"], "causes": [cause], "gain": {}}
-    r = foreign_worlds.score(diagnosis, truth, bore_area_m2=60e-6)
+    by_angle = [
+        {"angle_deg": 0.0, "error_percent": 40.0},
+        {"angle_deg": 80.0, "error_percent": -2.0},
+        {"angle_deg": 160.0, "error_percent": 4.0},
+    ]
+    launch = {"mean_abs_percent": 46 / 3, "max_abs_percent": 40.0, "by_angle": by_angle}
+    gain = {"dynamic": {"launch": launch}}
+    diagnosis = {"accepted": ["exhaust_restriction"], "causes": [cause], "gain": gain}
+    r = foreign_worlds.score(diagnosis, truth, bore_area_m2=60e-6, end_stop_deg=0.0)
+    assert r["dynamic_open_mean_pct"] == pytest.approx(3.0)  # the end stop left out
     assert r["named"] == "exhaust_restriction" and not r["correct"]
     assert r["restriction_mm2"] == pytest.approx(12.0)
     assert r["restriction_ci95_mm2"] == pytest.approx([9.0, 15.0])
     assert r["exhaust_path_mm2"] == pytest.approx(12.0)
     quiet = foreign_worlds.score({"accepted": [], "causes": [cause], "gain": {}}, truth, 60e-6)
     assert "restriction_mm2" not in quiet and quiet["correct"]
+
+
+def test_the_benchmark_rescores_kept_worlds_without_running_them(tmp_path: Path) -> None:
+    """``--rescore DIR`` reads what ``--keep DIR`` left (a world and its diagnosis) and
+    scores it again against the world's truth, the rig's end stop and bore included."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import foreign_worlds
+
+    lab.generate(tmp_path / "none-5", seed=5, trials=2)
+    by_angle = [
+        {"angle_deg": 0.0, "error_percent": 30.0},
+        {"angle_deg": 64.0, "error_percent": 1.0},
+    ]
+    launch = {"mean_abs_percent": 15.5, "max_abs_percent": 30.0, "by_angle": by_angle}
+    diagnosis = {"accepted": [], "causes": [], "gain": {"dynamic": {"launch": launch}}}
+    (tmp_path / "none-5-diagnosis").mkdir()
+    (tmp_path / "none-5-diagnosis" / "diagnosis.json").write_text(json.dumps(diagnosis))
+    results, cases = foreign_worlds.rescored([tmp_path])
+    assert cases == ["none"]
+    (r,) = results
+    assert (r["case"], r["seed"], r["correct"]) == ("none", 5, True)
+    assert r["dynamic_open_mean_pct"] == pytest.approx(1.0)  # rig.toml's end stop is 0 deg
+    assert r["exhaust_path_mm2"] > 0
+    assert "0/1" in foreign_worlds.report(results, cases, 0.0, 0)
