@@ -187,6 +187,16 @@ def test_hidden_effect_is_named_first(effect: str, pooled_diagnoses: dict) -> No
     # accepted because the data show its signature: it beat every placebo but one
     sig = first["evidence"]["signature_test"]
     assert sig["testable"] and sig["passed"], sig
+    # a claim about the opening predicts the launches at an angle held out no worse
+    # than the model without it; other causes carry no such figure
+    opening = first["evidence"]["launch_error_angle_held_out_percent"]
+    from host.models.causes import CATALOGUE
+
+    if CATALOGUE[effect].signature.opening:
+        assert opening["with"] <= opening["without"], opening
+    else:
+        assert opening is None
+    assert first["evidence"]["predicts_openings"]
     # an accepted cause leaves no discrepancy beyond the noise
     assert not doc["discrepancy"]["present"], doc["discrepancy"]["statement"]
     # a named cause's interval is its profile (docs/DIAGNOSE.md, section 4-5)

@@ -178,3 +178,25 @@ def test_a_parameter_at_a_bound_other_than_off_is_flagged() -> None:
     assert flags[0]["bound_value"] == pytest.approx(drift.reported(drift.upper))
     inside = SimpleNamespace(model=model, theta=np.array([0.5 * drift.upper, leak.start]))
     assert at_bounds(inside, {drift.name, leak.name}) == []
+
+
+def test_a_claim_about_the_opening_must_predict_held_out_openings() -> None:
+    """Leave-one-angle-out breaks the covariate of a claim about the opening: such a
+    cause passes only if the launches, each angle held out, come out no worse than
+    without it. A cause with no such claim, or a dataset without launches, carries no
+    figure and is not held to it."""
+    from host.diagnose.selection import Candidate
+    from host.models.causes import CATALOGUE
+
+    assert CATALOGUE["exhaust_restriction"].signature.opening
+    assert CATALOGUE["blast_leak"].signature.opening
+    assert not CATALOGUE["rack_drift"].signature.opening
+
+    def cand(with_: float | None, without: float | None) -> Candidate:
+        return Candidate("exhaust_restriction", 1, None, 0.0, 0.0, 1.0, 2.0, "trial",  # type: ignore[arg-type]
+                         opening_error=with_, opening_error_current=without)  # fmt: skip
+
+    assert cand(5.0, 5.4).predicts_openings
+    assert cand(5.4, 5.4).predicts_openings
+    assert not cand(10.6, 5.4).predicts_openings
+    assert cand(None, None).predicts_openings

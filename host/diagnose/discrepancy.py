@@ -217,6 +217,7 @@ def _resembles(sel: SelectionResult) -> list[dict[str, Any]]:
                 "evidence": list(sig.evidence),
                 "signature_p": sig.p,
                 "signature_passed": sig.passed,
+                "predicts_openings": t.predicts_openings,
                 "delta_bic": t.d_bic,
             }
         )

@@ -1,11 +1,19 @@
 """Forward selection of causes: accept one only if held-out error AND BIC both fall
-AND the data show the cause's own signature.
+AND the data show the cause's own signature (and a claim about the opening predicts
+the openings it was not fitted to).
 
 Each round tries every remaining cause of the catalogue as an extension of the
 current model (warm-started from its fit), and keeps the one with the lowest
 BIC among those that also lower the cross-validated error, exclude "off" from
 their interval and pass their signature's placebo test
-(:mod:`host.diagnose.signatures`: a cost gain is not yet evidence of the cause). Drift-type causes
+(:mod:`host.diagnose.signatures`: a cost gain is not yet evidence of the cause). A cause
+whose claim is about how strokes vary with the opening (``Signature.opening``: an
+exhaust restriction, a blast leak) must also predict the launches with each angle held
+out no worse than the model it extends: leave-one-angle-out is the fold that breaks its
+covariate, and a restriction that only re-shapes the fit in-sample predicts a held-out
+opening worse (on two foreign null worlds the rig's own plumbing, named as a
+restriction, raised that error from 21.0 to 28.7 % and from 5.4 to 10.6 %;
+docs/DIAGNOSE.md, section 3a). Drift-type causes
 are cross-validated with blocks of consecutive sequence numbers, the others
 leave one trial out; the current model is scored with the same folds. The BIC
 uses the effective sample size of the base fit, fixed for all comparisons, so
@@ -26,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from host.diagnose.crossval import cv_score
+from host.diagnose.gain import held_out_heights_m, launch_errors
 from host.diagnose.signatures import ALPHA, SignatureTest, signature_test
 from host.jobs import Task, run_all
 from host.models.causes import CATALOGUE, EXTENSIONS
@@ -63,6 +72,8 @@ class Candidate:
     cv_current: float
     scheme: str
     signature: SignatureTest | None = None
+    opening_error: float | None = None  # leave-one-angle-out launch error, mean |%|
+    opening_error_current: float | None = None  # the same of the model it extends
 
     @property
     def d_bic(self) -> float:
@@ -94,9 +105,19 @@ class Candidate:
         return self.signature is not None and self.signature.passed
 
     @property
+    def predicts_openings(self) -> bool:
+        """A cause whose claim is about the opening (``Signature.opening``) predicts the
+        launches at an angle held out no worse than the model it extends; any other
+        cause, or a dataset without launches, has nothing to show here."""
+        if self.opening_error is None or self.opening_error_current is None:
+            return True
+        return self.opening_error <= self.opening_error_current
+
+    @property
     def passes(self) -> bool:
-        """Accepted if chosen: it fits better AND the data show its signature."""
-        return self.fits_better and self.signature_passed
+        """Accepted if chosen: it fits better AND the data show its signature (and, for a
+        claim about the opening, it predicts held-out openings no worse)."""
+        return self.fits_better and self.signature_passed and self.predicts_openings
 
 
 @dataclass
@@ -255,6 +276,17 @@ def _nested_cv(current: FitResult, extended: FitResult, name: str, scheme: str) 
     return cv_score(nested, scheme)
 
 
+def opening_error(result: FitResult) -> float | None:
+    """Launch error with each angle held out (mean |%| of the angles' mean heights, as
+    the gain table reports it); None without launches."""
+    launch = result.model.characterisation.dataset.launch
+    if launch is None:
+        return None
+    return launch_errors(launch.height_m, launch.angle_deg, held_out_heights_m(result))[
+        "mean_abs_percent"
+    ]
+
+
 def scheme_of(name: str) -> str:
     """Cross-validation folds for a cause: leave-one-trial-out for every cause.
 
@@ -309,9 +341,11 @@ def forward_select(
         for name, ts in zip(names, tasks, strict=True):
             fitted[name] = _candidate_pick(flat[at : at + len(ts)])
             at += len(ts)
+        opening_current = opening_error(current)
         for name in names:
             res = fitted[name]
             scheme = scheme_of(name)
+            about_opening = CATALOGUE[name].signature.opening
             t = Candidate(
                 name=name,
                 round=rnd,
@@ -322,6 +356,8 @@ def forward_select(
                 cv_current=_nested_cv(current, res, name, scheme),
                 scheme=scheme,
                 signature=signature_test(res, name),
+                opening_error=opening_error(res) if about_opening else None,
+                opening_error_current=opening_current if about_opening else None,
             )
             sig = t.signature
             sig_text = (
@@ -329,9 +365,14 @@ def forward_select(
                 if sig.testable and sig.p is not None
                 else f"signature untestable ({sig.reason})"
             )
+            opening_text = (
+                f", openings held out {t.opening_error_current:.1f} -> {t.opening_error:.1f} %"
+                if t.opening_error is not None and t.opening_error_current is not None
+                else ""
+            )
             say(
                 f"diagnose: round {rnd} {name}: dBIC {t.d_bic:+.1f}, held-out error "
-                f"{-100 * t.cv_gain:+.1f} %, {sig_text}"
+                f"{-100 * t.cv_gain:+.1f} %, {sig_text}{opening_text}"
             )
             round_candidates.append(t)
         tried.extend(round_candidates)
@@ -368,7 +409,8 @@ SELECTION_RULE = (
     "accept a cause only if it lowers the held-out error (leave-one-trial-out) AND the "
     f"BIC by more than {BIC_STRONG:g} (effective sample size), its 95 % interval excludes "
     "off, AND its signature test passes (its gain on its evidence beats its placebos', "
-    f"p <= {ALPHA:g}); forward, best BIC first"
+    f"p <= {ALPHA:g}), AND, for a claim about the opening, it predicts the launches with "
+    "each angle held out no worse; forward, best BIC first"
 )
 
 
@@ -385,6 +427,12 @@ def selection_report(sel: SelectionResult) -> dict[str, Any]:
                 "fits_better": t.fits_better,
                 "signature_p": t.signature.p if t.signature is not None else None,
                 "signature_passed": t.signature_passed,
+                "launch_error_angle_held_out_percent": (
+                    None
+                    if t.opening_error is None
+                    else {"without": t.opening_error_current, "with": t.opening_error}
+                ),
+                "predicts_openings": t.predicts_openings,
                 "passes": t.passes,
             }
             for t in sel.candidates

@@ -153,13 +153,17 @@ class Signature:
     blocks that must hold rows for the claim to be testable at all (a pre-stretch
     is told apart from the plate's weight only by the launches' tracked primed
     displacement). ``placebo=None``: stated, not tested (the inherent dynamics,
-    ``none``).
+    ``none``). ``opening=True``: the claim is about how strokes vary with the opening,
+    so the cause must also predict launches at an angle it was not fitted to
+    (leave-one-angle-out, the fold that breaks that covariate) no worse than the
+    model without it (:mod:`host.diagnose.selection`).
     """
 
     claim: str
     evidence: tuple[str, ...] = ()
     placebo: Permute | SignFlip | None = None
     needs: tuple[str, ...] = ()
+    opening: bool = False
 
 
 @dataclass(frozen=True)

@@ -44,6 +44,7 @@ CAUSE = Cause(
         "at some SOFD settings and seal the others (random signs per setting).",
         evidence=("contraction", "launch"),
         placebo=SignFlip(runs="sofd", per="block"),
+        opening=True,
     ),
     comparable=Comparable(
         "mm2 per 100 kPa",

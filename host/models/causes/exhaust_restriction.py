@@ -77,6 +77,7 @@ CAUSE = Cause(
         "setting).",
         evidence=("contraction", "launch"),
         placebo=SignFlip(runs="all", per="block"),
+        opening=True,
     ),
     comparable=Comparable(
         "open-area fraction",
