@@ -207,9 +207,13 @@ def test_hidden_effect_is_named_first(effect: str, pooled_diagnoses: dict) -> No
 
     from host.diagnose.report import markdown
 
-    row = next(line for line in markdown(SimpleNamespace(doc=doc), []).splitlines()  # type: ignore[arg-type]
-               if line.startswith(f"| 1 | `{effect}` |"))  # fmt: skip
+    page = markdown(SimpleNamespace(doc=doc), [])  # type: ignore[arg-type]
+    row = next(line for line in page.splitlines() if line.startswith(f"| 1 | `{effect}` |"))
     assert row.split(" | ")[4].endswith("(profile)"), row
+    # the report shows a claim about the opening against the held-out openings
+    if opening:  # (other fitted candidates about the opening may be listed there too)
+        _, heading, openings = page.partition("## Held-out openings")
+        assert heading and f"| `{effect}` | " in openings.split("\n## ")[0]
 
 
 @pytest.mark.slow

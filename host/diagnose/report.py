@@ -275,6 +275,31 @@ def _signature_section(causes: list[dict[str, Any]]) -> list[str]:
     return lines
 
 
+def _openings_section(causes: list[dict[str, Any]]) -> list[str]:
+    """The causes whose claim is about the opening, against held-out openings."""
+    held = [c for c in causes if c["evidence"].get("launch_error_angle_held_out_percent")]
+    if not held:
+        return []
+    lines = [
+        "## Held-out openings",
+        "",
+        "A cause whose claim is about the opening must predict the launches at an angle "
+        "it was not fitted to (each angle held out in turn) no worse than the model "
+        "without it (docs/DIAGNOSE.md, section 3a).",
+        "",
+        "| cause | launch error, angles held out: without / with | predicts openings |",
+        "|---|---|---|",
+    ]
+    for c in held:
+        e = c["evidence"]["launch_error_angle_held_out_percent"]
+        lines.append(
+            f"| `{c['name']}` | {_fmt(e['without'], '.1f')} / {_fmt(e['with'], '.1f')} % | "
+            f"{'yes' if c['evidence']['predicts_openings'] else 'no'} |"
+        )
+    lines.append("")
+    return lines
+
+
 def summary_line(doc: dict[str, Any]) -> str:
     """The command's one-line verdict: the named causes, and an unexplained discrepancy."""
     acc = doc["accepted"]
@@ -391,6 +416,7 @@ def markdown(diag: Diagnosis, figures: list[str]) -> str:
         )
     lines.append("")
     lines += _signature_section(d["causes"])
+    lines += _openings_section(d["causes"])
     for c in d["causes"]:
         if c["accepted"]:
             lines += [
