@@ -244,6 +244,12 @@ def _line(r: Mapping[str, Any]) -> str:
     return text
 
 
+def _holds_path(r: Mapping[str, Any]) -> bool:
+    """A named restriction's 95 % interval (mm2) holds the world's own exhaust path."""
+    lo, hi = r.get("restriction_ci95_mm2") or (np.inf, -np.inf)
+    return bool(lo <= r["exhaust_path_mm2"] <= hi)
+
+
 def report(results: list[dict[str, Any]], cases: list[str], wall_s: float, jobs: int) -> str:
     ok = [r for r in results if "error" not in r]
     lines = [f"\n{len(results)} worlds, {wall_s:.0f} s wall, {jobs} job(s)", ""]
@@ -263,6 +269,15 @@ def report(results: list[dict[str, Any]], cases: list[str], wall_s: float, jobs:
             f"nulls with no cause named: {len(nulls) - fp}/{len(nulls)} (correct 'none'), "
             f"of which {disc} report an unexplained discrepancy"
         )
+        plumbing = [r for r in nulls if "restriction_mm2" in r and "exhaust_path_mm2" in r]
+        if plumbing:
+            ratios = [r["restriction_mm2"] / r["exhaust_path_mm2"] for r in plumbing]
+            inside = sum(1 for r in plumbing if _holds_path(r))
+            lines.append(
+                f"of the false positives, {len(plumbing)} name exhaust_restriction: its area / "
+                f"the world's own exhaust path {min(ratios):.2f}..{max(ratios):.2f}, the path "
+                f"inside its interval on {inside}"
+            )
         for r in nulls:
             if r["accepted"]:
                 lines.append(f"  seed {r['seed']}: named {', '.join(r['accepted'])}")

@@ -481,6 +481,13 @@ def test_the_benchmark_sets_a_named_restriction_beside_the_worlds_exhaust_path()
     assert r["restriction_mm2"] == pytest.approx(12.0)
     assert r["restriction_ci95_mm2"] == pytest.approx([9.0, 15.0])
     assert r["exhaust_path_mm2"] == pytest.approx(12.0)
+    row = {"case": "none", "seed": 1, "bench_s": float("nan"), "diagnose_s": 0.0, **r}
+    summary = foreign_worlds.report([row], ["none"], 0.0, 0)
+    assert "false-positive rate on nulls: 1/1" in summary
+    assert (
+        "1 name exhaust_restriction: its area / the world's own exhaust path 1.00..1.00" in summary
+    )
+    assert "the path inside its interval on 1" in summary
     quiet = foreign_worlds.score({"accepted": [], "causes": [cause], "gain": {}}, truth, 60e-6)
     assert "restriction_mm2" not in quiet and quiet["correct"]
 
