@@ -187,6 +187,16 @@ def test_hidden_effect_is_named_first(effect: str, pooled_diagnoses: dict) -> No
     # accepted because the data show its signature: it beat every placebo but one
     sig = first["evidence"]["signature_test"]
     assert sig["testable"] and sig["passed"], sig
+    # a claim about the opening predicts the launches at an angle held out no worse
+    # than the model without it; other causes carry no such figure
+    opening = first["evidence"]["launch_error_angle_held_out_percent"]
+    from host.models.causes import CATALOGUE
+
+    if CATALOGUE[effect].signature.opening:
+        assert opening["with"] <= opening["without"], opening
+    else:
+        assert opening is None
+    assert first["evidence"]["predicts_openings"]
     # an accepted cause leaves no discrepancy beyond the noise
     assert not doc["discrepancy"]["present"], doc["discrepancy"]["statement"]
     # a named cause's interval is its profile (docs/DIAGNOSE.md, section 4-5)
@@ -197,9 +207,13 @@ def test_hidden_effect_is_named_first(effect: str, pooled_diagnoses: dict) -> No
 
     from host.diagnose.report import markdown
 
-    row = next(line for line in markdown(SimpleNamespace(doc=doc), []).splitlines()  # type: ignore[arg-type]
-               if line.startswith(f"| 1 | `{effect}` |"))  # fmt: skip
+    page = markdown(SimpleNamespace(doc=doc), [])  # type: ignore[arg-type]
+    row = next(line for line in page.splitlines() if line.startswith(f"| 1 | `{effect}` |"))
     assert row.split(" | ")[4].endswith("(profile)"), row
+    # the report shows a claim about the opening against the held-out openings
+    if opening:  # (other fitted candidates about the opening may be listed there too)
+        _, heading, openings = page.partition("## Held-out openings")
+        assert heading and f"| `{effect}` | " in openings.split("\n## ")[0]
 
 
 @pytest.mark.slow
