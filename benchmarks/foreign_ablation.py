@@ -9,13 +9,16 @@ axis of its physics switched off (``--axes``, each written below as the change
 to the world's parameters), everything else, its random streams included, as drawn.
 Each version is fitted with the dynamic model (``fit_multistart``, the base model a
 diagnosis starts from) and scored by its launch error with each angle held out
-(``host.diagnose.gain``), per angle, in-sample beside it. An axis whose removal
-takes an error away is physics the model lacks or cannot identify there.
+(``host.diagnose.gain``), per angle, in-sample beside it, and by the mean residual
+of the launches' tracked primed displacement (a pre-stretch's evidence). An axis whose
+removal takes an error away is physics the model lacks or cannot identify there.
 
 The world's truth is what this script edits; the model only ever sees the
 dataset written from it. Switching an axis off changes the data too (a slower
 stroke, another seat of the gate), so the measured heights are printed beside
-the errors. A measurement, not a test: figures in docs/DIAGNOSE.md.
+the errors; a version that fails the worlds' realism check is replaced by the
+seed's next draw, another world, and is marked REDRAWN. A measurement, not a test:
+figures in docs/DIAGNOSE.md and docs/DYNAMIC_MODEL.md.
 """
 
 from __future__ import annotations
@@ -72,7 +75,7 @@ def _plumbing(w: World) -> World:
 
 
 def _tilt(w: World) -> World:
-    return dc.replace(w, linkage=dc.replace(w.linkage, tilt_max=0.0, placement_m=0.0))
+    return dc.replace(w, linkage=dc.replace(w.linkage, tilt_max=0.0))
 
 
 AXES: dict[str, tuple[str, Ablation]] = {
@@ -82,7 +85,7 @@ AXES: dict[str, tuple[str, Ablation]] = {
     "visco": ("the latex has no viscoelastic relaxation (Prony terms off)", _visco),
     "hysteresis": ("the latex has no rate-independent hysteresis", _hysteresis),
     "plumbing": ("end fitting, hose join and valve port wide open", _plumbing),
-    "tilt": ("the payload sits centred (no tilt friction, no placement error)", _tilt),
+    "tilt": ("the payload sits centred: no tilt friction on the plate's guide", _tilt),
 }
 """Each axis: what switching it off means, and the change to the world."""
 
@@ -107,10 +110,24 @@ def run_one(seed: int, axis: str, work: str) -> dict[str, Any]:
         lab.draw = original
     ds = load_dataset(out)
     assert ds.launch is not None
+    # a version the realism check refuses is replaced by the seed's next draw, another
+    # world: the attempt says which one was scored
+    attempt = json.loads((out / "truth.json").read_text())["world"]["attempt"]
     fit = fit_multistart(DynamicModel(characterise(ds)))
     stop = ds.rig.servo_min_deg
     held = launch_errors(ds.launch.height_m, ds.launch.angle_deg, held_out_heights_m(fit))
     fitted = launch_errors(ds.launch.height_m, ds.launch.angle_deg, fit.prediction.height_m)
+
+    # the launches' tracked primed displacement against the model's (a pre-stretch's
+    # evidence): the mean residual, model - measured, where the rig records it
+    measured = ds.launch.primed_m
+    simulated = fit.prediction.launch_x0_m
+    seen = np.isfinite(measured)
+    primed_mm = (
+        float(1e3 * np.mean(simulated[seen] - measured[seen]))
+        if simulated is not None and seen.any()
+        else np.nan
+    )
 
     def at(rows: list[dict], end_stop: bool) -> list[float]:
         return [abs(r["error_percent"]) for r in rows if (r["angle_deg"] == stop) == end_stop]
@@ -126,14 +143,25 @@ def run_one(seed: int, axis: str, work: str) -> dict[str, Any]:
             (r["measured_mm"] for r in held["by_angle"] if r["angle_deg"] == stop), np.nan
         ),
         "held_by_angle": [round(r["error_percent"], 1) for r in held["by_angle"]],
+        "primed_mm": primed_mm,
+        "attempt": attempt,
     }
 
 
-def _row(r: dict[str, Any]) -> str:
+def _mean_of_finite(values: list[float]) -> float:
+    """Mean over the finite values (a world without primed readings has none): NaN if none."""
+    finite = [v for v in values if np.isfinite(v)]
+    return float(np.mean(finite)) if finite else float("nan")
+
+
+def _row(r: dict[str, Any], attempt: int) -> str:
+    redrawn = f" REDRAWN (attempt {r['attempt']}, another world)" if r["attempt"] != attempt else ""
     return (
-        f"  {r['axis']:11s} held out {r['held_mean']:6.1f} % (off the stop {r['held_open']:5.1f} %,"
+        f"  {r['axis']:11s}{redrawn} held out {r['held_mean']:6.1f} % "
+        f"(off the stop {r['held_open']:5.1f} %,"
         f" at the stop {r['held_stop']:6.1f} %; fitted at the stop {r['fitted_stop']:6.1f} %);"
-        f" end-stop height {r['stop_mm']:6.1f} mm; by angle {r['held_by_angle']}"
+        f" end-stop height {r['stop_mm']:6.1f} mm; launch primed, model - measured "
+        f"{r['primed_mm']:+.2f} mm; by angle {r['held_by_angle']}"
     )
 
 
@@ -172,18 +200,25 @@ def main() -> int:
         results = [f.result() for f in futures]
     for seed in seeds:
         print(f"\nworld {seed}:")
+        drawn = next(r["attempt"] for r in results if r["seed"] == seed and r["axis"] == "none")
         for r in results:
             if r["seed"] == seed:
-                print(_row(r))
-    print(f"\nmean over {len(seeds)} worlds ({time.perf_counter() - t0:.0f} s wall):")
+                print(_row(r, drawn))
+    print(
+        f"\nmean over {len(seeds)} worlds, redrawn versions left out "
+        f"({time.perf_counter() - t0:.0f} s wall):"
+    )
+    first = {r["seed"]: r["attempt"] for r in results if r["axis"] == "none"}
     for axis in ("none", *axes):
-        rows = [r for r in results if r["axis"] == axis]
-        keys = ("held_mean", "held_open", "held_stop", "fitted_stop")
-        mean = {k: float(np.nanmean([r[k] for r in rows])) for k in keys}
+        rows = [r for r in results if r["axis"] == axis and r["attempt"] == first[r["seed"]]]
+        if not rows:
+            continue
+        keys = ("held_mean", "held_open", "held_stop", "fitted_stop", "primed_mm")
+        mean = {k: _mean_of_finite([r[k] for r in rows]) for k in keys}
         print(
             f"  {axis:11s} held out {mean['held_mean']:6.1f} % (off the stop "
             f"{mean['held_open']:5.1f} %, at the stop {mean['held_stop']:6.1f} %; fitted at the "
-            f"stop {mean['fitted_stop']:6.1f} %)"
+            f"stop {mean['fitted_stop']:6.1f} %; launch primed {mean['primed_mm']:+.2f} mm)"
         )
     print("\n" + json.dumps(results))
     return 0

@@ -514,3 +514,22 @@ def test_the_benchmark_rescores_kept_worlds_without_running_them(tmp_path: Path)
     assert r["dynamic_open_mean_pct"] == pytest.approx(1.0)  # rig.toml's end stop is 0 deg
     assert r["exhaust_path_mm2"] > 0
     assert "0/1" in foreign_worlds.report(results, cases, 0.0, 0)
+
+
+def test_every_ablation_axis_changes_only_its_own_part_of_the_world() -> None:
+    """benchmarks/foreign_ablation.py: each axis switches its physics off in the drawn
+    world and leaves the rest as drawn (the parts it does not name are the same)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import foreign_ablation
+
+    from host.worlds.world import draw
+
+    world = draw(SEED)
+    parts = [f.name for f in dataclasses.fields(world)]
+    for name, (_meaning, change) in foreign_ablation.AXES.items():
+        ablated = change(world)
+        changed = [p for p in parts if getattr(ablated, p) != getattr(world, p)]
+        assert len(changed) == 1, (name, changed)
+        assert (ablated.seed, ablated.attempt) == (world.seed, world.attempt)
+    reseated = foreign_ablation.AXES["reseat"][1](world).gate
+    assert reseated.gap_scatter == reseated.gap_scatter_stop == 0.0
