@@ -1,7 +1,7 @@
 """Which foreign physics breaks the dynamic model where: switch one axis off and refit.
 
 Usage: python benchmarks/foreign_ablation.py [--worlds N] [--seed S] [--seeds A,B,...]
-           [--axes reseat,stiction,...] [--jobs 2]
+           [--axes reseat,stiction,...] [--jobs 2] [--keep DIR]
 
 A foreign null world (``host bench --world random --seed K``, the same draws as
 ``benchmarks/foreign_worlds.py --effects none``) is made again with one structural
@@ -174,6 +174,10 @@ def main() -> int:
     ap.add_argument("--seeds", default=None, help="world seeds instead of a draw: A,B,...")
     ap.add_argument("--axes", default=",".join(AXES), help=f"of {', '.join(AXES)}")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument(
+        "--keep", type=Path, default=None, metavar="DIR",
+        help="keep the datasets in DIR (DIR/<seed>-<axis>), to diagnose them with host diagnose",
+    )  # fmt: skip
     args = ap.parse_args()
     axes = [a.strip() for a in args.axes.split(",") if a.strip()]
     unknown = [a for a in axes if a not in AXES]
@@ -193,9 +197,11 @@ def main() -> int:
     t0 = time.perf_counter()
     tasks = [(s, a) for s in seeds for a in ("none", *axes)]
     with (
-        tempfile.TemporaryDirectory(prefix="foreign-ablation-") as work,
+        tempfile.TemporaryDirectory(prefix="foreign-ablation-") as scratch,
         ProcessPoolExecutor(max_workers=max(args.jobs, 1)) as pool,
     ):
+        work = str(args.keep) if args.keep else scratch
+        Path(work).mkdir(parents=True, exist_ok=True)
         futures = [pool.submit(run_one, s, a, work) for s, a in tasks]
         results = [f.result() for f in futures]
     for seed in seeds:
