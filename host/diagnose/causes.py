@@ -84,11 +84,7 @@ def causes_report(
                     "cv_scheme": tr.scheme,
                     "fits_better": tr.fits_better,
                     "signature_test": tr.signature.to_json() if tr.signature else None,
-                    "launch_error_angle_held_out_percent": (
-                        None
-                        if tr.opening_error is None
-                        else {"without": tr.opening_error_current, "with": tr.opening_error}
-                    ),
+                    "launch_error_angle_held_out_percent": tr.opening_errors,
                     "predicts_openings": tr.predicts_openings,
                     "contraction_rmse_mm": breakdown.rmse_mm(
                         dataset, tr.result.prediction.contraction_m

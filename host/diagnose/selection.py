@@ -11,9 +11,7 @@ whose claim is about how strokes vary with the opening (``Signature.opening``: a
 exhaust restriction, a blast leak) must also predict the launches with each angle held
 out no worse than the model it extends: leave-one-angle-out is the fold that breaks its
 covariate, and a restriction that only re-shapes the fit in-sample predicts a held-out
-opening worse (on two foreign null worlds the rig's own plumbing, named as a
-restriction, raised that error from 21.0 to 28.7 % and from 5.4 to 10.6 %;
-docs/DIAGNOSE.md, section 3a). Drift-type causes
+opening worse (docs/DIAGNOSE.md, section 3a). Drift-type causes
 are cross-validated with blocks of consecutive sequence numbers, the others
 leave one trial out; the current model is scored with the same folds. The BIC
 uses the effective sample size of the base fit, fixed for all comparisons, so
@@ -112,6 +110,14 @@ class Candidate:
         if self.opening_error is None or self.opening_error_current is None:
             return True
         return self.opening_error <= self.opening_error_current
+
+    @property
+    def opening_errors(self) -> dict[str, float] | None:
+        """``{without, with}``: the leave-one-angle-out launch errors behind
+        :attr:`predicts_openings` (diagnosis.json); None where none was taken."""
+        if self.opening_error is None or self.opening_error_current is None:
+            return None
+        return {"without": self.opening_error_current, "with": self.opening_error}
 
     @property
     def passes(self) -> bool:
@@ -365,9 +371,10 @@ def forward_select(
                 if sig.testable and sig.p is not None
                 else f"signature untestable ({sig.reason})"
             )
+            opening = t.opening_errors
             opening_text = (
-                f", openings held out {t.opening_error_current:.1f} -> {t.opening_error:.1f} %"
-                if t.opening_error is not None and t.opening_error_current is not None
+                f", openings held out {opening['without']:.1f} -> {opening['with']:.1f} %"
+                if opening
                 else ""
             )
             say(
@@ -427,11 +434,7 @@ def selection_report(sel: SelectionResult) -> dict[str, Any]:
                 "fits_better": t.fits_better,
                 "signature_p": t.signature.p if t.signature is not None else None,
                 "signature_passed": t.signature_passed,
-                "launch_error_angle_held_out_percent": (
-                    None
-                    if t.opening_error is None
-                    else {"without": t.opening_error_current, "with": t.opening_error}
-                ),
+                "launch_error_angle_held_out_percent": t.opening_errors,
                 "predicts_openings": t.predicts_openings,
                 "passes": t.passes,
             }
