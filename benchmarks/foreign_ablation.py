@@ -42,6 +42,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 import host  # noqa: E402,F401  first: BLAS single-threaded before numpy's users load
+from host.models.dynamic.integrate import KERNEL_THREADS_ENV  # noqa: E402
 from host.worlds.world import World  # noqa: E402
 
 Ablation = Callable[[World], World]
@@ -190,7 +191,7 @@ def main() -> int:
 
         seeds = [t["seed"] for t in tasks_for(["none"], args.worlds, args.seed)]
     # the fits run one per process: a kernel thread each would only contend
-    os.environ.setdefault("IPAM_KERNEL_THREADS", "1")
+    os.environ.setdefault(KERNEL_THREADS_ENV, "1")
     print("axes switched off, one at a time:")
     for a in axes:
         print(f"  {a:11s} {AXES[a][0]}")

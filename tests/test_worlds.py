@@ -451,7 +451,7 @@ def test_the_benchmark_sets_a_named_restriction_beside_the_worlds_exhaust_path()
     against the world's own exhaust path (fitting, hose, valve port in series, which its
     drop test does not include): both in mm2, the 3-node join counted only on 3 nodes;
     and the held-out launch error off the end stop is the mean over the other angles."""
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    _benchmarks_importable()
     import foreign_worlds
 
     pn = {"nodes": 2, "join1_area_m2": 20e-6, "join2_area_m2": 10e-6, "port_area_m2": 15e-6}
@@ -495,7 +495,7 @@ def test_the_benchmark_sets_a_named_restriction_beside_the_worlds_exhaust_path()
 def test_the_benchmark_rescores_kept_worlds_without_running_them(tmp_path: Path) -> None:
     """``--rescore DIR`` reads what ``--keep DIR`` left (a world and its diagnosis) and
     scores it again against the world's truth, the rig's end stop and bore included."""
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    _benchmarks_importable()
     import foreign_worlds
 
     lab.generate(tmp_path / "none-5", seed=5, trials=2)
@@ -519,7 +519,7 @@ def test_the_benchmark_rescores_kept_worlds_without_running_them(tmp_path: Path)
 def test_every_ablation_axis_changes_only_its_own_part_of_the_world() -> None:
     """benchmarks/foreign_ablation.py: each axis switches its physics off in the drawn
     world and leaves the rest as drawn (the parts it does not name are the same)."""
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    _benchmarks_importable()
     import foreign_ablation
 
     from host.worlds.world import draw
@@ -533,3 +533,10 @@ def test_every_ablation_axis_changes_only_its_own_part_of_the_world() -> None:
         assert (ablated.seed, ablated.attempt) == (world.seed, world.attempt)
     reseated = foreign_ablation.AXES["reseat"][1](world).gate
     assert reseated.gap_scatter == reseated.gap_scatter_stop == 0.0
+
+
+def _benchmarks_importable() -> None:
+    """benchmarks/ is scripts, not a package: put it on the path to import one."""
+    path = str(Path(__file__).resolve().parents[1] / "benchmarks")
+    if path not in sys.path:
+        sys.path.insert(0, path)
