@@ -462,6 +462,64 @@ def test_elastic_law_passes_through_the_static_tests_means(skeleton: Path) -> No
     assert law.force(law.x_min_m) == pytest.approx(0.0, abs=1e-9)
 
 
+@given(
+    st.lists(
+        st.tuples(st.integers(1, 12), st.integers(0, 12)),  # per trial: top level, levels back down
+        min_size=1,
+        max_size=4,
+    )
+)
+def test_inflating_keeps_each_trials_rising_sweep(sweeps: list[tuple[int, int]]) -> None:
+    """Per trial, in file order: the rows up to its first highest pressure are the
+    rising sweep, whatever follows them (a sweep back down, a repeat of the top)."""
+    from host.dataset import StaticData
+
+    trial, pressure, expect = [], [], []
+    for t, (top, down) in enumerate(sweeps, start=1):
+        up = [25e3 * k for k in range(top + 1)]
+        back = [25e3 * max(top - 1 - k, 0) for k in range(down)]
+        trial += [t] * (len(up) + len(back))
+        pressure += up + back
+        expect += [True] * len(up) + [False] * len(back)
+    n = len(trial)
+    static = StaticData(np.array(trial), np.array(pressure), np.zeros(n))
+    assert static.inflating().tolist() == expect
+
+
+def test_elastic_law_reads_the_rising_sweep_only(skeleton: Path, tmp_path: Path) -> None:
+    """A static test that sweeps back down reads the latex's longer unloading branch;
+    the law that predicts primed (inflated) states is the rising one, unchanged by it.
+    Pooled, the down sweep here would move the curve by half its 2 mm gap."""
+    import csv
+
+    from host.models.dynamic.characterisation import monotone_means
+
+    looped = tmp_path / "looped"
+    shutil.copytree(skeleton, looped)
+    path = looped / "static.csv"
+    with path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    out = []
+    for t in sorted({r["trial"] for r in rows}, key=int):
+        up = [r for r in rows if r["trial"] == t]
+        down = [
+            {**r, "displacement_mm": f"{float(r['displacement_mm']) + 2.0:.3f}"}
+            for r in reversed(up[:-1])
+        ]
+        out += up + down
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(out)
+    plain = characterise(load_dataset(skeleton)).elastic
+    ds = load_dataset(looped)
+    law = characterise(ds).elastic
+    assert np.array_equal(law.force_n, plain.force_n)
+    assert law.x_min_m == plain.x_min_m and law.dx_m == plain.dx_m
+    _, pooled = monotone_means(ds.static.pressure_pa, ds.static.displacement_m)
+    assert np.median(pooled - plain.extension_m) == pytest.approx(1e-3, abs=0.1e-3)
+
+
 def test_launch_ess_counts_a_shared_error_per_angle_once() -> None:
     """Launch residuals grouped by angle: independent scatter keeps (almost) every
     launch; an error shared by all launches at an angle counts once per angle."""

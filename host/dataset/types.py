@@ -74,11 +74,30 @@ class Rig:
 
 @dataclass(frozen=True)
 class StaticData:
-    """Held pressure against displacement (static characterisation)."""
+    """Held pressure against displacement (static characterisation), rows in file order.
+
+    A lab may sweep each trial up to its highest pressure and back down; the rows
+    of a trial are read in the order they were held (docs/DATASET.md).
+    """
 
     trial: IntArray
     pressure_pa: FloatArray
     displacement_m: FloatArray
+
+    def inflating(self) -> np.ndarray:
+        """Mask of the readings on each trial's rising sweep: its rows up to and
+        including the first row at its highest pressure.
+
+        Latex is hysteretic: deflating, the tube stays longer than it was at the
+        same pressure on the way up. Every primed state of a run is reached by
+        inflating, so the elastic law that predicts it is the rising branch.
+        """
+        keep = np.zeros(self.trial.size, bool)
+        for t in np.unique(self.trial):
+            rows = np.flatnonzero(self.trial == t)
+            peak = int(np.argmax(self.pressure_pa[rows]))  # the first maximum
+            keep[rows[: peak + 1]] = True
+        return keep
 
 
 @dataclass(frozen=True)

@@ -238,7 +238,9 @@ def elastic_law(dataset: Dataset) -> ElasticLaw:
     """Tabulate the static curve inverted, from p = 0 to 1.6x the highest static pressure.
 
     The curve is the static test itself: the mean extension at each held pressure
-    (:func:`monotone_means`) joined by a monotone cubic (PCHIP), not the paper
+    of the rising sweeps (:meth:`StaticData.inflating`: a primed state is reached
+    by inflating, and a deflating sweep reads the longer unloading branch of the
+    latex's loop), joined by a monotone cubic (PCHIP), not the paper
     pipeline's pooled quadratic. The quadratic misses a strain-stiffening tube by
     different amounts at different pressures (docs/DYNAMIC_MODEL.md, "Equations"),
     and a force law that wrong at the primed state shifts the primed extension
@@ -252,7 +254,8 @@ def elastic_law(dataset: Dataset) -> ElasticLaw:
     static = dataset.static
     fit_static(static)  # the contract's checks (enough distinct pressures, trials)
     a_bore = dataset.rig.bore_area_m2
-    p_knots, x_knots = monotone_means(static.pressure_pa, static.displacement_m)
+    rising = static.inflating()
+    p_knots, x_knots = monotone_means(static.pressure_pa[rising], static.displacement_m[rising])
     x_knots = x_knots + 1e-9 * np.arange(x_knots.size)  # strictly increasing
     curve = PchipInterpolator(p_knots, x_knots, extrapolate=False)
     p_lo, p_hi = float(p_knots[0]), float(p_knots[-1])
