@@ -520,6 +520,28 @@ def test_elastic_law_reads_the_rising_sweep_only(skeleton: Path, tmp_path: Path)
     assert np.median(pooled - plain.extension_m) == pytest.approx(1e-3, abs=0.1e-3)
 
 
+def test_elastic_law_of_a_static_test_swept_down_only(skeleton: Path, tmp_path: Path) -> None:
+    """A lab that steps each trial down from the top has no rising sweep beyond its
+    first row: the law then reads the one branch the test holds, all its rows."""
+    import csv
+
+    down = tmp_path / "down"
+    shutil.copytree(skeleton, down)
+    path = down / "static.csv"
+    with path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    rows.sort(key=lambda r: (int(r["trial"]), -float(r["pressure_kpa"])))
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    ds = load_dataset(down)
+    assert ds.static.inflating().sum() == len({r["trial"] for r in rows})
+    law = characterise(ds).elastic
+    plain = characterise(load_dataset(skeleton)).elastic
+    np.testing.assert_allclose(law.extension_m, plain.extension_m, atol=1e-12)
+
+
 def test_launch_ess_counts_a_shared_error_per_angle_once() -> None:
     """Launch residuals grouped by angle: independent scatter keeps (almost) every
     launch; an error shared by all launches at an angle counts once per angle."""
