@@ -484,6 +484,7 @@ def test_inflating_keeps_each_trials_rising_sweep(sweeps: list[tuple[int, int]])
     n = len(trial)
     static = StaticData(np.array(trial), np.array(pressure), np.zeros(n))
     assert static.inflating().tolist() == expect
+    assert static.looped_trials() == sum(1 for _, down in sweeps if down > 0)
 
 
 def test_elastic_law_reads_the_rising_sweep_only(skeleton: Path, tmp_path: Path) -> None:
@@ -513,6 +514,7 @@ def test_elastic_law_reads_the_rising_sweep_only(skeleton: Path, tmp_path: Path)
         w.writerows(out)
     plain = characterise(load_dataset(skeleton)).elastic
     ds = load_dataset(looped)
+    assert ds.static.looped_trials() == np.unique(ds.static.trial).size
     law = characterise(ds).elastic
     assert np.array_equal(law.force_n, plain.force_n)
     assert law.x_min_m == plain.x_min_m and law.dx_m == plain.dx_m

@@ -99,6 +99,11 @@ class StaticData:
             keep[rows[: peak + 1]] = True
         return keep
 
+    def looped_trials(self) -> int:
+        """How many trials sweep back down after their highest pressure."""
+        rising = self.inflating()
+        return len({int(t) for t in self.trial[~rising]})
+
 
 @dataclass(frozen=True)
 class DropData:

@@ -130,6 +130,13 @@ def fit(
     t0 = time.perf_counter()
     say("dynamic: characterisation (static curve, drop-test areas)")
     rg = characterise(dataset)
+    looped = dataset.static.looped_trials()
+    if looped:
+        say(
+            f"dynamic: static.csv sweeps back down in {looped} of "
+            f"{np.unique(dataset.static.trial).size} trials; the elastic law reads the "
+            "rising sweeps (a primed state is reached by inflating)"
+        )
     model = DynamicModel(rg, tuple(dict.fromkeys((*INHERENT, *causes))))
     say(
         f"dynamic: least squares on {len(dataset.contraction.trials)} contraction trials"
