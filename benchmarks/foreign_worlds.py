@@ -50,6 +50,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from host.dataset.rigfile import load_rig  # noqa: E402
+from host.diagnose.gain import off_end_stop_mean  # noqa: E402
 from host.worlds.effects import EFFECTS, to_comparable  # noqa: E402
 
 CAUSES = ["none", *EFFECTS]
@@ -125,10 +126,9 @@ def score(
         launch = (gain.get(label) or {}).get("launch") or {}
         out[f"{label}_mean_pct"] = launch.get("mean_abs_percent")
         out[f"{label}_max_pct"] = launch.get("max_abs_percent")
-        rows = [r for r in launch.get("by_angle", []) if r.get("angle_deg") != end_stop_deg]
-        if end_stop_deg is not None and rows:
-            errors = [abs(r["error_percent"]) for r in rows]
-            out[f"{label}_open_mean_pct"] = float(np.mean(errors))
+        off = off_end_stop_mean(launch.get("by_angle", []), end_stop_deg)
+        if off is not None:
+            out[f"{label}_open_mean_pct"] = off
     if "pneumatics" in truth.get("world", {}):
         out["exhaust_path_mm2"] = 1e6 * exhaust_path_m2(truth)
     restriction = next(

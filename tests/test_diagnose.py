@@ -194,6 +194,8 @@ def test_hidden_effect_is_named_first(effect: str, pooled_diagnoses: dict) -> No
 
     if CATALOGUE[effect].signature.opening:
         assert opening["with"] <= opening["without"], opening
+        # ... off the end stop too, where the opening and not the gate's seat sets the area
+        assert opening["with_off_end_stop"] <= opening["without_off_end_stop"], opening
     else:
         assert opening is None
     assert first["evidence"]["predicts_openings"]

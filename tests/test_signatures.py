@@ -180,23 +180,48 @@ def test_a_parameter_at_a_bound_other_than_off_is_flagged() -> None:
     assert at_bounds(inside, {drift.name, leak.name}) == []
 
 
+def test_launch_errors_off_the_end_stop_leave_out_the_stop_only() -> None:
+    """The gain table's mean off the end stop: every angle but rig.toml's servo_min_deg."""
+    from host.diagnose.gain import launch_errors
+
+    angles = np.repeat([0.0, 40.0, 80.0], 2)
+    measured = np.repeat([0.05, 0.10, 0.20], 2)
+    predicted = measured * np.repeat([1.5, 0.9, 1.04], 2)
+    e = launch_errors(measured, angles, predicted, end_stop_deg=0.0)
+    assert e["mean_abs_percent"] == pytest.approx((50 + 10 + 4) / 3)
+    assert e["mean_abs_percent_off_end_stop"] == pytest.approx(7.0)
+    assert launch_errors(measured, angles, predicted)["mean_abs_percent_off_end_stop"] is None
+    only = launch_errors(measured[:2], angles[:2], predicted[:2], end_stop_deg=0.0)
+    assert only["mean_abs_percent_off_end_stop"] is None
+
+
 def test_a_claim_about_the_opening_must_predict_held_out_openings() -> None:
     """Leave-one-angle-out breaks the covariate of a claim about the opening: such a
     cause passes only if the launches, each angle held out, come out no worse than
     without it. A cause with no such claim, or a dataset without launches, carries no
     figure and is not held to it."""
-    from host.diagnose.selection import Candidate
+    from host.diagnose.selection import Candidate, HeldOutOpenings
     from host.models.causes import CATALOGUE
 
     assert CATALOGUE["exhaust_restriction"].signature.opening
     assert CATALOGUE["blast_leak"].signature.opening
     assert not CATALOGUE["rack_drift"].signature.opening
 
-    def cand(with_: float | None, without: float | None) -> Candidate:
+    def cand(with_: float | None, without: float | None, off=(None, None)) -> Candidate:
+        w = None if with_ is None else HeldOutOpenings(with_, off[0])
+        wo = None if without is None else HeldOutOpenings(without, off[1])
         return Candidate("exhaust_restriction", 1, None, 0.0, 0.0, 1.0, 2.0, "trial",  # type: ignore[arg-type]
-                         opening_error=with_, opening_error_current=without)  # fmt: skip
+                         opening_error=w, opening_error_current=wo)  # fmt: skip
 
     assert cand(5.0, 5.4).predicts_openings
     assert cand(5.4, 5.4).predicts_openings
     assert not cand(10.6, 5.4).predicts_openings
     assert cand(None, None).predicts_openings
+    # a gain at the end stop alone (its seat, drawn afresh at every command) is refused:
+    # world 806079 (seed 2030): 7.4 -> 5.2 % over all angles, 1.6 -> 2.1 % off the stop
+    assert not cand(5.2, 7.4, off=(2.1, 1.6)).predicts_openings
+    assert cand(2.9, 7.2, off=(2.7, 5.3)).predicts_openings
+    assert cand(5.0, 5.4, off=(None, None)).predicts_openings  # launched at the stop only
+    assert cand(5.2, 7.4, off=(2.1, 1.6)).opening_errors == {
+        "without": 7.4, "with": 5.2, "without_off_end_stop": 1.6, "with_off_end_stop": 2.1,
+    }  # fmt: skip

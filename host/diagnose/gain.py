@@ -64,10 +64,30 @@ def held_out_contraction_rmse_m(result: FitResult) -> float:
     return float(np.sqrt(np.mean((ho[result.layout.contraction] / wc) ** 2)))
 
 
+def off_end_stop_mean(rows: list[dict[str, Any]], end_stop_deg: float | None) -> float | None:
+    """Mean |%| of the ``by_angle`` rows of :func:`launch_errors` other than the end
+    stop's (rig.toml ``servo_min_deg``). At the stop the seal, not the opening, sets
+    the gate's area, and it seats afresh at every command: the drop test, the
+    contraction block and the launch block each see their own seat. None without an
+    end stop or without another angle."""
+    if end_stop_deg is None:
+        return None
+    errs = [
+        abs(r["error_percent"])
+        for r in rows
+        if r["error_percent"] is not None and r["angle_deg"] != end_stop_deg
+    ]
+    return float(np.mean(errs)) if errs else None
+
+
 def launch_errors(
-    dataset_heights: np.ndarray, angles: np.ndarray, predicted: np.ndarray
+    dataset_heights: np.ndarray,
+    angles: np.ndarray,
+    predicted: np.ndarray,
+    end_stop_deg: float | None = None,
 ) -> dict[str, Any]:
-    """Per-angle % error of the mean height; mean and max |%|."""
+    """Per-angle % error of the mean height; mean and max |%|, and the mean off the
+    end stop (:func:`off_end_stop_mean`; None when ``end_stop_deg`` is not given)."""
     rows = []
     for a in np.unique(angles):
         k = angles == a
@@ -86,6 +106,7 @@ def launch_errors(
         "by_angle": rows,
         "mean_abs_percent": float(np.mean(errs)) if errs else None,
         "max_abs_percent": float(np.max(errs)) if errs else None,
+        "mean_abs_percent_off_end_stop": off_end_stop_mean(rows, end_stop_deg),
     }
 
 
@@ -103,11 +124,14 @@ def gain_report(
     (``paper_error`` says why).
     """
     launch = dataset.launch
+    stop = dataset.rig.servo_min_deg
     gain: dict[str, Any] = {}
     if paper_curves is not None:
         entry: dict[str, Any] = {"contraction_rmse_mm": rmse_mm(dataset, paper_curves)}
         if launch is not None and paper_heights_m is not None:
-            entry["launch"] = launch_errors(launch.height_m, launch.angle_deg, paper_heights_m)
+            entry["launch"] = launch_errors(
+                launch.height_m, launch.angle_deg, paper_heights_m, stop
+            )
         entry["note"] = "launches never enter the paper model's fit: its launch error is held out"
         gain["paper"] = entry
     else:
@@ -119,10 +143,10 @@ def gain_report(
         }
         if launch is not None:
             entry["launch"] = launch_errors(
-                launch.height_m, launch.angle_deg, held_out_heights_m(res)
+                launch.height_m, launch.angle_deg, held_out_heights_m(res), stop
             )
             entry["launch_in_sample"] = launch_errors(
-                launch.height_m, launch.angle_deg, res.prediction.height_m
+                launch.height_m, launch.angle_deg, res.prediction.height_m, stop
             )
         gain[label] = entry
     gain["method"] = GAIN_METHOD

@@ -285,16 +285,22 @@ def _openings_section(causes: list[dict[str, Any]]) -> list[str]:
         "",
         "A cause whose claim is about the opening must predict the launches at an angle "
         "it was not fitted to (each angle held out in turn) no worse than the model "
-        "without it (docs/DIAGNOSE.md, section 3a).",
+        "without it, over all angles and over those off the end stop, where the gate's "
+        "seat sets the area (docs/DIAGNOSE.md, section 3a).",
         "",
-        "| cause | launch error, angles held out: without / with | predicts openings |",
-        "|---|---|---|",
+        "| cause | launch error, angles held out: without / with | off the end stop: "
+        "without / with | predicts openings |",
+        "|---|---|---|---|",
     ]
     for c in held:
         e = c["evidence"]["launch_error_angle_held_out_percent"]
+        off = (
+            f"{_fmt(e.get('without_off_end_stop'), '.1f')} / "
+            f"{_fmt(e.get('with_off_end_stop'), '.1f')} %"
+        )
         lines.append(
             f"| `{c['name']}` | {_fmt(e['without'], '.1f')} / {_fmt(e['with'], '.1f')} % | "
-            f"{'yes' if c['evidence']['predicts_openings'] else 'no'} |"
+            f"{off} | {'yes' if c['evidence']['predicts_openings'] else 'no'} |"
         )
     lines.append("")
     return lines

@@ -9,9 +9,11 @@ their interval and pass their signature's placebo test
 (:mod:`host.diagnose.signatures`: a cost gain is not yet evidence of the cause). A cause
 whose claim is about how strokes vary with the opening (``Signature.opening``: an
 exhaust restriction, a blast leak) must also predict the launches with each angle held
-out no worse than the model it extends: leave-one-angle-out is the fold that breaks its
-covariate, and a restriction that only re-shapes the fit in-sample predicts a held-out
-opening worse (docs/DIAGNOSE.md, section 3a). Drift-type causes
+out no worse than the model it extends, over all angles and over those off the end
+stop: leave-one-angle-out is the fold that breaks its covariate, a restriction that only
+re-shapes the fit in-sample predicts a held-out opening worse, and at the end stop the
+gate's seat, drawn afresh at every command, sets the area instead of the opening
+(docs/DIAGNOSE.md, section 3a). Drift-type causes
 are cross-validated with blocks of consecutive sequence numbers, the others
 leave one trial out; the current model is scored with the same folds. The BIC
 uses the effective sample size of the base fit, fixed for all comparisons, so
@@ -70,8 +72,8 @@ class Candidate:
     cv_current: float
     scheme: str
     signature: SignatureTest | None = None
-    opening_error: float | None = None  # leave-one-angle-out launch error, mean |%|
-    opening_error_current: float | None = None  # the same of the model it extends
+    opening_error: HeldOutOpenings | None = None  # leave-one-angle-out launch error
+    opening_error_current: HeldOutOpenings | None = None  # the same of the model it extends
 
     @property
     def d_bic(self) -> float:
@@ -105,19 +107,34 @@ class Candidate:
     @property
     def predicts_openings(self) -> bool:
         """A cause whose claim is about the opening (``Signature.opening``) predicts the
-        launches at an angle held out no worse than the model it extends; any other
-        cause, or a dataset without launches, has nothing to show here."""
-        if self.opening_error is None or self.opening_error_current is None:
+        launches at an angle held out no worse than the model it extends, over all
+        angles and over the angles off the end stop alike: at the stop the gate's seat
+        sets the area, drawn afresh at every command, so a gain there alone is a seat
+        and not an opening. Any other cause, or a dataset without launches, has
+        nothing to show here."""
+        w, wo = self.opening_error, self.opening_error_current
+        if w is None or wo is None:
             return True
-        return self.opening_error <= self.opening_error_current
+        if w.all_percent > wo.all_percent:
+            return False
+        if w.off_end_stop_percent is None or wo.off_end_stop_percent is None:
+            return True
+        return w.off_end_stop_percent <= wo.off_end_stop_percent
 
     @property
-    def opening_errors(self) -> dict[str, float] | None:
-        """``{without, with}``: the leave-one-angle-out launch errors behind
-        :attr:`predicts_openings` (diagnosis.json); None where none was taken."""
-        if self.opening_error is None or self.opening_error_current is None:
+    def opening_errors(self) -> dict[str, float | None] | None:
+        """``{without, with, without_off_end_stop, with_off_end_stop}``: the
+        leave-one-angle-out launch errors behind :attr:`predicts_openings`
+        (diagnosis.json); None where none was taken."""
+        w, wo = self.opening_error, self.opening_error_current
+        if w is None or wo is None:
             return None
-        return {"without": self.opening_error_current, "with": self.opening_error}
+        return {
+            "without": wo.all_percent,
+            "with": w.all_percent,
+            "without_off_end_stop": wo.off_end_stop_percent,
+            "with_off_end_stop": w.off_end_stop_percent,
+        }
 
     @property
     def passes(self) -> bool:
@@ -282,15 +299,25 @@ def _nested_cv(current: FitResult, extended: FitResult, name: str, scheme: str) 
     return cv_score(nested, scheme)
 
 
-def opening_error(result: FitResult) -> float | None:
-    """Launch error with each angle held out (mean |%| of the angles' mean heights, as
-    the gain table reports it); None without launches."""
-    launch = result.model.characterisation.dataset.launch
-    if launch is None:
+@dataclass(frozen=True)
+class HeldOutOpenings:
+    """Launch error with each angle held out, mean |%| of the angles' mean heights (the
+    gain table's figure): over all angles, and over those off the end stop (None when
+    no other angle was launched)."""
+
+    all_percent: float
+    off_end_stop_percent: float | None
+
+
+def opening_error(result: FitResult) -> HeldOutOpenings | None:
+    """:class:`HeldOutOpenings` of a fit; None without launches."""
+    ds = result.model.characterisation.dataset
+    if ds.launch is None:
         return None
-    return launch_errors(launch.height_m, launch.angle_deg, held_out_heights_m(result))[
-        "mean_abs_percent"
-    ]
+    e = launch_errors(
+        ds.launch.height_m, ds.launch.angle_deg, held_out_heights_m(result), ds.rig.servo_min_deg
+    )
+    return HeldOutOpenings(e["mean_abs_percent"], e["mean_abs_percent_off_end_stop"])
 
 
 def scheme_of(name: str) -> str:
@@ -372,11 +399,16 @@ def forward_select(
                 else f"signature untestable ({sig.reason})"
             )
             opening = t.opening_errors
-            opening_text = (
-                f", openings held out {opening['without']:.1f} -> {opening['with']:.1f} %"
-                if opening
-                else ""
-            )
+            opening_text = ""
+            if opening:
+                opening_text = (
+                    f", openings held out {opening['without']:.1f} -> {opening['with']:.1f} %"
+                )
+                if opening["with_off_end_stop"] is not None:
+                    opening_text += (
+                        f" (off the end stop {opening['without_off_end_stop']:.1f} -> "
+                        f"{opening['with_off_end_stop']:.1f} %)"
+                    )
             say(
                 f"diagnose: round {rnd} {name}: dBIC {t.d_bic:+.1f}, held-out error "
                 f"{-100 * t.cv_gain:+.1f} %, {sig_text}{opening_text}"
@@ -417,7 +449,8 @@ SELECTION_RULE = (
     f"BIC by more than {BIC_STRONG:g} (effective sample size), its 95 % interval excludes "
     "off, AND its signature test passes (its gain on its evidence beats its placebos', "
     f"p <= {ALPHA:g}), AND, for a claim about the opening, it predicts the launches with "
-    "each angle held out no worse; forward, best BIC first"
+    "each angle held out no worse, over all angles and off the end stop; forward, best "
+    "BIC first"
 )
 
 
