@@ -487,31 +487,39 @@ def test_inflating_keeps_each_trials_rising_sweep(sweeps: list[tuple[int, int]])
     assert static.looped_trials() == sum(1 for _, down in sweeps if down > 0)
 
 
+def _with_static_rows(skeleton: Path, dest: Path, edit) -> Path:
+    """A copy of ``skeleton`` whose static.csv rows are ``edit(rows)`` (csv dicts)."""
+    import csv
+
+    shutil.copytree(skeleton, dest)
+    path = dest / "static.csv"
+    with path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(edit(rows))
+    return dest
+
+
 def test_elastic_law_reads_the_rising_sweep_only(skeleton: Path, tmp_path: Path) -> None:
     """A static test that sweeps back down reads the latex's longer unloading branch;
     the law that predicts primed (inflated) states is the rising one, unchanged by it.
     Pooled, the down sweep here would move the curve by half its 2 mm gap."""
-    import csv
-
     from host.models.dynamic.characterisation import monotone_means
 
-    looped = tmp_path / "looped"
-    shutil.copytree(skeleton, looped)
-    path = looped / "static.csv"
-    with path.open(newline="") as f:
-        rows = list(csv.DictReader(f))
-    out = []
-    for t in sorted({r["trial"] for r in rows}, key=int):
-        up = [r for r in rows if r["trial"] == t]
-        down = [
-            {**r, "displacement_mm": f"{float(r['displacement_mm']) + 2.0:.3f}"}
-            for r in reversed(up[:-1])
-        ]
-        out += up + down
-    with path.open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(out)
+    def loop(rows: list[dict[str, str]]) -> list[dict[str, str]]:
+        out = []
+        for t in sorted({r["trial"] for r in rows}, key=int):
+            up = [r for r in rows if r["trial"] == t]
+            down = [
+                {**r, "displacement_mm": f"{float(r['displacement_mm']) + 2.0:.3f}"}
+                for r in reversed(up[:-1])
+            ]
+            out += up + down
+        return out
+
+    looped = _with_static_rows(skeleton, tmp_path / "looped", loop)
     plain = characterise(load_dataset(skeleton)).elastic
     ds = load_dataset(looped)
     assert ds.static.looped_trials() == np.unique(ds.static.trial).size
@@ -524,21 +532,15 @@ def test_elastic_law_reads_the_rising_sweep_only(skeleton: Path, tmp_path: Path)
 
 def test_elastic_law_of_a_static_test_swept_down_only(skeleton: Path, tmp_path: Path) -> None:
     """A lab that steps each trial down from the top has no rising sweep beyond its
-    first row: the law then reads the one branch the test holds, all its rows."""
-    import csv
-
-    down = tmp_path / "down"
-    shutil.copytree(skeleton, down)
-    path = down / "static.csv"
-    with path.open(newline="") as f:
-        rows = list(csv.DictReader(f))
-    rows.sort(key=lambda r: (int(r["trial"]), -float(r["pressure_kpa"])))
-    with path.open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    first row: the law then reads the one branch the test holds, all its rows (and no
+    loop is reported)."""
+    down = _with_static_rows(
+        skeleton,
+        tmp_path / "down",
+        lambda rows: sorted(rows, key=lambda r: (int(r["trial"]), -float(r["pressure_kpa"]))),
+    )
     ds = load_dataset(down)
-    assert ds.static.inflating().sum() == len({r["trial"] for r in rows})
+    assert ds.static.inflating().all() and ds.static.looped_trials() == 0
     law = characterise(ds).elastic
     plain = characterise(load_dataset(skeleton)).elastic
     np.testing.assert_allclose(law.extension_m, plain.extension_m, atol=1e-12)

@@ -86,7 +86,8 @@ class StaticData:
 
     def inflating(self) -> np.ndarray:
         """Mask of the readings on each trial's rising sweep: its rows up to and
-        including the first row at its highest pressure.
+        including the first row at its highest pressure. A test whose every trial
+        starts at its top (stepped down only) has one branch, and all its rows count.
 
         Latex is hysteretic: deflating, the tube stays longer than it was at the
         same pressure on the way up. Every primed state of a run is reached by
@@ -97,6 +98,8 @@ class StaticData:
             rows = np.flatnonzero(self.trial == t)
             peak = int(np.argmax(self.pressure_pa[rows]))  # the first maximum
             keep[rows[: peak + 1]] = True
+        if keep.sum() == np.unique(self.trial).size:  # every trial peaks at its first row
+            keep[:] = True
         return keep
 
     def looped_trials(self) -> int:

@@ -33,7 +33,7 @@ from host.constants import CRITICAL_PRESSURE_RATIO, GAMMA_AIR, P_ATM_PA
 from host.dataset import Dataset, DropData
 from host.errors import InputError
 from host.models.dynamic.gate_areas import command_scatter
-from host.models.static_fit import MIN_STATIC_PRESSURES, fit_static
+from host.models.static_fit import fit_static
 
 PRIMED_WINDOW_S = 0.002
 """A contraction trial's frames before this time are its primed extension (the
@@ -255,8 +255,6 @@ def elastic_law(dataset: Dataset) -> ElasticLaw:
     fit_static(static)  # the contract's checks (enough distinct pressures, trials)
     a_bore = dataset.rig.bore_area_m2
     rising = static.inflating()
-    if np.unique(static.pressure_pa[rising]).size < MIN_STATIC_PRESSURES:
-        rising[:] = True  # swept down only: its one branch is all the test holds
     p_knots, x_knots = monotone_means(static.pressure_pa[rising], static.displacement_m[rising])
     x_knots = x_knots + 1e-9 * np.arange(x_knots.size)  # strictly increasing
     curve = PchipInterpolator(p_knots, x_knots, extrapolate=False)
