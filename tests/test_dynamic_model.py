@@ -32,6 +32,7 @@ TRUE = {
     "buckle_n_per_m": 80.0,
     "fold_limit_m": -0.021,
     "fold_damping_n_s_per_m": 20.0,
+    "buckled_damping_n_s_per_m": 0.0,
     "primed_offset_m": 0.0003,
     "tracking_offset_m": 0.0004,
 }
@@ -132,6 +133,8 @@ def test_recovers_its_own_parameters(self_data: Path, self_fit: FitResult) -> No
     # the dead volume trades against Cd and the polytropic index (|r| ~ 0.95): 20 %
     assert res.value("dead_volume_m3") == pytest.approx(TRUE["dead_volume_m3"], rel=0.20)
     assert abs(res.value("fold_limit_m") - TRUE["fold_limit_m"]) < 1e-3
+    # the folded wall of these data loses nothing: the loss the fit adds stays small
+    assert res.value("buckled_damping_n_s_per_m") < 0.3
     # the camera's origin: the stroke ends at rest, so the offset is read off them
     assert abs(res.value("tracking_offset_m") - TRUE["tracking_offset_m"]) < 0.1e-3
     rms = np.sqrt(
@@ -218,6 +221,57 @@ def test_step_halving_changes_little(skeleton: Path) -> None:
     assert any(bounced) and not all(bounced)  # the skeleton has both kinds of stroke
     assert np.max(np.abs(d)) < 0.05e-3
     assert np.max(np.abs(coarse.height_m - fine.height_m)) < 0.05e-3
+
+
+def test_buckled_damping_acts_only_while_folded(skeleton: Path) -> None:
+    """The folding wall's loss acts past rest length and nowhere else: a hard stroke is
+    bit-identical until it first folds, then loses its bounce; a strong loss leaves it
+    creeping back to rest from its deepest fold instead of rebounding past rest."""
+    ds = load_dataset(skeleton)
+    model = DynamicModel(characterise(ds))
+    t = np.arange(0.0, 0.4, 1e-3)
+
+    def stroke(c_b: float) -> np.ndarray:
+        theta = _theta(model, buckled_damping_n_s_per_m=c_b)
+        return model.contraction_at(theta, "sofd", 160.0, t)
+
+    free, lossy, creeping = stroke(0.0), stroke(0.5), stroke(40.0)
+    # the sample before the first fold is the last the loss cannot have touched
+    folds = int(np.argmax(free < 0.0))
+    assert folds > 0 and free.min() < -5e-3  # the stroke folds the tube deeply
+    np.testing.assert_array_equal(free[:folds], lossy[:folds])
+    np.testing.assert_array_equal(free[:folds], creeping[:folds])
+    # the swing back above where the stroke ends, after its deepest fold, shrinks with
+    # the loss (5.5 mm without, 3.0 mm at 0.5 N s/m on this rig)
+    rebound = [x[int(np.argmin(x)) :].max() - x[-1] for x in (free, lossy)]
+    assert rebound[0] > 1.5 * rebound[1] > 1.5e-3
+    # strong loss: from its deepest fold the cap only creeps back (no swing past rest)
+    deepest = int(np.argmin(creeping))
+    assert np.all(np.diff(creeping[deepest:]) >= -1e-9)
+
+
+@pytest.mark.slow
+def test_recovers_a_folding_loss(skeleton: Path, tmp_path: Path) -> None:
+    """Data whose folded wall loses 4 N s/m: the multistart fit reads the loss back
+    (within 25 %) and the strokes' ends with it; the fit without the loss cannot."""
+    from host.models.dynamic.fitting import fit_multistart
+    from host.models.dynamic.residuals import Weights
+
+    data = _self_simulated(skeleton, tmp_path / "lossy", noise_m=0.2e-3,
+                           buckled_damping_n_s_per_m=4.0)  # fmt: skip
+    ds = load_dataset(data)
+    model = DynamicModel(characterise(ds))
+    w = Weights.start()
+    lossy = fit_multistart(model)
+    lossless = fit(model.pinned_at("buckled_damping_n_s_per_m", 0.0), weights=w)
+    assert lossy.value("buckled_damping_n_s_per_m") == pytest.approx(4.0, rel=0.25)
+
+    def rmse(res: FitResult) -> float:
+        pairs = zip(res.prediction.contraction_m, ds.contraction.trials, strict=True)
+        r = np.concatenate([p - t.displacement_m for p, t in pairs])
+        return float(np.sqrt(np.mean(r**2)))
+
+    assert rmse(lossy) < 0.4e-3 < rmse(lossless)
 
 
 def test_closed_exhaust_holds_the_primed_state(skeleton: Path) -> None:

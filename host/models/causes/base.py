@@ -70,6 +70,7 @@ class SharedInputs:
     polytropic_index: float = 1.0
     buckle_n_per_m: float = 0.0
     fold_limit_m: float = -1.0
+    buckled_damping_n_s_per_m: float = 0.0
 
 
 @dataclass(slots=True)

@@ -163,6 +163,27 @@ def tracking_param(model: DynamicModel) -> np.ndarray:
     return np.array([n == "tracking_offset_m" for n in model.names])
 
 
+FOLD_LOSS = "buckled_damping_n_s_per_m"
+"""The folding wall's loss (``overshoot``), which a staged fit started without it holds
+at 0 until the last polish (:func:`late_if_off`)."""
+
+
+def late_if_off(model: DynamicModel, theta: np.ndarray) -> np.ndarray:
+    """Mask of the folding loss when ``theta`` starts it at its default (no loss).
+
+    From that start the structure is found as it was without the term and the loss
+    only refines it, so a rig whose folded wall loses little is fitted as before
+    (data/reference: Table I unchanged at its printed precision). Where the loss is
+    large the fit needs another basin, a stiffer folded wall whose bounce the loss
+    damps, which a polish from the lossless optimum does not reach: one start of
+    :func:`fit_multistart` begins there (:data:`MULTISTART_FOLD_LOSS`).
+    """
+    return np.array(
+        [n == FOLD_LOSS and theta[i] == p.default
+         for i, (n, p) in enumerate(zip(model.names, model.params, strict=True))]
+    )  # fmt: skip
+
+
 def _solve(
     model: DynamicModel,
     theta: np.ndarray,
@@ -268,7 +289,8 @@ def fit(
     also gives the covariance. The gate-area corrections are held at their start
     through (A)-(C) and released in (D), a last joint polish (docs/DYNAMIC_MODEL.md:
     released from the start they steered the structural fit into other basins), and
-    so is the tracking offset (:func:`tracking_param`).
+    so are the tracking offset (:func:`tracking_param`) and a folding loss started
+    off (:func:`late_if_off`).
     ``staged=False`` is one joint polish from ``theta0``, corrections included.
     Weights are fixed scales (``Weights``) so the
     objective does not move under the optimiser; the residual scales and the
@@ -285,6 +307,8 @@ def fit(
     # stage: the nuisance parameters then refine the structural optimum instead of
     # steering the structural fit into a basin they imitate
     hold = (gate_params(model) | tracking_param(model)) if staged else np.zeros(theta.size, bool)
+    if staged:
+        hold = hold | late_if_off(model, theta)
     movable = lo < hi  # a held parameter (measured on the rig) has equal bounds
     no_l = Selection(sel.trials, np.zeros_like(sel.launches))
     no_c = Selection(np.zeros_like(sel.trials), sel.launches)
@@ -402,6 +426,14 @@ the staged fit reaches from ``model.start()`` can be decided by rounding
 end of the range (the default starts at 1.2) reaches the other basin."""
 
 
+MULTISTART_FOLD_LOSS = 3.0
+"""The folding loss (N s/m) of the polytropic starts of :func:`fit_multistart`, when the
+start leaves it off: about critical damping of a ~30 g cap on a ~100 N/m folded wall
+(``2 sqrt(k m)``). It shares their start rather than adding one, so a diagnosis costs
+what it did; on foreign worlds whose strokes stay folded and creep back it reaches the
+basin where the loss holds them (docs/DYNAMIC_MODEL.md, "The folding loss")."""
+
+
 def multistart_starts(
     model: DynamicModel,
     *,
@@ -416,11 +448,15 @@ def multistart_starts(
     for name, value in (fixed or {}).items():
         base_start[model.names.index(name)] = value
     starts = [base_start]
+    lo, hi = model.bounds()
+    loss = model.names.index(FOLD_LOSS) if FOLD_LOSS in model.names else None
     if "polytropic_index" in model.names:
         i = model.names.index("polytropic_index")
         for n in MULTISTART_POLYTROPIC:
             th = base_start.copy()
             th[i] = n
+            if loss is not None and lo[loss] < hi[loss] and th[loss] == lo[loss]:
+                th[loss] = MULTISTART_FOLD_LOSS  # the one start that begins lossy
             starts.append(th)
     return starts
 

@@ -109,6 +109,8 @@ class Globals:
     contact_n_per_m: float = 5.0e4
     contact_damping_n_s_per_m: float = 0.0
     coulomb_smoothing_m_per_s: float = 0.01
+    buckled_damping_n_s_per_m: float = 0.0
+    """Viscous loss of the wall while it is folded past rest length (0: none)."""
 
 
 @dataclass(frozen=True)
@@ -192,6 +194,7 @@ def simulate(
             glob.fold_limit_m,
             glob.contact_n_per_m,
             glob.contact_damping_n_s_per_m,
+            glob.buckled_damping_n_s_per_m,
         ]
     )
     force = np.ascontiguousarray(glob.elastic_force_n, dtype=float)

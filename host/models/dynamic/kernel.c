@@ -20,6 +20,7 @@ typedef struct {
     double p_atm, r_gas, t_amb, gamma, crit, lin_ratio, psi_lin, grav, ratio;
     double ex_min, ex_step; int ex_n; const double *ex_force;
     double x_fold, k_contact, c_contact, psi_crit;
+    double c_buckled; /* viscous loss of the wall while folded past rest length, N s/m */
 } Glob;
 
 #define CONTACT_SUBSTEPS 8 /* RK4 substeps of a step that may reach the fold contact */
@@ -81,6 +82,9 @@ static D deriv(const Glob *g, const double *rp, double t, double x, double v, do
     /* the folded stack is lossy; the damping ramps in over the first CONTACT_RAMP_M
      * of penetration, so the force stays continuous where the contact begins */
     if (x < g->x_fold) fric += g->c_contact * fmin((g->x_fold - x) / CONTACT_RAMP_M, 1.0) * v;
+    /* the wall creases and its layers rub while it folds past rest length: a viscous
+     * loss there, ramped in over the first CONTACT_RAMP_M of folding like the contact's */
+    if (x < 0 && g->c_buckled > 0) fric += g->c_buckled * fmin(-x / CONTACT_RAMP_M, 1.0) * v;
     double force = (p - g->p_atm) * g->a_bore - f_elastic(g, x, rp[7]) - fric + load;
     d.dx = v; d.dv = force / mass; d.dm = -mdot;
     if (accel) *accel = d.dv;
@@ -100,6 +104,7 @@ int simulate(const double *glob, const double *ex_force, const double *runs, int
     g.ex_min = glob[16]; g.ex_step = glob[17]; g.ex_n = (int)glob[18];
     g.ex_force = ex_force;
     g.x_fold = glob[19]; g.k_contact = glob[20]; g.c_contact = glob[21];
+    g.c_buckled = glob[22];
     g.psi_lin = 0; g.psi_lin = psi(&g, g.lin_ratio - 1e-12);
     g.psi_crit = -1.0; g.psi_crit = psi(&g, g.crit);
     int n_out = n_steps / stride + 1;

@@ -362,6 +362,7 @@ class DynamicModel:
             coulomb_n=coulomb,
             buckle_n_per_m=shared.buckle_n_per_m,
             fold_limit_m=shared.fold_limit_m,
+            buckled_damping_n_s_per_m=shared.buckled_damping_n_s_per_m,
             contact_damping_n_s_per_m=values["fold_damping_n_s_per_m"],
             travel_ratio=rig.plate_travel_per_stroke,
             elastic_x_min_m=el.x_min_m,
