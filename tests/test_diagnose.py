@@ -37,7 +37,9 @@ def test_catalogue_covers_inherent_dynamics_every_bench_effect_and_none() -> Non
     for name, cause in CATALOGUE.items():
         assert cause.explanation and cause.signature, name
         assert cause.acts_on in {"contraction", "launch", "both"}
-        assert len(cause.params) <= 2
+        # a candidate cause is one or two parameters, so its signature can be tested;
+        # the inherent dynamics are part of every model compared and may hold more
+        assert len(cause.params) <= (3 if cause.inherent else 2), name
         for p in cause.params:
             assert p.lower <= p.default <= p.upper and p.unit, (name, p.name)
 

@@ -1,6 +1,7 @@
 """What a cause is: a named physical extension of the dynamic model (a submodel).
 
-A cause owns one or two parameters (unit, bounds, a default that means "off"),
+A cause owns one or two parameters (unit, bounds, a default that means "off"; the
+inherent dynamics, part of every model compared, up to three),
 says which data it acts on, explains itself in one line, and states the
 signature it claims as a testable claim (:class:`Signature`: the claim in words,
 the residual blocks that carry it, and the placebo that breaks it; the test is

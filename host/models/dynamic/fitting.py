@@ -427,11 +427,14 @@ end of the range (the default starts at 1.2) reaches the other basin."""
 
 
 MULTISTART_FOLD_LOSS = 3.0
-"""The folding loss (N s/m) of the polytropic starts of :func:`fit_multistart`, when the
-start leaves it off: about critical damping of a ~30 g cap on a ~100 N/m folded wall
-(``2 sqrt(k m)``). It shares their start rather than adding one, so a diagnosis costs
-what it did; on foreign worlds whose strokes stay folded and creep back it reaches the
-basin where the loss holds them (docs/DYNAMIC_MODEL.md, "The folding loss")."""
+"""Start of the folding loss (N s/m) of :func:`fit_multistart`'s lossy fit: about
+critical damping of a ~30 g cap on a ~100 N/m folded wall (``2 sqrt(k m)``)."""
+
+FOLD_LOSS_BIC = 10.0
+"""How much lower the lossy fit's BIC must be, beyond the extra parameter's
+``log N_eff``, for :func:`fit_multistart` to keep it: strong evidence (a Bayes factor
+of ~150). Below that the folded wall is taken as lossless, which is the model every
+bench dataset and data/reference were diagnosed with before the term."""
 
 
 def multistart_starts(
@@ -448,15 +451,11 @@ def multistart_starts(
     for name, value in (fixed or {}).items():
         base_start[model.names.index(name)] = value
     starts = [base_start]
-    lo, hi = model.bounds()
-    loss = model.names.index(FOLD_LOSS) if FOLD_LOSS in model.names else None
     if "polytropic_index" in model.names:
         i = model.names.index("polytropic_index")
         for n in MULTISTART_POLYTROPIC:
             th = base_start.copy()
             th[i] = n
-            if loss is not None and lo[loss] < hi[loss] and th[loss] == lo[loss]:
-                th[loss] = MULTISTART_FOLD_LOSS  # the one start that begins lossy
             starts.append(th)
     return starts
 
@@ -479,7 +478,10 @@ def fit_multistart(
     fixed: dict[str, float] | None = None,
     jobs: int = 1,
 ) -> FitResult:
-    """The lowest-cost staged fit over a few starting points (see MULTISTART_POLYTROPIC).
+    """The lowest-cost staged fit over a few starting points (see MULTISTART_POLYTROPIC),
+    with the folded wall's structure chosen by the data (:data:`FOLD_LOSS_BIC`): the
+    lossless fit is the result, with the loss pinned at 0 (the candidates fitted on it
+    keep the pin), unless one more fit with the loss, started lossy, beats it strongly.
 
     Used by ``host diagnose``, whose comparisons between nested models are only
     meaningful if each is fitted to its own optimum, not to whichever basin a
@@ -488,5 +490,26 @@ def fit_multistart(
     starts are independent fits: ``jobs`` worker processes fit them at once
     (:mod:`host.jobs`; the result does not depend on ``jobs``).
     """
-    starts = multistart_starts(model, theta0=theta0, fixed=fixed)
-    return lowest_cost(run_all([(fit, (model,), {"theta0": th}) for th in starts], jobs))
+    i = model.names.index(FOLD_LOSS) if FOLD_LOSS in model.names else None
+    lo, hi = model.bounds()
+    if i is None or lo[i] == hi[i]:
+        starts = multistart_starts(model, theta0=theta0, fixed=fixed)
+        return lowest_cost(run_all([(fit, (model,), {"theta0": th}) for th in starts], jobs))
+    # the folded wall's structure: lossless (the loss held at 0, the fit as it was before
+    # the term) unless a lossy fit, started in the lossy basin, beats it strongly
+    lossless = model.pinned_at(FOLD_LOSS, 0.0)
+    starts = multistart_starts(lossless, theta0=theta0, fixed=fixed)
+    lossy_start = starts[-1].copy()
+    lossy_start[i] = MULTISTART_FOLD_LOSS
+    tasks = [(fit, (lossless,), {"theta0": th}) for th in starts]
+    tasks.append((fit, (model,), {"theta0": lossy_start}))
+    results = run_all(tasks, jobs)
+    best, lossy = lowest_cost(results[:-1]), results[-1]
+    w = best.weights
+    gain = bic_of(best.prediction, lossless, w, best.theta.size) - bic_of(
+        lossy.prediction, model, w, lossy.theta.size
+    )
+    if gain > FOLD_LOSS_BIC + float(np.log(max(best.n_eff, 2.0))):
+        lossy.multistart = True
+        return lossy
+    return best
