@@ -8,7 +8,8 @@ foreign null worlds are the ones ``benchmarks/foreign_worlds.py --worlds N --eff
 none --seed S`` draws (``host bench --world random``), then each extra dataset
 (default data/foreign/null-a and data/reference). Each dataset is fitted twice in
 the same run with ``fit_multistart``, the base fit of ``host diagnose``: as the model
-is, and with ``buckled_damping_n_s_per_m`` held at 0 (the model before the term).
+is (the folded wall's structure chosen by the data: lossless, or lossy on strong
+evidence), and with ``buckled_damping_n_s_per_m`` held at 0 (the model before the term).
 
 Per dataset: the contraction RMSE; the launch error with each angle held out by the
 gain table's one Gauss-Newton step (mean, off the end stop, max, per angle); and,
@@ -61,6 +62,7 @@ def fit_one(path: str, variant: str, refit_angle: float | None) -> dict[str, Any
         "variant": variant,
         "rmse_mm": float(1e3 * np.sqrt(np.mean(resid**2))),
         "loss_n_s_per_m": res.value(LOSS),
+        "structure": "lossless" if LOSS in dict(res.model.pinned) else "lossy",
         "moving_mass_g": 1e3 * res.value("moving_mass_kg"),
     }
     la = ds.launch
@@ -89,8 +91,10 @@ def fit_one(path: str, variant: str, refit_angle: float | None) -> dict[str, Any
 
 
 def _row(r: dict[str, Any]) -> str:
-    text = (f"  {r['variant']:17s} contraction RMSE {r['rmse_mm']:.3f} mm, loss "
-            f"{r['loss_n_s_per_m']:.2f} N s/m, moving mass {r['moving_mass_g']:.1f} g")  # fmt: skip
+    text = (
+        f"  {r['variant']:17s} {r['structure']:8s} contraction RMSE {r['rmse_mm']:.3f} mm,"
+        f" loss {r['loss_n_s_per_m']:.2f} N s/m, moving mass {r['moving_mass_g']:.1f} g"
+    )
     if "mean" in r:
         off = r["off_stop"]
         text += (f"; held out {r['mean']:.2f} % mean, "
