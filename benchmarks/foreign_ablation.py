@@ -79,6 +79,34 @@ def _tilt(w: World) -> World:
     return dc.replace(w, linkage=dc.replace(w.linkage, tilt_max=0.0))
 
 
+def _fold(w: World) -> World:
+    # the folded wall without its creasing loss; the plateau and the contact as drawn
+    return dc.replace(w, latex=dc.replace(w.latex, buckle_damping_n_s_per_m=0.0))
+
+
+def _adiabatic(w: World) -> World:
+    # no wall heat exchange: the gas expands adiabatically, which the model's
+    # polytropic law holds exactly at n = 1.4
+    return dc.replace(w, pneumatics=dc.replace(w.pneumatics, heat_scale=1e-9))
+
+
+def _valve(w: World) -> World:
+    p = dc.replace(w.pneumatics, valve_dead_s=0.0, valve_open_s=1e-3)
+    return dc.replace(w, pneumatics=p)
+
+
+def _cd_slope(w: World) -> World:
+    return dc.replace(w, pneumatics=dc.replace(w.pneumatics, cd_slope=0.0))
+
+
+def _camera(w: World) -> World:
+    c = dc.replace(
+        w.camera, rate_error=0.0, jitter_m=0.0, blur_jitter=0.0, drop_prob=0.0,
+        marker_offset_m=0.0, scale_error=0.0,
+    )  # fmt: skip
+    return dc.replace(w, camera=c)
+
+
 AXES: dict[str, tuple[str, Ablation]] = {
     "reseat": ("the gate re-seats with no scatter (held or on its end stop)", _gate_reseat),
     "servo": ("no dead band, backlash, hunting or overshoot of the servo", _servo),
@@ -87,6 +115,14 @@ AXES: dict[str, tuple[str, Ablation]] = {
     "hysteresis": ("the latex has no rate-independent hysteresis", _hysteresis),
     "plumbing": ("end fitting, hose join and valve port wide open", _plumbing),
     "tilt": ("the payload sits centred: no tilt friction on the plate's guide", _tilt),
+    "fold": ("the folding wall loses nothing (no viscous loss past rest length)", _fold),
+    "adiabatic": ("no wall heat exchange (the gas expands adiabatically)", _adiabatic),
+    "valve": ("the 3/2 valve opens at once (no dead time, 1 ms spool travel)", _valve),
+    "cd_slope": ("orifice discharge coefficients independent of the pressure ratio", _cd_slope),
+    "camera": (
+        "an ideal camera: true frame rate, no jitter, drops, offset or scale error",
+        _camera,
+    ),
 }
 """Each axis: what switching it off means, and the change to the world."""
 
@@ -118,6 +154,16 @@ def run_one(seed: int, axis: str, work: str) -> dict[str, Any]:
     stop = ds.rig.servo_min_deg
     held = launch_errors(ds.launch.height_m, ds.launch.angle_deg, held_out_heights_m(fit))
     fitted = launch_errors(ds.launch.height_m, ds.launch.angle_deg, fit.prediction.height_m)
+    # the contractions' misfit, and what the base parameters absorb of it: the moving
+    # mass against the world's (cap, housing and marker) and the dead volume against
+    # the gas the world holds outside the tube's bore
+    rc = np.concatenate(
+        [fit.prediction.contraction_m[i] - t.displacement_m
+         for i, t in enumerate(ds.contraction.trials)]
+    )  # fmt: skip
+    truth = json.loads((out / "truth.json").read_text())["world"]
+    pn = truth["pneumatics"]
+    outside_m3 = pn["cap_volume_m3"] + pn["hose_volume_m3"] + pn["valve_volume_m3"]
 
     # the launches' tracked primed displacement against the model's (a pre-stretch's
     # evidence): the mean residual, model - measured, where the rig records it
@@ -145,6 +191,9 @@ def run_one(seed: int, axis: str, work: str) -> dict[str, Any]:
         ),
         "held_by_angle": [round(r["error_percent"], 1) for r in held["by_angle"]],
         "primed_mm": primed_mm,
+        "contraction_rmse_mm": float(1e3 * np.sqrt(np.mean(rc**2))),
+        "mass_ratio": fit.value("moving_mass_kg") / truth["guide"]["cap_mass_kg"],
+        "dead_ratio": fit.value("dead_volume_m3") / outside_m3,
         "attempt": attempt,
     }
 
@@ -162,7 +211,9 @@ def _row(r: dict[str, Any], attempt: int) -> str:
         f"(off the stop {r['held_open']:5.1f} %,"
         f" at the stop {r['held_stop']:6.1f} %; fitted at the stop {r['fitted_stop']:6.1f} %);"
         f" end-stop height {r['stop_mm']:6.1f} mm; launch primed, model - measured "
-        f"{r['primed_mm']:+.2f} mm; by angle {r['held_by_angle']}"
+        f"{r['primed_mm']:+.2f} mm; by angle {r['held_by_angle']}; contraction RMSE "
+        f"{r['contraction_rmse_mm']:.2f} mm, fitted / true moving mass {r['mass_ratio']:.2f},"
+        f" dead volume / gas outside the bore {r['dead_ratio']:.2f}"
     )
 
 
@@ -220,12 +271,17 @@ def main() -> int:
         rows = [r for r in results if r["axis"] == axis and r["attempt"] == first[r["seed"]]]
         if not rows:
             continue
-        keys = ("held_mean", "held_open", "held_stop", "fitted_stop", "primed_mm")
+        keys = (
+            "held_mean", "held_open", "held_stop", "fitted_stop", "primed_mm",
+            "contraction_rmse_mm", "mass_ratio", "dead_ratio",
+        )  # fmt: skip
         mean = {k: _mean_of_finite([r[k] for r in rows]) for k in keys}
         print(
             f"  {axis:11s} held out {mean['held_mean']:6.1f} % (off the stop "
             f"{mean['held_open']:5.1f} %, at the stop {mean['held_stop']:6.1f} %; fitted at the "
-            f"stop {mean['fitted_stop']:6.1f} %; launch primed {mean['primed_mm']:+.2f} mm)"
+            f"stop {mean['fitted_stop']:6.1f} %; launch primed {mean['primed_mm']:+.2f} mm;"
+            f" contraction RMSE {mean['contraction_rmse_mm']:.2f} mm, moving mass x"
+            f"{mean['mass_ratio']:.2f}, dead volume x{mean['dead_ratio']:.2f})"
         )
     print("\n" + json.dumps(results))
     return 0
