@@ -257,14 +257,12 @@ class DynamicModel:
         return self.gates.prior_residuals(self.gate_deltas(theta))
 
     def with_causes(self, causes: tuple[str, ...]) -> DynamicModel:
-        """The model with ``causes``; pins of parameters it keeps stay (the base's
-        structure, :func:`~host.models.dynamic.fitting.fit_multistart`)."""
-        names = {p.name for p in self.with_causes_unpinned(causes).params}
-        pins = tuple((n, v) for n, v in self.pinned if n in names)
+        """The model with ``causes``. Pins stay, but for the parameters of causes it
+        drops: a candidate keeps the base's structure (the folded wall's loss pinned
+        at 0, :func:`~host.models.dynamic.fitting.fit_multistart`)."""
+        dropped = {p.name for c in self.causes if c not in causes for p in CATALOGUE[c].params}
+        pins = tuple((n, v) for n, v in self.pinned if n not in dropped)
         return DynamicModel(self.characterisation, causes, self.t_end_s, pins)
-
-    def with_causes_unpinned(self, causes: tuple[str, ...]) -> DynamicModel:
-        return DynamicModel(self.characterisation, causes, self.t_end_s)
 
     # --- simulation ----------------------------------------------------------------
     def simulate_runs(
