@@ -1,6 +1,7 @@
 """What a cause is: a named physical extension of the dynamic model (a submodel).
 
-A cause owns one or two parameters (unit, bounds, a default that means "off"),
+A cause owns one or two parameters (unit, bounds, a default that means "off"; the
+inherent dynamics, part of every model compared, up to three),
 says which data it acts on, explains itself in one line, and states the
 signature it claims as a testable claim (:class:`Signature`: the claim in words,
 the residual blocks that carry it, and the placebo that breaks it; the test is
@@ -70,6 +71,7 @@ class SharedInputs:
     polytropic_index: float = 1.0
     buckle_n_per_m: float = 0.0
     fold_limit_m: float = -1.0
+    buckled_damping_n_s_per_m: float = 0.0
 
 
 @dataclass(slots=True)

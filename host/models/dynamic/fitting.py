@@ -163,6 +163,27 @@ def tracking_param(model: DynamicModel) -> np.ndarray:
     return np.array([n == "tracking_offset_m" for n in model.names])
 
 
+FOLD_LOSS = "buckled_damping_n_s_per_m"
+"""The folding wall's loss (``overshoot``), which a staged fit started without it holds
+at 0 until the last polish (:func:`late_if_off`)."""
+
+
+def late_if_off(model: DynamicModel, theta: np.ndarray) -> np.ndarray:
+    """Mask of the folding loss when ``theta`` starts it at its default (no loss).
+
+    From that start the structure is found as it was without the term and the loss
+    only refines it, so a rig whose folded wall loses little is fitted as before
+    (data/reference: Table I unchanged at its printed precision). Where the loss is
+    large the fit needs another basin, a stiffer folded wall whose bounce the loss
+    damps, which a polish from the lossless optimum does not reach: one start of
+    :func:`fit_multistart` begins there (:data:`MULTISTART_FOLD_LOSS`).
+    """
+    return np.array(
+        [n == FOLD_LOSS and theta[i] == p.default
+         for i, (n, p) in enumerate(zip(model.names, model.params, strict=True))]
+    )  # fmt: skip
+
+
 def _solve(
     model: DynamicModel,
     theta: np.ndarray,
@@ -268,7 +289,8 @@ def fit(
     also gives the covariance. The gate-area corrections are held at their start
     through (A)-(C) and released in (D), a last joint polish (docs/DYNAMIC_MODEL.md:
     released from the start they steered the structural fit into other basins), and
-    so is the tracking offset (:func:`tracking_param`).
+    so are the tracking offset (:func:`tracking_param`) and a folding loss started
+    off (:func:`late_if_off`).
     ``staged=False`` is one joint polish from ``theta0``, corrections included.
     Weights are fixed scales (``Weights``) so the
     objective does not move under the optimiser; the residual scales and the
@@ -285,6 +307,8 @@ def fit(
     # stage: the nuisance parameters then refine the structural optimum instead of
     # steering the structural fit into a basin they imitate
     hold = (gate_params(model) | tracking_param(model)) if staged else np.zeros(theta.size, bool)
+    if staged:
+        hold = hold | late_if_off(model, theta)
     movable = lo < hi  # a held parameter (measured on the rig) has equal bounds
     no_l = Selection(sel.trials, np.zeros_like(sel.launches))
     no_c = Selection(np.zeros_like(sel.trials), sel.launches)
@@ -402,6 +426,17 @@ the staged fit reaches from ``model.start()`` can be decided by rounding
 end of the range (the default starts at 1.2) reaches the other basin."""
 
 
+MULTISTART_FOLD_LOSS = 3.0
+"""Start of the folding loss (N s/m) of :func:`fit_multistart`'s lossy fit: about
+critical damping of a ~30 g cap on a ~100 N/m folded wall (``2 sqrt(k m)``)."""
+
+FOLD_LOSS_BIC = 10.0
+"""How much lower the lossy fit's BIC must be, beyond the extra parameter's
+``log N_eff``, for :func:`fit_multistart` to keep it: strong evidence (a Bayes factor
+of ~150). Below that the folded wall is taken as lossless, which is the model every
+bench dataset and data/reference were diagnosed with before the term."""
+
+
 def multistart_starts(
     model: DynamicModel,
     *,
@@ -443,7 +478,10 @@ def fit_multistart(
     fixed: dict[str, float] | None = None,
     jobs: int = 1,
 ) -> FitResult:
-    """The lowest-cost staged fit over a few starting points (see MULTISTART_POLYTROPIC).
+    """The lowest-cost staged fit over a few starting points (see MULTISTART_POLYTROPIC),
+    with the folded wall's structure chosen by the data (:data:`FOLD_LOSS_BIC`): the
+    lossless fit is the result, with the loss pinned at 0 (the candidates fitted on it
+    keep the pin), unless one more fit with the loss, started lossy, beats it strongly.
 
     Used by ``host diagnose``, whose comparisons between nested models are only
     meaningful if each is fitted to its own optimum, not to whichever basin a
@@ -452,5 +490,26 @@ def fit_multistart(
     starts are independent fits: ``jobs`` worker processes fit them at once
     (:mod:`host.jobs`; the result does not depend on ``jobs``).
     """
-    starts = multistart_starts(model, theta0=theta0, fixed=fixed)
-    return lowest_cost(run_all([(fit, (model,), {"theta0": th}) for th in starts], jobs))
+    i = model.names.index(FOLD_LOSS) if FOLD_LOSS in model.names else None
+    lo, hi = model.bounds()
+    if i is None or lo[i] == hi[i]:
+        starts = multistart_starts(model, theta0=theta0, fixed=fixed)
+        return lowest_cost(run_all([(fit, (model,), {"theta0": th}) for th in starts], jobs))
+    # the folded wall's structure: lossless (the loss held at 0, the fit as it was before
+    # the term) unless a lossy fit, started in the lossy basin, beats it strongly
+    lossless = model.pinned_at(FOLD_LOSS, 0.0)
+    starts = multistart_starts(lossless, theta0=theta0, fixed=fixed)
+    lossy_start = starts[-1].copy()
+    lossy_start[i] = MULTISTART_FOLD_LOSS
+    tasks = [(fit, (lossless,), {"theta0": th}) for th in starts]
+    tasks.append((fit, (model,), {"theta0": lossy_start}))
+    results = run_all(tasks, jobs)
+    best, lossy = lowest_cost(results[:-1]), results[-1]
+    w = best.weights
+    gain = bic_of(best.prediction, lossless, w, best.theta.size) - bic_of(
+        lossy.prediction, model, w, lossy.theta.size
+    )
+    if gain > FOLD_LOSS_BIC + float(np.log(max(best.n_eff, 2.0))):
+        lossy.multistart = True
+        return lossy
+    return best

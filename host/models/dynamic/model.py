@@ -257,7 +257,12 @@ class DynamicModel:
         return self.gates.prior_residuals(self.gate_deltas(theta))
 
     def with_causes(self, causes: tuple[str, ...]) -> DynamicModel:
-        return DynamicModel(self.characterisation, causes, self.t_end_s)
+        """The model with ``causes``. Pins stay, but for the parameters of causes it
+        drops: a candidate keeps the base's structure (the folded wall's loss pinned
+        at 0, :func:`~host.models.dynamic.fitting.fit_multistart`)."""
+        dropped = {p.name for c in self.causes if c not in causes for p in CATALOGUE[c].params}
+        pins = tuple((n, v) for n, v in self.pinned if n not in dropped)
+        return DynamicModel(self.characterisation, causes, self.t_end_s, pins)
 
     # --- simulation ----------------------------------------------------------------
     def simulate_runs(
@@ -362,6 +367,7 @@ class DynamicModel:
             coulomb_n=coulomb,
             buckle_n_per_m=shared.buckle_n_per_m,
             fold_limit_m=shared.fold_limit_m,
+            buckled_damping_n_s_per_m=shared.buckled_damping_n_s_per_m,
             contact_damping_n_s_per_m=values["fold_damping_n_s_per_m"],
             travel_ratio=rig.plate_travel_per_stroke,
             elastic_x_min_m=el.x_min_m,
