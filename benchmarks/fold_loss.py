@@ -53,14 +53,10 @@ def fit_one(path: str, variant: str, refit_angle: float | None) -> dict[str, Any
     if variant == VARIANTS[0]:
         model = model.pinned_at(LOSS, 0.0)
     res = fit_multistart(model)
-    resid = np.concatenate(
-        [p - t.displacement_m
-         for p, t in zip(res.prediction.contraction_m, ds.contraction.trials, strict=True)]
-    )  # fmt: skip
     out: dict[str, Any] = {
         "dataset": path,
         "variant": variant,
-        "rmse_mm": float(1e3 * np.sqrt(np.mean(resid**2))),
+        "rmse_mm": 1e3 * res.contraction_rmse_m(),
         "loss_n_s_per_m": res.value(LOSS),
         "structure": "lossless" if LOSS in dict(res.model.pinned) else "lossy",
         "moving_mass_g": 1e3 * res.value("moving_mass_kg"),
@@ -68,7 +64,8 @@ def fit_one(path: str, variant: str, refit_angle: float | None) -> dict[str, Any
     la = ds.launch
     if la is None:
         return out
-    held = launch_errors(la.height_m, la.angle_deg, held_out_heights_m(res), ds.rig.servo_min_deg)
+    one_step = held_out_heights_m(res)
+    held = launch_errors(la.height_m, la.angle_deg, one_step, ds.rig.servo_min_deg)
     out.update(
         mean=held["mean_abs_percent"],
         off_stop=held["mean_abs_percent_off_end_stop"],
@@ -84,7 +81,7 @@ def fit_one(path: str, variant: str, refit_angle: float | None) -> dict[str, Any
         out["refit"] = {
             "angle_deg": refit_angle,
             "measured_mm": 1e3 * measured,
-            "one_step_mm": 1e3 * float(np.mean(held_out_heights_m(res)[out_k])),
+            "one_step_mm": 1e3 * float(np.mean(one_step[out_k])),
             "refit_mm": 1e3 * float(np.mean(refit.prediction.height_m[out_k])),
         }
     return out

@@ -157,10 +157,6 @@ def run_one(seed: int, axis: str, work: str) -> dict[str, Any]:
     # the contractions' misfit, and what the base parameters absorb of it: the moving
     # mass against the world's (cap, housing and marker) and the dead volume against
     # the gas the world holds outside the tube's bore
-    rc = np.concatenate(
-        [fit.prediction.contraction_m[i] - t.displacement_m
-         for i, t in enumerate(ds.contraction.trials)]
-    )  # fmt: skip
     truth = json.loads((out / "truth.json").read_text())["world"]
     pn = truth["pneumatics"]
     outside_m3 = pn["cap_volume_m3"] + pn["hose_volume_m3"] + pn["valve_volume_m3"]
@@ -191,7 +187,7 @@ def run_one(seed: int, axis: str, work: str) -> dict[str, Any]:
         ),
         "held_by_angle": [round(r["error_percent"], 1) for r in held["by_angle"]],
         "primed_mm": primed_mm,
-        "contraction_rmse_mm": float(1e3 * np.sqrt(np.mean(rc**2))),
+        "contraction_rmse_mm": 1e3 * fit.contraction_rmse_m(),
         "mass_ratio": fit.value("moving_mass_kg") / truth["guide"]["cap_mass_kg"],
         "dead_ratio": fit.value("dead_volume_m3") / outside_m3,
         "attempt": attempt,

@@ -26,6 +26,7 @@ from host.models.dynamic.residuals import (
     Selection,
     Weights,
     bic_of,
+    contraction_residuals,
     estimate_weights,
     residual_layout,
     residual_vector,
@@ -132,6 +133,11 @@ class FitResult:
     def bic(self) -> float:
         """BIC with effective sample sizes (Gaussian, sigma profiled per block)."""
         return bic_of(self.prediction, self.model, self.weights, len(self.theta))
+
+    def contraction_rmse_m(self) -> float:
+        """RMS of the fit's residual over every tracked frame of every contraction trial."""
+        rc = np.concatenate(contraction_residuals(self.model, self.prediction))
+        return float(np.sqrt(np.mean(rc**2)))
 
 
 def _scales(model: DynamicModel) -> np.ndarray:

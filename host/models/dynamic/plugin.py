@@ -49,11 +49,8 @@ def parameters_json(result: FitResult) -> dict[str, Any]:
 def statistics_json(result: FitResult, wall_s: float) -> dict[str, Any]:
     pred = result.prediction
     ds = result.model.characterisation.dataset
-    rc = np.concatenate(
-        [pred.contraction_m[i] - t.displacement_m for i, t in enumerate(ds.contraction.trials)]
-    )
     stats: dict[str, Any] = {
-        "contraction_rmse_mm": float(np.sqrt(np.mean(rc**2)) * 1e3),
+        "contraction_rmse_mm": result.contraction_rmse_m() * 1e3,
         "bic": result.bic(),
         "n_frames_fitted": result.n_contraction,
         "n_launches_fitted": result.n_launch,
