@@ -126,6 +126,58 @@ def test_one_step_held_out_is_exact_for_a_linear_model() -> None:
         np.testing.assert_allclose(ho[~keep], a[~keep] @ b - y[~keep], atol=1e-6)
 
 
+def test_walked_held_out_follows_a_nonlinear_refit() -> None:
+    """Where the fit is curved the linearised step misses the refit; the walk, simulated
+    step by step, must land nearer it and never raise the kept rows' cost.
+
+    A logistic rise whose turn sits in the last fold: held out, its rate is pinned only
+    by the shoulder, and the linear step extrapolates the held-out rows far off.
+    """
+    from types import SimpleNamespace
+
+    from scipy.optimize import least_squares
+
+    x = np.linspace(0.0, 1.0, 60)
+    groups = np.repeat(np.arange(6), 10)
+    lo, hi = np.array([0.0, 0.0, 0.005]), np.array([5.0, 2.0, 1.0])
+
+    def curve(th: np.ndarray) -> np.ndarray:
+        return th[0] / (1.0 + np.exp(-(x - th[1]) / th[2]))
+
+    y = curve(np.array([1.0, 0.85, 0.03])) + np.random.default_rng(1).normal(0, 0.02, x.size)
+
+    def resid(th: np.ndarray) -> np.ndarray:
+        return curve(th) - y
+
+    th = least_squares(resid, [0.8, 0.8, 0.05], bounds=(lo, hi)).x
+    jac = np.column_stack([(resid(th + 1e-7 * e) - resid(th)) / 1e-7 for e in np.eye(3)])
+    model = SimpleNamespace(bounds=lambda: (lo, hi))
+    fake = SimpleNamespace(jac_fit=jac, residual_fit=resid(th), theta=th, model=model)
+    linear = held_out_residuals(fake, groups)  # type: ignore[arg-type]
+    seen: list[np.ndarray] = []
+
+    def simulate(theta: np.ndarray) -> np.ndarray:
+        seen.append(theta)
+        return resid(theta)
+
+    walked = held_out_residuals(fake, groups, simulations=8, simulate=simulate)  # type: ignore[arg-type]
+    assert len(seen) == 6 * 8
+    assert all(np.all(t >= lo) and np.all(t <= hi) for t in seen)
+    for g in range(6):
+        out = groups == g
+        refit = least_squares(lambda t, k=~out: resid(t)[k], th, bounds=(lo, hi)).x
+        exact = resid(refit)[out]
+        err_linear = np.abs(linear[out] - exact).max()
+        err_walked = np.abs(walked[out] - exact).max()
+        assert err_walked <= err_linear + 1e-9
+    # the fold that holds the turn: the linear step is off by about the residual itself
+    out = groups == 5
+    refit = least_squares(lambda t: resid(t)[~out], th, bounds=(lo, hi)).x
+    exact = resid(refit)[out]
+    assert np.abs(linear[out] - exact).max() > 0.1
+    assert np.abs(walked[out] - exact).max() < 0.3 * np.abs(linear[out] - exact).max()
+
+
 def test_screen_projection_is_the_cost_after_a_linear_refit() -> None:
     """The screen scores a residual by what the current parameters cannot absorb: the
     projector must equal the residual cost of an exact linear least-squares re-fit,

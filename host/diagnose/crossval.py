@@ -1,21 +1,30 @@
-"""Held-out errors without refitting: one Newton step from the full fit per fold.
+"""Held-out errors without a full refit per fold: steps from the full fit.
 
 Leaving a fold f out of a least-squares fit moves the optimum by approximately
 one Gauss-Newton step of the reduced problem, ``d = -(J_-f^T J_-f)^-1 J_-f^T
 r_-f`` (at an exact full-data optimum this is ``(J^T J - J_f^T J_f)^-1 J_f^T
-r_f``); the fold's held-out residual is then ``r_f + J_f d``. For a model
-with a dozen global parameters fitted to thousands of residuals this is very
-close to an exact refit (the benchmark benchmarks/diagnose_confusion.py reports
-the check), and it costs no
-simulation at all, which is what makes honest cross-validation affordable for
-every candidate cause. Parameters at a bound are held fixed.
+r_f``); the fold's linearised held-out residual is then ``r_f + J_f d``. That
+costs no simulation at all, and it is what the selection's leave-one-trial-out
+score uses. Where the fit is curved it breaks down: without the fold some
+directions are nearly free, the step runs far along them and the linear
+extrapolation of the fold's residuals with it (on foreign worlds a held-out
+angle read 60 % off a real refit's prediction, and a trial's held-out cost came
+out below its in-sample cost). So the held-out errors the diagnosis reports, and
+its held-out-openings rule, walk each fold's refit instead (:class:`_Fold`):
+a few Levenberg-Marquardt steps with the full fit's Jacobian, each step's
+residuals simulated, a step kept only where the kept data's cost falls
+(benchmarks/held_out_check.py compares both with real refits). Parameters at a
+bound are held fixed.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from host.models.dynamic.fitting import FitResult
+from host.models.dynamic.residuals import Selection, residual_vector
 
 RIDGE = 1e-9
 PRIOR_GROUP = -999
@@ -48,13 +57,37 @@ def residual_groups(result: FitResult, scheme: str, run_span: int = 2) -> np.nda
     return np.where(run >= 0, blk[run], PRIOR_GROUP)
 
 
+Simulate = Callable[[np.ndarray], "np.ndarray | None"]
+"""Parameters -> the fit's residual vector there (None where the simulation failed)."""
+
+
+def fit_residuals(result: FitResult) -> Simulate:
+    """The fit's residual vector at any parameters: its model simulated, weighted with
+    the fit's own (fixed) weights over all data, as ``result.residual_fit`` is."""
+    model = result.model
+
+    def simulate(theta: np.ndarray) -> np.ndarray | None:
+        pred = model.predict(theta)
+        r = residual_vector(model, pred, result.fit_weights, Selection.all(model))
+        return r if pred.ok and np.all(np.isfinite(r)) else None
+
+    return simulate
+
+
 def held_out_residuals(
-    result: FitResult, groups: np.ndarray, skip: tuple[int, ...] = ()
+    result: FitResult,
+    groups: np.ndarray,
+    skip: tuple[int, ...] = (),
+    simulations: int = 0,
+    simulate: Simulate | None = None,
 ) -> np.ndarray:
     """Approximate held-out residual of every residual, fold by fold.
 
     Folds whose label is in ``skip`` are never held out (their residuals are
-    returned as fitted).
+    returned as fitted). With ``simulations`` 0 a fold's held-out residual is the
+    linearised step's (no simulation); with k > 0 the fold's refit is walked with up
+    to k simulations (:class:`_Fold`) and its held-out residuals are simulated.
+    ``simulate`` is :func:`fit_residuals` unless given.
     """
     jac = result.jac_fit
     r = result.residual_fit
@@ -70,22 +103,99 @@ def held_out_residuals(
     jtj = j.T @ j
     out = r.copy()
     grad = j.T @ r
+    sim = (simulate or fit_residuals(result)) if simulations > 0 else None
     for g in np.unique(groups):
         if g in skip or g == PRIOR_GROUP:
             continue
         m = groups == g
         jf = j[m]
         h = jtj - jf.T @ jf + RIDGE * np.eye(jtj.shape[0])
+        if sim is not None:
+            out[m] = _Fold(result, sim, free, norm, m, j[~m], h).walk(simulations)[m]
+            continue
         # Gauss-Newton step of the fit without fold f, from the current point:
         # d = -(J_-f^T J_-f)^-1 J_-f^T r_-f (equal to (..)^-1 J_f^T r_f at an exact
         # optimum, and still right when the optimiser stopped on its budget)
-        g_rest = grad - jf.T @ r[m]
-        try:
-            d = -np.linalg.solve(h, g_rest)
-        except np.linalg.LinAlgError:
-            d = -np.linalg.lstsq(h, g_rest, rcond=None)[0]
+        d = _newton_step(h, grad - jf.T @ r[m])
         out[m] = r[m] + jf @ d
     return out
+
+
+def _newton_step(h: np.ndarray, g: np.ndarray) -> np.ndarray:
+    try:
+        return -np.linalg.solve(h, g)
+    except np.linalg.LinAlgError:
+        return -np.linalg.lstsq(h, g, rcond=None)[0]
+
+
+WALK_SIMULATIONS = 6
+"""Simulations a walked fold may spend (:meth:`_Fold.walk`)."""
+WALK_DAMPING = 1e-3
+"""Levenberg damping of a walk's first trial step, in the normalised coordinates
+(each Jacobian column of unit norm over all data); x10 after a rejected step, /10
+after an accepted one."""
+
+
+class _Fold:
+    """One fold's refit walked by simulation: Levenberg-Marquardt steps with the full
+    fit's Jacobian (frozen, the fold's rows removed) and simulated residuals.
+
+    The linearised step of :func:`held_out_residuals` breaks down where the fit is
+    far from linear: with a fold out, the directions the fold alone pinned are
+    nearly free, the undamped step runs far along them (the kept rows' simulated
+    cost then rises, 390 -> 1350 on one foreign world), and the fold's residuals
+    extrapolated linearly along it are far from any refit's (docs/DIAGNOSE.md,
+    "Held-out errors"). A step is accepted only where the kept rows' simulated cost
+    falls, as in a refit, and the held-out residuals are simulated at the end point.
+    """
+
+    def __init__(
+        self,
+        result: FitResult,
+        simulate: Simulate,
+        free: np.ndarray,
+        norm: np.ndarray,
+        held: np.ndarray,
+        j_kept: np.ndarray,
+        h: np.ndarray,
+    ) -> None:
+        self.result, self.simulate = result, simulate
+        self.free, self.norm, self.held = free, norm, held
+        self.j_kept, self.h = j_kept, h
+        self.lo, self.hi = result.model.bounds()
+
+    def residuals(self, d: np.ndarray) -> np.ndarray | None:
+        """Simulated fit residuals at the full fit's point moved by ``d`` (None: failed)."""
+        theta = np.asarray(self.result.theta, float).copy()
+        theta[self.free] = np.clip(
+            theta[self.free] + d / self.norm, self.lo[self.free], self.hi[self.free]
+        )
+        r = self.simulate(theta)
+        return r if r is not None and r.size == self.held.size else None
+
+    def kept_cost(self, r: np.ndarray) -> float:
+        return float(np.sum(r[~self.held] ** 2))
+
+    def walk(self, simulations: int = WALK_SIMULATIONS) -> np.ndarray:
+        """The residuals at the last accepted step of a damped walk (the fit's own
+        residuals when no step lowers the kept rows' cost)."""
+        r_here = self.result.residual_fit
+        assert r_here is not None
+        here = np.zeros(self.h.shape[0])
+        cost = self.kept_cost(r_here)
+        grad = self.j_kept.T @ r_here[~self.held]
+        damping = WALK_DAMPING
+        eye = np.eye(self.h.shape[0])
+        for _ in range(simulations):
+            step = _newton_step(self.h + damping * eye, grad)
+            r_try = self.residuals(here + step)
+            if r_try is not None and self.kept_cost(r_try) < cost:
+                here, r_here, cost = here + step, r_try, self.kept_cost(r_try)
+                grad = self.j_kept.T @ r_here[~self.held]
+                damping /= 10.0
+            else:
+                damping *= 10.0
+        return r_here
 
 
 def cv_score(result: FitResult, scheme: str) -> float:

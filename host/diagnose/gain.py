@@ -1,13 +1,14 @@
 """Measure the gain: held-out launch error and contraction RMSE, model by model.
 
-Held-out launch error is leave-one-angle-out: each commanded angle's launches
-are predicted by the model fitted without them (one Newton step from the full
-fit, :mod:`host.diagnose.crossval`), and the error is that of the angle's mean
-height, as in the paper's Table I. The contraction RMSE is leave-one-trial-out
-in the same way. The paper model never fits launch heights (its launch
-prediction is built from the static, drop and contraction tests), so its
-launch error is held out by construction; its contraction curves are its own
-quasi-static predictions. :func:`gain_report` is the diagnosis's ``gain`` section.
+Held-out launch error is leave-one-angle-out: each commanded angle's launches are
+predicted by the model fitted without them (the refit walked from the full fit by a
+few simulated, damped Gauss-Newton steps, :mod:`host.diagnose.crossval`), and the
+error is that of the angle's mean height, as in the paper's Table I. The contraction
+RMSE is leave-one-trial-out in the same way. The paper model never fits launch
+heights (its launch prediction is built from the static, drop and contraction
+tests), so its launch error is held out by construction; its contraction curves are
+its own quasi-static predictions. :func:`gain_report` is the diagnosis's ``gain``
+section.
 """
 
 from __future__ import annotations
@@ -19,16 +20,17 @@ import numpy as np
 
 from host.dataset import Dataset
 from host.diagnose.breakdown import rmse_mm
-from host.diagnose.crossval import held_out_residuals, residual_groups
+from host.diagnose.crossval import WALK_SIMULATIONS, held_out_residuals, residual_groups
 from host.models.dynamic.fitting import FitResult
 
 GAIN_METHOD = (
     "launch: leave-one-angle-out, mean height per angle; contraction: "
-    "leave-one-trial-out RMSE; both by one Newton step from the full fit"
+    "leave-one-trial-out RMSE; both refits walked from the full fit by damped "
+    "Gauss-Newton steps with its Jacobian, each step simulated"
 )
 
 
-def _launch_groups(result: FitResult) -> np.ndarray:
+def launch_groups(result: FitResult) -> np.ndarray:
     """Fold labels: one fold per launch angle; contraction residuals are never held out.
 
     A launch's tracked primed displacement goes with its height (a row of its
@@ -50,8 +52,8 @@ def held_out_heights_m(result: FitResult) -> np.ndarray:
     ds = result.model.characterisation.dataset
     if ds.launch is None:
         return np.zeros(0)
-    groups = _launch_groups(result)
-    ho = held_out_residuals(result, groups, skip=(-1,))
+    groups = launch_groups(result)
+    ho = held_out_residuals(result, groups, skip=(-1,), simulations=WALK_SIMULATIONS)
     sigma = result.fit_weights.sigma_launch_m
     return ds.launch.height_m + ho[result.layout.launch] * sigma
 
@@ -59,7 +61,7 @@ def held_out_heights_m(result: FitResult) -> np.ndarray:
 def held_out_contraction_rmse_m(result: FitResult) -> float:
     """Leave-one-trial-out contraction RMSE (m), from the fitted frames."""
     groups = residual_groups(result, "trial")
-    ho = held_out_residuals(result, groups)
+    ho = held_out_residuals(result, groups, simulations=WALK_SIMULATIONS)
     wc = result.fit_weights.contraction_per_m
     return float(np.sqrt(np.mean((ho[result.layout.contraction] / wc) ** 2)))
 
