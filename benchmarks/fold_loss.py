@@ -11,10 +11,11 @@ the same run with ``fit_multistart``, the base fit of ``host diagnose``: as the 
 is (the folded wall's structure chosen by the data: lossless, or lossy on strong
 evidence), and with ``buckled_damping_n_s_per_m`` held at 0 (the model before the term).
 
-Per dataset: the contraction RMSE; the launch error with each angle held out by the
-gain table's one Gauss-Newton step (mean, off the end stop, max, per angle); and,
-with ``--refit-angle``, that angle's launches held out by a real refit (a joint
-polish from the full fit without them), to check the one-step figure where it moves.
+Per dataset: the contraction RMSE; the launch error with each angle held out as the
+gain table holds it out (the refit walked from the full fit, host/diagnose/crossval.py;
+mean, off the end stop, max, per angle); and, with ``--refit-angle``, that angle's
+launches held out by a real refit (a joint polish from the full fit without them), to
+check the walked figure where it moves (benchmarks/held_out_check.py does every angle).
 """
 
 from __future__ import annotations
@@ -64,8 +65,8 @@ def fit_one(path: str, variant: str, refit_angle: float | None) -> dict[str, Any
     la = ds.launch
     if la is None:
         return out
-    one_step = held_out_heights_m(res)
-    held = launch_errors(la.height_m, la.angle_deg, one_step, ds.rig.servo_min_deg)
+    walked = held_out_heights_m(res)
+    held = launch_errors(la.height_m, la.angle_deg, walked, ds.rig.servo_min_deg)
     out.update(
         mean=held["mean_abs_percent"],
         off_stop=held["mean_abs_percent_off_end_stop"],
@@ -81,7 +82,7 @@ def fit_one(path: str, variant: str, refit_angle: float | None) -> dict[str, Any
         out["refit"] = {
             "angle_deg": refit_angle,
             "measured_mm": 1e3 * measured,
-            "one_step_mm": 1e3 * float(np.mean(one_step[out_k])),
+            "walked_mm": 1e3 * float(np.mean(walked[out_k])),
             "refit_mm": 1e3 * float(np.mean(refit.prediction.height_m[out_k])),
         }
     return out
@@ -101,7 +102,7 @@ def _row(r: dict[str, Any]) -> str:
     if "refit" in r:
         f = r["refit"]
         text += (f"\n{'':19s}{f['angle_deg']:g} deg held out: measured {f['measured_mm']:.1f} mm,"
-                 f" one step {f['one_step_mm']:.1f} mm, refit {f['refit_mm']:.1f} mm")  # fmt: skip
+                 f" walked {f['walked_mm']:.1f} mm, refit {f['refit_mm']:.1f} mm")  # fmt: skip
     return text
 
 

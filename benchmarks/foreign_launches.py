@@ -11,8 +11,8 @@ held at 0 (the model before the offset was added), so the gain is measured
 against a baseline on the same data and machine.
 
 Per dataset: the contraction RMSE, the leave-one-angle-out launch error per angle
-(the model refitted without that angle's launches, one Newton step from the full
-fit, as ``host diagnose``'s gain table), its mean and max, the mean without the
+(the model refitted without that angle's launches, walked from the full fit by
+simulated steps, as ``host diagnose``'s gain table), its mean and max, the mean without the
 end stop, and for every angle the error the gate's re-seating alone would make:
 a launch block re-commands the gate, whose area then scatters by the drop test's
 own per-command scatter, so the height a held-out angle can be predicted to is

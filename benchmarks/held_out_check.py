@@ -18,11 +18,18 @@ the leave-one-trial-out folds it prints the in-sample cost of the held-out rows
 beside their linearised and walked held-out cost: a held-out cost below the
 in-sample one is the linear step's artifact (no refit can predict data it has not
 seen better than a fit that has), and so the wall time of each.
+
+On a foreign world it also prints, scoring only (the fits never read it), the
+seat gap of the launch block at the end stop over that of the contraction block
+there (truth.json ``runs.seat_gap_mm``): the gate re-seats at every command, so
+the two blocks leak through different gaps, and the launches at the stop, held
+out, are predicted with the contraction block's.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import tempfile
 import time
@@ -59,6 +66,7 @@ def check_one(path: str) -> dict[str, Any]:
     ds = load_dataset(path)
     res = fit_multistart(DynamicModel(characterise(ds)))
     out: dict[str, Any] = {"dataset": path, "end_stop_deg": ds.rig.servo_min_deg, "angles": []}
+    out["seat_gap_ratio"] = seat_gap_ratio(Path(path), ds.rig.servo_min_deg)
     la = ds.launch
     if la is not None:
         groups = launch_groups(res)
@@ -89,6 +97,24 @@ def check_one(path: str) -> dict[str, Any]:
         out[f"trial_{label}_s"] = time.perf_counter() - t0
         out[f"trial_{label}"] = float(np.sum(ho[scored] ** 2))
     return out
+
+
+def seat_gap_ratio(path: Path, end_stop_deg: float | None) -> float | None:
+    """Launch block's mean seat gap at the end stop over the contraction block's there,
+    from a foreign world's truth.json; None for any other dataset."""
+    truth = path / "truth.json"
+    if end_stop_deg is None or not truth.exists():
+        return None
+    runs = json.loads(truth.read_text()).get("runs", {})
+    if "seat_gap_mm" not in runs:
+        return None
+    kind = np.array(runs["kind"])
+    at_stop = np.array(runs["setting"], float) == end_stop_deg
+    gap = np.array([np.nan if g is None else g for g in runs["seat_gap_mm"]], float)
+    launch, contraction = gap[at_stop & (kind == "launch")], gap[at_stop & (kind == "sofd")]
+    if not launch.size or not contraction.size:
+        return None
+    return float(np.mean(launch) / np.mean(contraction))
 
 
 def distances(rows: list[dict[str, Any]], label: str, stop: float | None) -> tuple[list, list]:
@@ -140,9 +166,18 @@ def main() -> int:
         if not r["angles"]:
             continue
         for row in r["angles"]:
+            seat = ""
+            if row["angle_deg"] == stop and r["seat_gap_ratio"] is not None:
+                seat = f"; seat gap launch / contraction block {r['seat_gap_ratio']:.3f}"
             print(f"  {row['angle_deg']:5g} deg, measured {row['measured_mm']:6.1f} mm: refit "
                   f"{row['refit']:+6.1f} %, linear {row['linear']:+6.1f} %, walked "
-                  f"{row['walked']:+6.1f} %")  # fmt: skip
+                  f"{row['walked']:+6.1f} %{seat}")  # fmt: skip
+        means = ", ".join(
+            f"{label} {np.mean([abs(a[label]) for a in r['angles']]):.2f} / "
+            f"{np.max([abs(a[label]) for a in r['angles']]):.1f}"
+            for label in ("linear", "walked", "refit")
+        )
+        print(f"  held-out launch error, mean / max |%|: {means}")
         print(f"  {_summary(r['angles'], stop)}; walked in {r['launch_walked_s']:.2f} s")
         every += r["angles"]
         every_stop += [stop] * len(r["angles"])
@@ -152,6 +187,27 @@ def main() -> int:
         print(f"all {len(results)} datasets, off the end stop: {_summary(off, None)}")
         if at:
             print(f"all {len(results)} datasets, at the end stop: {_summary(at, None)}")
+    worlds = [r for r in results if Path(r["dataset"]).name.startswith("world-") and r["angles"]]
+    if worlds:
+        parts = []
+        for label in ("linear", "walked", "refit"):
+            mean = [np.mean([abs(a[label]) for a in r["angles"]]) for r in worlds]
+            off = [
+                np.mean([abs(a[label]) for a in r["angles"] if a["angle_deg"] != r["end_stop_deg"]])
+                for r in worlds
+            ]
+            parts.append(f"{label} {np.mean(mean):.2f} % ({np.mean(off):.2f} % off the stop)")
+        print(f"held-out launch error, mean |%| over {len(worlds)} worlds: " + ", ".join(parts))
+    signs = [
+        (row["walked"] > 0) == (r["seat_gap_ratio"] < 1)
+        for r in results
+        if r["seat_gap_ratio"] is not None
+        for row in r["angles"]
+        if row["angle_deg"] == r["end_stop_deg"]
+    ]
+    if signs:
+        print(f"end stop, walked held-out error of the sign the seat gaps predict (a narrower "
+              f"launch gap over-predicts): {sum(signs)}/{len(signs)} worlds")  # fmt: skip
     below = sum(r["trial_linear"] < r["trial_in_sample"] for r in results)
     below_w = sum(r["trial_walked"] < r["trial_in_sample"] for r in results)
     print(f"trial folds held out below their in-sample cost: linear {below}/{len(results)}, "

@@ -10,8 +10,9 @@ scratch folder) and reports, per level, the launch error with
 * one angle left out: every launch at that angle (all levels) held out;
 * in the fit (no hold-out), for comparison.
 
-Held-out predictions are one Gauss-Newton step from the full fit
-(host/diagnose/crossval.py, the diagnosis's cross-validation). Figures: RMS over
+Held-out predictions start from the full fit (host/diagnose/crossval.py): one angle
+out is walked by simulated steps, as the diagnosis's gain table; one pressure out
+is one linearised Gauss-Newton step. Figures: RMS over
 the level's launches of (predicted - measured) and the worst setting's mean error.
 
 Usage: python benchmarks/supply_holdout.py [--dataset DIR] [--seed 0]

@@ -198,7 +198,8 @@ def test_launch_errors_off_the_end_stop_leave_out_the_stop_only() -> None:
 def test_a_claim_about_the_opening_must_predict_held_out_openings() -> None:
     """Leave-one-angle-out breaks the covariate of a claim about the opening: such a
     cause passes only if the launches, each angle held out, come out no worse than
-    without it. A cause with no such claim, or a dataset without launches, carries no
+    without it, off the end stop where there is one (at the stop the seat sets the
+    area, and each command re-seats it). A cause with no such claim, or a dataset without launches, carries no
     figure and is not held to it."""
     from host.diagnose.selection import Candidate, HeldOutOpenings
     from host.models.causes import CATALOGUE
@@ -222,6 +223,10 @@ def test_a_claim_about_the_opening_must_predict_held_out_openings() -> None:
     assert not cand(5.2, 7.4, off=(2.1, 1.6)).predicts_openings
     assert cand(2.9, 7.2, off=(2.7, 5.3)).predicts_openings
     assert cand(5.0, 5.4, off=(None, None)).predicts_openings  # launched at the stop only
+    # ... and a loss at the end stop alone is the seat's too: the bench's hidden exhaust
+    # restriction, walked, 3.20 -> 3.31 % over all angles and 2.95 -> 2.56 % off the stop
+    assert cand(3.31, 3.20, off=(2.56, 2.95)).predicts_openings
+    assert not cand(3.31, 3.20, off=(2.96, 2.95)).predicts_openings
     assert cand(5.2, 7.4, off=(2.1, 1.6)).opening_errors == {
         "without": 7.4, "with": 5.2, "without_off_end_stop": 1.6, "with_off_end_stop": 2.1,
     }  # fmt: skip

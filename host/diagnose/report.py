@@ -285,8 +285,9 @@ def _openings_section(causes: list[dict[str, Any]]) -> list[str]:
         "",
         "A cause whose claim is about the opening must predict the launches at an angle "
         "it was not fitted to (each angle held out in turn) no worse than the model "
-        "without it, over all angles and over those off the end stop, where the gate's "
-        "seat sets the area (docs/DIAGNOSE.md, section 3a).",
+        "without it, over the angles off the end stop: at the stop the gate's seat, "
+        "re-seated at every command, sets the area (docs/DIAGNOSE.md, sections 3a and "
+        "3d). Both figures are shown.",
         "",
         "| cause | launch error, angles held out: without / with | off the end stop: "
         "without / with | predicts openings |",

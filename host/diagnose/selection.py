@@ -9,11 +9,11 @@ their interval and pass their signature's placebo test
 (:mod:`host.diagnose.signatures`: a cost gain is not yet evidence of the cause). A cause
 whose claim is about how strokes vary with the opening (``Signature.opening``: an
 exhaust restriction, a blast leak) must also predict the launches with each angle held
-out no worse than the model it extends, over all angles and over those off the end
-stop: leave-one-angle-out is the fold that breaks its covariate, a restriction that only
+out no worse than the model it extends, over the angles off the end stop:
+leave-one-angle-out is the fold that breaks its covariate, a restriction that only
 re-shapes the fit in-sample predicts a held-out opening worse, and at the end stop the
 gate's seat, drawn afresh at every command, sets the area instead of the opening
-(docs/DIAGNOSE.md, section 3a). Drift-type causes
+(docs/DIAGNOSE.md, sections 3a and 3d). Drift-type causes
 are cross-validated with blocks of consecutive sequence numbers, the others
 leave one trial out; the current model is scored with the same folds. The BIC
 uses the effective sample size of the base fit, fixed for all comparisons, so
@@ -107,18 +107,18 @@ class Candidate:
     @property
     def predicts_openings(self) -> bool:
         """A cause whose claim is about the opening (``Signature.opening``) predicts the
-        launches at an angle held out no worse than the model it extends, over all
-        angles and over the angles off the end stop alike: at the stop the gate's seat
-        sets the area, drawn afresh at every command, so a gain there alone is a seat
-        and not an opening. Any other cause, or a dataset without launches, has
-        nothing to show here."""
+        launches at an angle held out no worse than the model it extends, over the
+        angles off the end stop (over all angles where there is no stop or no other
+        angle). At the stop the gate's seat sets the area, drawn afresh at every
+        command, so the stop's held-out launches are predicted with another block's
+        seat, and their error is the seat's, not the opening's (docs/DIAGNOSE.md,
+        section 3d). Any other cause, or a dataset without launches, has nothing to
+        show here."""
         w, wo = self.opening_error, self.opening_error_current
         if w is None or wo is None:
             return True
-        if w.all_percent > wo.all_percent:
-            return False
         if w.off_end_stop_percent is None or wo.off_end_stop_percent is None:
-            return True
+            return w.all_percent <= wo.all_percent
         return w.off_end_stop_percent <= wo.off_end_stop_percent
 
     @property
@@ -449,7 +449,8 @@ SELECTION_RULE = (
     f"BIC by more than {BIC_STRONG:g} (effective sample size), its 95 % interval excludes "
     "off, AND its signature test passes (its gain on its evidence beats its placebos', "
     f"p <= {ALPHA:g}), AND, for a claim about the opening, it predicts the launches with "
-    "each angle held out no worse, over all angles and off the end stop; forward, best "
+    "each angle held out no worse off the end stop (over all angles without one); "
+    "forward, best "
     "BIC first"
 )
 
