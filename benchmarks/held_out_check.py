@@ -3,7 +3,7 @@
 Usage: python benchmarks/held_out_check.py [--worlds N] [--seed S] [--datasets DIR,DIR]
            [--jobs J]
 
-Not a test: it prints figures (docs/DIAGNOSE.md, "Held-out errors"). The datasets
+Not a test: it prints figures (docs/DIAGNOSE.md, section 3d). The datasets
 are the foreign null worlds ``benchmarks/foreign_worlds.py --worlds N --effects none
 --seed S`` draws, then each extra dataset (default data/foreign/null-a and
 data/reference). Each is fitted as ``host diagnose`` fits its base model

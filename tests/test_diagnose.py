@@ -242,13 +242,12 @@ def test_hidden_effect_is_named_first(effect: str, pooled_diagnoses: dict) -> No
     sig = first["evidence"]["signature_test"]
     assert sig["testable"] and sig["passed"], sig
     # a claim about the opening predicts the launches at an angle held out no worse
-    # than the model without it; other causes carry no such figure
+    # than the model without it, off the end stop, where the opening and not the gate's
+    # re-seated seat sets the area; other causes carry no such figure
     opening = first["evidence"]["launch_error_angle_held_out_percent"]
     from host.models.causes import CATALOGUE
 
     if CATALOGUE[effect].signature.opening:
-        assert opening["with"] <= opening["without"], opening
-        # ... off the end stop too, where the opening and not the gate's seat sets the area
         assert opening["with_off_end_stop"] <= opening["without_off_end_stop"], opening
     else:
         assert opening is None

@@ -7,9 +7,8 @@ r_f``); the fold's linearised held-out residual is then ``r_f + J_f d``. That
 costs no simulation at all, and it is what the selection's leave-one-trial-out
 score uses. Where the fit is curved it breaks down: without the fold some
 directions are nearly free, the step runs far along them and the linear
-extrapolation of the fold's residuals with it (on foreign worlds a held-out
-angle read 60 % off a real refit's prediction, and a trial's held-out cost came
-out below its in-sample cost). So the held-out errors the diagnosis reports, and
+extrapolation of the fold's residuals with it (docs/DIAGNOSE.md, section 3d,
+has the measurements). So the held-out errors the diagnosis reports, and
 its held-out-openings rule, walk each fold's refit instead (:class:`_Fold`):
 a few Levenberg-Marquardt steps with the full fit's Jacobian, each step's
 residuals simulated, a step kept only where the kept data's cost falls
@@ -142,11 +141,12 @@ class _Fold:
 
     The linearised step of :func:`held_out_residuals` breaks down where the fit is
     far from linear: with a fold out, the directions the fold alone pinned are
-    nearly free, the undamped step runs far along them (the kept rows' simulated
-    cost then rises, 390 -> 1350 on one foreign world), and the fold's residuals
-    extrapolated linearly along it are far from any refit's (docs/DIAGNOSE.md,
-    "Held-out errors"). A step is accepted only where the kept rows' simulated cost
-    falls, as in a refit, and the held-out residuals are simulated at the end point.
+    nearly free, the undamped step runs far along them (simulated there, the kept
+    rows' cost rises), and the fold's residuals extrapolated linearly along it are
+    far from any refit's (docs/DIAGNOSE.md, section 3d). Damping shortens the step
+    along the directions the kept rows pin weakly first; a step is accepted only
+    where the kept rows' simulated cost falls, as in a refit, and the held-out
+    residuals are simulated at the end point.
     """
 
     def __init__(
