@@ -199,8 +199,8 @@ def test_a_claim_about_the_opening_must_predict_held_out_openings() -> None:
     """Leave-one-angle-out breaks the covariate of a claim about the opening: such a
     cause passes only if the launches, each angle held out, come out no worse than
     without it, off the end stop where there is one (at the stop the seat sets the
-    area, and each command re-seats it). A cause with no such claim, or a dataset without launches, carries no
-    figure and is not held to it."""
+    area, and each command re-seats it). A cause with no such claim, or a dataset
+    without launches, carries no figure and is not held to it."""
     from host.diagnose.selection import Candidate, HeldOutOpenings
     from host.models.causes import CATALOGUE
 
