@@ -116,17 +116,11 @@ def main() -> int:
     ap.add_argument("--refit-angle", type=float, default=None, metavar="DEG")
     ap.add_argument("--jobs", type=int, default=2)
     args = ap.parse_args()
-    from foreign_worlds import tasks_for
-
-    import host.worlds.lab as lab
+    from foreign_worlds import null_worlds
 
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="fold-loss-") as work:
-        paths = []
-        for task in tasks_for(["none"], args.worlds, args.seed):
-            out = Path(work) / f"world-{task['seed']}"
-            lab.generate(out, task["seed"])
-            paths.append(str(out))
+        paths = null_worlds(Path(work), args.worlds, args.seed)
         paths += [str(ROOT / d) for d in args.datasets.split(",") if d]
         tasks = [(fit_one, (p, v, args.refit_angle), {}) for p in paths for v in VARIANTS]
         results = run_all(tasks, args.jobs)

@@ -341,6 +341,20 @@ def tasks_for(cases: list[str], n: int, seed: int) -> list[dict[str, Any]]:
     return tasks
 
 
+def null_worlds(work: Path, n: int, seed: int) -> list[str]:
+    """Generate the ``n`` null worlds that ``--effects none --seed seed`` draws into
+    ``work`` (``world-SEED`` each); their paths. For the benchmarks that fit the same
+    worlds without diagnosing them."""
+    import host.worlds.lab as lab
+
+    paths = []
+    for task in tasks_for(["none"], n, seed):
+        out = work / f"world-{task['seed']}"
+        lab.generate(out, task["seed"])
+        paths.append(str(out))
+    return paths
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
