@@ -45,7 +45,9 @@ def test_host_rig_serves_the_firmware_until_ctrl_c(elf: Path, tmp_path: Path, ca
         assert main(["send", "--port", str(link), "JUMP 80"]) == 0
         assert "EVT" in capsys.readouterr().out.splitlines()[-1]
         proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=20)
+        # a hang guard, not a timing check: the rig's stop may wait 5 s for simavr and
+        # 5 more after a kill, and on a loaded 2-core machine 20 s was once too few
+        out, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
