@@ -17,7 +17,7 @@ the refit, over all angles and off the end stop (rig.toml ``servo_min_deg``). Fo
 the leave-one-trial-out folds it prints the in-sample cost of the held-out rows
 beside their linearised and walked held-out cost: a held-out cost below the
 in-sample one is the linear step's artifact (no refit can predict data it has not
-seen better than a fit that has), and so the wall time of each.
+seen better than a fit that has), and the wall time of each way.
 
 On a foreign world it also prints, scoring only (the fits never read it), the
 seat gap of the launch block at the end stop over that of the contraction block
