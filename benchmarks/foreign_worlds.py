@@ -355,6 +355,21 @@ def null_worlds(work: Path, n: int, seed: int) -> list[str]:
     return paths
 
 
+def add_dataset_arguments(ap: argparse.ArgumentParser) -> None:
+    """``--worlds``, ``--seed`` and ``--datasets`` of the benchmarks that fit this draw's
+    null worlds, then extra datasets, without diagnosing them (:func:`fitted_datasets`)."""
+    ap.add_argument("--worlds", type=int, default=8, help="foreign null worlds (default 8)")
+    ap.add_argument("--seed", type=int, default=2032, help="draws them, as foreign_worlds.py")
+    ap.add_argument("--datasets", default="data/foreign/null-a,data/reference")
+
+
+def fitted_datasets(work: Path, args: argparse.Namespace) -> list[str]:
+    """The null worlds of :func:`add_dataset_arguments`' draw, generated into ``work``,
+    then the extra datasets (paths relative to the repository)."""
+    paths = null_worlds(work, args.worlds, args.seed)
+    return paths + [str(ROOT / d) for d in args.datasets.split(",") if d]
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter

@@ -139,17 +139,15 @@ def main() -> int:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    ap.add_argument("--worlds", type=int, default=8, help="foreign null worlds (default 8)")
-    ap.add_argument("--seed", type=int, default=2032, help="draws them, as foreign_worlds.py")
-    ap.add_argument("--datasets", default="data/foreign/null-a,data/reference")
+    from foreign_worlds import add_dataset_arguments, fitted_datasets
+
+    add_dataset_arguments(ap)
     ap.add_argument("--jobs", type=int, default=2)
     args = ap.parse_args()
-    from foreign_worlds import null_worlds
 
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="held-out-") as work:
-        paths = null_worlds(Path(work), args.worlds, args.seed)
-        paths += [str(ROOT / d) for d in args.datasets.split(",") if d]
+        paths = fitted_datasets(Path(work), args)
         results = run_all([(check_one, (p,), {}) for p in paths], args.jobs)
     every, every_stop = [], []
     for r in results:

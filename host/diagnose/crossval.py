@@ -189,8 +189,9 @@ class _Fold:
         for _ in range(simulations):
             step = _newton_step(self.h + damping * eye, grad)
             r_try = self.residuals(here + step)
-            if r_try is not None and self.kept_cost(r_try) < cost:
-                here, r_here, cost = here + step, r_try, self.kept_cost(r_try)
+            cost_try = self.kept_cost(r_try) if r_try is not None else np.inf
+            if cost_try < cost:
+                here, r_here, cost = here + step, r_try, cost_try
                 grad = self.j_kept.T @ r_here[~self.held]
                 damping /= 10.0
             else:
