@@ -17,6 +17,10 @@ Paths:
   fast       this release's defaults: ``--jobs`` worker processes (default one
              per CPU), BLAS single-threaded, the kernel's runs split over threads
              outside the workers
+  baseline   ``fast``'s settings on the code of git revision ``--baseline REV``
+             (checked out into a temporary worktree and imported from there), so a
+             change's speed-up is measured against the code it replaces in one run;
+             a change that keeps the arithmetic must give ``fast``'s figures
 
 A threaded BLAS sums in an order that depends on its thread count, and the
 dynamic fit's flat directions turn that into other figures; ``reference`` and
@@ -28,7 +32,7 @@ Datasets (made in a temporary folder unless a path is given): ``reference``
 ``foreign`` (a foreign world, seed 1), or any dataset directory.
 
     python benchmarks/diagnose_speed.py [--datasets reference,null,effect]
-                                        [--paths reference,serial,fast]
+                                        [--paths reference,serial,fast] [--baseline REV]
                                         [--jobs N] [--max-causes N] [--calibrate]
 """
 
@@ -170,8 +174,28 @@ def make_dataset(name: str, tmp: Path) -> Path:
     return Path(name)
 
 
-def run_child(dataset: Path, path: str, jobs: int, args: argparse.Namespace, tmp: Path) -> dict:
+def baseline_tree(rev: str, tmp: Path) -> Path:
+    """The project at git revision ``rev``, checked out (detached) under ``tmp``."""
+    tree = tmp / "baseline"
+    subprocess.run(
+        ["git", "worktree", "add", "--detach", "--quiet", str(tree), rev],
+        cwd=ROOT, check=True, capture_output=True,
+    )  # fmt: skip
+    return tree
+
+
+def run_child(
+    dataset: Path,
+    path: str,
+    jobs: int,
+    args: argparse.Namespace,
+    tmp: Path,
+    tree: Path | None = None,
+) -> dict:
     env = dict(os.environ)
+    if path == "baseline":  # fast's settings, the baseline's code first on the path
+        assert tree is not None
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(tree), env.get("PYTHONPATH")]))
     cpus = str(os.cpu_count() or 1)
     if path == "reference":  # the previous release: threaded BLAS (its default), one process
         env.update(OPENBLAS_NUM_THREADS=cpus, OMP_NUM_THREADS=cpus, MKL_NUM_THREADS=cpus)
@@ -201,6 +225,9 @@ def main() -> int:
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--max-causes", type=int, default=3)
     parser.add_argument("--calibrate", action="store_true", help="also time one calibration")
+    parser.add_argument(
+        "--baseline", default="HEAD", help="git revision of the baseline path (default HEAD)"
+    )
     parser.add_argument("--child", help=argparse.SUPPRESS)
     parser.add_argument("--out", help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -210,10 +237,16 @@ def main() -> int:
     paths = args.paths.split(",")
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
-        for name in args.datasets.split(","):
-            dataset = make_dataset(name, tmp)
-            runs = {p: run_child(dataset, p, args.jobs, args, tmp) for p in paths}
-            report(name, runs, paths)
+        tree = baseline_tree(args.baseline, tmp) if "baseline" in paths else None
+        try:
+            for name in args.datasets.split(","):
+                dataset = make_dataset(name, tmp)
+                runs = {p: run_child(dataset, p, args.jobs, args, tmp, tree) for p in paths}
+                report(name, runs, paths)
+        finally:
+            if tree is not None:
+                subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT,
+                               check=False, capture_output=True)  # fmt: skip
     return 0
 
 

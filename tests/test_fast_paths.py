@@ -1,7 +1,9 @@
 """Each faster path of the dynamic fit gives the numbers of the path it replaces, bit for bit.
 
 Issue 18: the frames read off the kernel's grid without one np.interp per trial,
-the run dedupe without np.unique's sort, the kernel's runs split over threads,
+the contraction residuals taken from the concatenated curves in one gather
+instead of trial by trial, the run dedupe without np.unique's sort, the kernel's
+runs split over threads,
 and the independent fits (multistart starts, a round's candidates, a profile's
 sides, a whole diagnosis) spread over worker processes. None of them changes
 the arithmetic of a single run or a single fit, so each is compared with the
@@ -10,6 +12,7 @@ reference path for exact equality, not within a tolerance.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +27,14 @@ from host.models.dynamic.characterisation import characterise
 from host.models.dynamic.fitting import fit, fit_multistart
 from host.models.dynamic.frames import FrameSampler
 from host.models.dynamic.model import DynamicModel, _distinct_rows
+from host.models.dynamic.residuals import (
+    FRAME_STEP,
+    Selection,
+    Weights,
+    contraction_residuals,
+    primed_residuals,
+    residual_vector,
+)
 
 
 @pytest.fixture(scope="module")
@@ -33,6 +44,13 @@ def small(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("fast") / "small"
     generate(out, preset="paper", effects={}, seed=5, trials=2)
     return out
+
+
+@pytest.fixture(scope="module")
+def small_model(small: Path):
+    """The small dataset's model and a prediction of every run at its start."""
+    model = DynamicModel(characterise(load_dataset(small)))
+    return model, model.predict(model.start())
 
 
 @given(
@@ -62,6 +80,64 @@ def test_distinct_rows_is_a_dedupe(n_distinct: int, n_rows: int, seed: int) -> N
     uniq, inverse = _distinct_rows(mat)
     assert np.array_equal(uniq[inverse], mat)
     assert uniq.shape[0] == np.unique(mat, axis=0).shape[0]
+
+
+def test_split_values_are_the_curves() -> None:
+    grid = np.arange(40) * 0.01
+    times = [np.array([0.0, 0.013, 0.2]), np.array([0.05]), np.array([0.39, 0.5, -0.1, 0.021])]
+    sampler = FrameSampler.of(times, grid)
+    x = np.random.default_rng(3).normal(size=(40, 3))
+    column = np.array([2, 0, 1])
+    flat = sampler.values(x, column)
+    parts = sampler.split(flat)
+    assert [p.size for p in parts] == [3, 1, 4]
+    assert all(np.array_equal(p, c) for p, c in zip(parts, sampler.curves(x, column), strict=True))
+    assert all(np.shares_memory(p, flat) for p in parts)  # views: nothing copied
+
+
+def _trialwise_residuals(model: DynamicModel, pred, w: Weights, sel: Selection) -> np.ndarray:
+    """The residual vector the slow way: the contraction block and the primed means
+    trial by trial (the prediction without its concatenated curves)."""
+    return residual_vector(model, replace(pred, contraction_flat_m=None), w, sel)
+
+
+@given(mask_seed=st.integers(0, 2**31))
+@settings(max_examples=25, deadline=None)
+def test_gathered_residuals_are_the_trialwise_ones(small_model, mask_seed: int) -> None:
+    """Every contraction selection (a cross-validation fold, a stage without some
+    trials) gives the trial-by-trial residuals bit for bit."""
+    model, pred = small_model
+    rng = np.random.default_rng(mask_seed)
+    n_trials = len(pred.contraction_m)
+    sel = Selection(rng.random(n_trials) < 0.6, rng.random(model.runs.n_launch) < 0.8)
+    w = Weights.start()
+    assert pred.contraction_flat_m is not None
+    fast = residual_vector(model, pred, w, sel)
+    assert np.array_equal(fast, _trialwise_residuals(model, pred, w, sel))
+    # and the blocks themselves, against their definitions
+    rc = contraction_residuals(model, pred)
+    want = np.concatenate(
+        [r[::FRAME_STEP] * w.contraction_per_m for r, k in zip(rc, sel.trials, strict=True) if k]
+        or [np.zeros(0)]
+    )
+    assert np.array_equal(fast[: want.size], want)
+    slow = replace(pred, contraction_flat_m=None)
+    assert np.array_equal(primed_residuals(model, pred), primed_residuals(model, slow))
+
+
+def test_a_partial_prediction_has_no_concatenated_curves(small_model) -> None:
+    """A Jacobian column over some runs takes the others from its base: its curves are not
+    one array, and the residuals fall back to trial by trial."""
+    model, pred = small_model
+    only = np.zeros(model.runs.size, bool)
+    only[0] = True
+    part = model.predict(pred.theta, only=only, base=pred)
+    assert part.contraction_flat_m is None
+    sel = Selection.all(model)
+    assert np.array_equal(
+        residual_vector(model, part, Weights.start(), sel),
+        residual_vector(model, pred, Weights.start(), sel),
+    )
 
 
 def test_kernel_threads_do_not_change_a_simulation(small: Path, monkeypatch) -> None:

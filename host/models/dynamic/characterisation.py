@@ -308,6 +308,35 @@ class Characterisation:
         return index, valid, measured
 
     @cached_property
+    def tracked_flat_m(self) -> np.ndarray:
+        """Every contraction trial's tracked displacement, concatenated in trial order
+        (the layout of :meth:`FrameSampler.values
+        <host.models.dynamic.frames.FrameSampler.values>`)."""
+        trials = self.dataset.contraction.trials
+        return np.concatenate([t.displacement_m for t in trials]) if trials else np.zeros(0)
+
+    @cached_property
+    def frame_starts(self) -> np.ndarray:
+        """Where each contraction trial's frames start in :attr:`tracked_flat_m`."""
+        sizes = [t.displacement_m.size for t in self.dataset.contraction.trials]
+        if not sizes:
+            return np.zeros(0, int)
+        return np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(int)
+
+    def strided_frames(self, step: int) -> tuple[np.ndarray, np.ndarray]:
+        """(flat index, trial) of every ``step``-th frame of every trial, in trial order:
+        the fitted frames of :func:`~host.models.dynamic.residuals.residual_vector`."""
+        cache = self.__dict__.setdefault("_strided", {})
+        if step not in cache:
+            sizes = [t.displacement_m.size for t in self.dataset.contraction.trials]
+            starts = self.frame_starts
+            parts = [s + np.arange(0, n, step) for s, n in zip(starts, sizes, strict=True)]
+            index = np.concatenate(parts) if parts else np.zeros(0, int)
+            trial = np.repeat(np.arange(len(sizes)), [p.size for p in parts])
+            cache[step] = (index, trial)
+        return cache[step]
+
+    @cached_property
     def resolved_meters(self) -> tuple[np.ndarray, np.ndarray]:
         """:func:`resolved_meters` of the orifice meters, once (used in every evaluation)."""
         return resolved_meters(self.orifice)

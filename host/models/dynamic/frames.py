@@ -13,6 +13,7 @@ or past either end), so the curves are the same to the last bit (tested).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 
@@ -27,6 +28,8 @@ class FrameSampler:
     offset: np.ndarray  # t - t_j
     span: np.ndarray  # t_{j+1} - t_j (1 where the frame takes a grid value as it is)
     on_grid: np.ndarray  # bool: the frame takes x_j itself (on a grid point, or past an end)
+    right: np.ndarray  # grid index j + 1 of each frame, clipped to the grid
+    counts: np.ndarray  # frames per trial
 
     @staticmethod
     def of(times: list[np.ndarray], grid_s: np.ndarray) -> FrameSampler:
@@ -43,17 +46,29 @@ class FrameSampler:
         nxt = np.minimum(j + 1, n - 1)
         span = np.where(on_grid, 1.0, grid_s[nxt] - grid_s[j])
         offset = np.where(on_grid, 0.0, t - grid_s[j])
-        bounds = np.concatenate([[0], np.cumsum([a.size for a in times])]).astype(int)
-        return FrameSampler(n, bounds, j, offset, span, on_grid)
+        counts = np.array([a.size for a in times], int)
+        bounds = np.concatenate([[0], np.cumsum(counts)]).astype(int)
+        return FrameSampler(n, bounds, j, offset, span, on_grid, nxt, counts)
+
+    def values(self, x: np.ndarray, column: np.ndarray) -> np.ndarray:
+        """Every trial's frames read off ``x`` (grid x runs), trial i from column
+        ``column[i]``, concatenated in trial order (:meth:`split` cuts them apart)."""
+        if self.bounds.size < 2:
+            return np.zeros(0)
+        # flat indices into the C-ordered (grid x runs) array: one take per end
+        n_cols = x.shape[1]
+        col = np.repeat(np.asarray(column, int), self.counts)
+        flat = np.ascontiguousarray(x).ravel()
+        x0 = flat.take(self.left * n_cols + col)
+        x1 = flat.take(self.right * n_cols + col)
+        slope = (x1 - x0) / self.span
+        return np.where(self.on_grid, x0, slope * self.offset + x0)
+
+    def split(self, flat: np.ndarray) -> list[np.ndarray]:
+        """``flat`` (frames of every trial, concatenated) as one view per trial."""
+        b = self.bounds.tolist()
+        return [flat[lo:hi] for lo, hi in pairwise(b)]
 
     def curves(self, x: np.ndarray, column: np.ndarray) -> list[np.ndarray]:
         """Each trial's frames read off ``x`` (grid x runs), trial i from column ``column[i]``."""
-        if self.bounds.size < 2:
-            return []
-        col = np.repeat(np.asarray(column, int), np.diff(self.bounds))
-        j = self.left
-        x0 = x[j, col]
-        x1 = x[np.minimum(j + 1, self.grid_size - 1), col]
-        slope = (x1 - x0) / self.span
-        value = np.where(self.on_grid, x0, slope * self.offset + x0)
-        return np.split(value, self.bounds[1:-1])
+        return self.split(self.values(x, column)) if self.bounds.size >= 2 else []

@@ -206,10 +206,12 @@ def simulate(
 
     codes = []
 
-    def chunk(rows: np.ndarray) -> None:
-        sub = np.ascontiguousarray(runs[rows])
-        xo = np.zeros((n_out, sub.shape[0]))
-        eo = np.zeros((sub.shape[0], 4))
+    def chunk(rows: np.ndarray | None) -> None:
+        """Integrate ``rows`` (None: every run, written straight into the outputs)."""
+        whole = rows is None
+        sub = runs if whole else np.ascontiguousarray(runs[rows])
+        xo = x_out if whole else np.zeros((n_out, sub.shape[0]))
+        eo = ev if whole else np.zeros((sub.shape[0], 4))
         rc = lib.simulate(
             g.ctypes.data_as(dp),
             force.ctypes.data_as(dp),
@@ -221,19 +223,22 @@ def simulate(
             xo.ctypes.data_as(dp),
             eo.ctypes.data_as(dp),
         )
-        x_out[:, rows] = xo
-        ev[rows] = eo
+        if not whole:
+            x_out[:, rows] = xo
+            ev[rows] = eo
         codes.append(int(rc))
 
     # every run is integrated on its own, so the runs can be split between threads
     # (ctypes releases the GIL) with results identical to one call; interleaved
     # rows balance long and short records
     n_threads = min(kernel_threads(), n_runs)
-    groups = [np.arange(k, n_runs, n_threads) for k in range(n_threads)]
+    groups: list[np.ndarray | None] = (
+        [None] if n_threads == 1 else [np.arange(k, n_runs, n_threads) for k in range(n_threads)]
+    )
     others = [threading.Thread(target=chunk, args=(rows,)) for rows in groups[1:]]
     for t in others:
         t.start()
-    if groups:
+    if n_runs:
         chunk(groups[0])
     for t in others:
         t.join()

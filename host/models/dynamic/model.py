@@ -117,6 +117,9 @@ class Prediction:
     run_index: np.ndarray | None = None
     theta: np.ndarray | None = None  # the parameters it was simulated with
     launch_x0_m: np.ndarray | None = None  # per launch: the primed extension simulated
+    contraction_flat_m: np.ndarray | None = None
+    """``contraction_m`` concatenated (its arrays are views of it), when every trial was
+    simulated: the residuals then take whole-array operations instead of one per trial."""
 
 
 @dataclass
@@ -376,19 +379,25 @@ class DynamicModel:
         )
 
     def _sim_split(self, glob_c, glob_l, uniq, is_l) -> integrate.SimResult:
+        """The contraction and the launch runs, each kind with its globals, as one
+        result whose columns follow ``uniq``'s rows."""
+        parts = [
+            (mask, integrate.simulate(glob, uniq[mask], self.t_end_s, DT_S, STRIDE))
+            for glob, mask in ((glob_c, ~is_l), (glob_l, is_l))
+            if mask.any()
+        ]
+        if len(parts) == 1:  # one kind (a fit of contractions or of launches alone)
+            return parts[0][1]
         n = uniq.shape[0]
-        n_out = round(self.t_end_s / DT_S) // STRIDE + 1
+        n_out = max(r.x_m.shape[0] for _, r in parts)
         x = np.zeros((n_out, n))
         sep = np.zeros(n, bool)
         xs = np.zeros(n)
         vs = np.zeros(n)
         xf = np.zeros(n)
         ok = True
-        t = None
-        for glob, mask in ((glob_c, ~is_l), (glob_l, is_l)):
-            if not mask.any():
-                continue
-            r = integrate.simulate(glob, uniq[mask], self.t_end_s, DT_S, STRIDE)
+        t = parts[0][1].t_s
+        for mask, r in parts:
             x[: r.x_m.shape[0], mask] = r.x_m
             sep[mask], xs[mask], vs[mask], xf[mask] = (
                 r.separated,
@@ -439,9 +448,11 @@ class DynamicModel:
         track_m = float(theta[_TRACKING_INDEX])
         x0_l = np.asarray(x0, float)[nc:] + track_m
         trials = self.characterisation.dataset.contraction.trials
-        sampled = self._frames(res.t_s).curves(res.x_m, idx[:nc]) if res is not None else None
-        if sampled is not None:
-            sampled = [c + track_m for c in sampled]
+        sampled = flat = None
+        if res is not None and bool(np.any(idx[:nc] >= 0)):
+            frames = self._frames(res.t_s)
+            flat = frames.values(res.x_m, idx[:nc]) + track_m
+            sampled = frames.split(flat)
         curves = []
         for i, trial in enumerate(trials):
             if idx[i] >= 0 and sampled is not None:
@@ -462,7 +473,8 @@ class DynamicModel:
                 x0_l = np.where(idx[nc:] >= 0, x0_l, base.launch_x0_m)
             ok = ok and base.ok
             return Prediction(curves, heights, ok, None, None, th, x0_l)
-        return Prediction(curves, heights, ok, res, idx, th, x0_l)
+        whole = flat if nc and bool(np.all(idx[:nc] >= 0)) else None
+        return Prediction(curves, heights, ok, res, idx, th, x0_l, whole)
 
     def _frames(self, grid_s: np.ndarray) -> FrameSampler:
         """The trials' frames located on the kernel's output grid, once per grid."""

@@ -155,6 +155,23 @@ def contraction_residuals(model: DynamicModel, pred: Prediction) -> list[np.ndar
     ]
 
 
+def _contraction_block(
+    model: DynamicModel, pred: Prediction, weights: Weights, sel: Selection
+) -> list[np.ndarray]:
+    """The ``contraction`` block: every ``FRAME_STEP``-th frame of the selected trials,
+    weighted. From the prediction's concatenated curves when it has them (one
+    subtraction and one gather, the same numbers as trial by trial)."""
+    wc = weights.contraction_per_m
+    flat = pred.contraction_flat_m
+    char = model.characterisation
+    if flat is not None and flat.size == char.tracked_flat_m.size:
+        index, trial = char.strided_frames(FRAME_STEP)
+        pick = index[np.asarray(sel.trials, bool)[trial]]
+        return [(flat[pick] - char.tracked_flat_m[pick]) * wc]
+    rc = contraction_residuals(model, pred)
+    return [r[::FRAME_STEP] * wc for r, k in zip(rc, sel.trials, strict=True) if k]
+
+
 def launch_residuals(model: DynamicModel, pred: Prediction) -> np.ndarray:
     launch = model.characterisation.dataset.launch
     if launch is None:
@@ -174,7 +191,12 @@ def primed_residuals(model: DynamicModel, pred: Prediction) -> np.ndarray:
     index, valid, measured = model.characterisation.primed_frames
     if index.shape[0] == 0:
         return np.zeros(0)
-    simulated = np.array([c[i] for c, i in zip(pred.contraction_m, index, strict=True)])
+    flat = pred.contraction_flat_m
+    if flat is not None and flat.size:  # the same frames, gathered in one go
+        at = model.characterisation.frame_starts[:, None] + index
+        simulated = flat[np.minimum(at, flat.size - 1)]  # padding reads a frame it masks
+    else:
+        simulated = np.array([c[i] for c, i in zip(pred.contraction_m, index, strict=True)])
     # padding adds exact zeros at the end of each row: the sums equal the per-trial
     # means' sums (a few frames, summed in order), so this is np.mean bit for bit
     err = np.where(valid, simulated - measured, 0.0)
@@ -210,10 +232,8 @@ def residual_vector(
     The priors (:meth:`DynamicModel.prior_residuals`) are already in units of
     their sd and are not data: cross-validation never holds them out.
     """
-    rc = contraction_residuals(model, pred)
-    wc = weights.contraction_per_m
     blocks = {
-        "contraction": [r[::FRAME_STEP] * wc for r, k in zip(rc, sel.trials, strict=True) if k],
+        "contraction": _contraction_block(model, pred, weights, sel),
         "launch": [launch_residuals(model, pred)[sel.launches] / weights.sigma_launch_m],
         "primed": [primed_residuals(model, pred)[sel.trials] / SIGMA_PRIMED_M],
         "launch_primed": [
