@@ -147,12 +147,17 @@ def score(
     return out
 
 
-def _run(task: dict[str, Any], work: Path, timeout: float) -> dict[str, Any]:
-    """Make one world and diagnose it, each in its own process."""
+def _run(
+    task: dict[str, Any], work: Path, timeout: float, exhaust_drop: bool = True
+) -> dict[str, Any]:
+    """Make one world and diagnose it, each in its own process (``exhaust_drop``: the
+    world's lab also drop-tests its exhaust path, exhaust_drop.csv)."""
     tag = f"{task['case']}-{task['seed']}"
     data, diag = work / tag, work / f"{tag}-diagnosis"
     cmd = [sys.executable, "-m", "host", "bench", str(data), "--world", "random", "--seed",
            str(task["seed"]), "--quiet"]  # fmt: skip
+    if not exhaust_drop:
+        cmd.append("--no-exhaust-drop")
     if task["case"] != "none":
         cmd += ["--effect", f"{task['case']}={task['magnitude']:.6g}"]
     t0 = time.perf_counter()
@@ -381,6 +386,11 @@ def main() -> int:
     ap.add_argument("--keep", default=None, help="keep the datasets and diagnoses in DIR")
     ap.add_argument("--timeout", type=float, default=3600.0, help="per diagnosis, s")
     ap.add_argument(
+        "--no-exhaust-drop",
+        action="store_true",
+        help="the worlds' labs do not drop-test their exhaust path (no exhaust_drop.csv)",
+    )
+    ap.add_argument(
         "--rescore",
         action="append",
         type=Path,
@@ -409,7 +419,9 @@ def main() -> int:
     t0 = time.perf_counter()
     try:
         with ThreadPoolExecutor(max_workers=max(args.jobs, 1)) as pool:
-            results = list(pool.map(lambda t: _run(t, work, args.timeout), tasks))
+            results = list(
+                pool.map(lambda t: _run(t, work, args.timeout, not args.no_exhaust_drop), tasks)
+            )
     finally:
         if not args.keep:
             shutil.rmtree(work, ignore_errors=True)

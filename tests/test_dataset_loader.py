@@ -122,6 +122,38 @@ def test_bad_extension_values_are_named(ds: Path) -> None:
     expect_error(ds, "rig.toml", "plate_mass_g")
 
 
+def test_exhaust_drop_is_optional_and_read_in_si(ds: Path) -> None:
+    """exhaust_drop.csv (an extension): absent, the dataset is what it was (same hash);
+    present, one drop test of setting 0 in SI, and part of the dataset's identity."""
+    without = load_dataset(ds)
+    assert without.exhaust_drop is None
+    (ds / "exhaust_drop.csv").write_text(
+        "trial,supply_kpa,drop_kpa\n1,100,40.5\n1,200,81.0\n2,100,40.1\n"
+    )
+    loaded = load_dataset(ds)
+    path = loaded.exhaust_drop
+    assert path is not None and path.setting_unit == "path"
+    assert path.settings() == [0.0]
+    assert np.array_equal(path.trial, [1, 1, 2])
+    assert path.supply_pa == pytest.approx([100e3, 200e3, 100e3])
+    assert path.drop_pa == pytest.approx([40.5e3, 81.0e3, 40.1e3])
+    assert loaded.sha256 != without.sha256
+    assert "exhaust_drop.csv" in loaded.file_sha256
+
+
+@pytest.mark.parametrize(
+    ("text", "fragments"),
+    [
+        ("trial,supply_kpa\n1,100\n", ("exhaust_drop.csv", "drop_kpa")),
+        ("trial,supply_kpa,drop_kpa\n1,100,-9\n", ("exhaust_drop.csv:2", "column 'drop_kpa'")),
+        ("trial,supply_kpa,drop_kpa\n0,100,40\n", ("exhaust_drop.csv:2", "column 'trial'")),
+    ],
+)
+def test_bad_exhaust_drop_is_named(ds: Path, text: str, fragments: tuple[str, ...]) -> None:
+    (ds / "exhaust_drop.csv").write_text(text)
+    expect_error(ds, *fragments)
+
+
 def test_hash_ignores_non_contract_files(ds: Path) -> None:
     before = load_dataset(ds).sha256
     (ds / "truth.json").write_text("{}")

@@ -37,6 +37,9 @@ of the bench and the models (docs/BENCH.md, "Foreign worlds"). The seed picks
 the world. Its effects have the same names with their own physics, and their
 magnitudes are in units that survive the change of form:
 {world_effects}
+A world's lab also drop-tests its exhaust path without the gate
+(exhaust_drop.csv, docs/DATASET.md); --no-exhaust-drop leaves that test out,
+as a lab that never measured its plumbing would.
 """
 
 
@@ -93,6 +96,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="run every contraction and launch setting at each of these supply pressures "
         "(e.g. 150,200,250,300; default: the regulated supply only)",
     )
+    parser.add_argument(
+        "--no-exhaust-drop",
+        action="store_true",
+        help="--world only: write no exhaust_drop.csv (the lab did not test its exhaust path)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
@@ -111,10 +119,15 @@ def run(args: argparse.Namespace) -> int:
             effects=world_effects.parse(args.effect),
             trials=args.trials,
             progress=not args.quiet,
+            exhaust_path=not args.no_exhaust_drop,
         )
         _print_heights(ws.tables["launch"])
         print(f"wrote {args.out}")
         return 0
+    if args.no_exhaust_drop:
+        from host.errors import InputError
+
+        raise InputError("--no-exhaust-drop applies to --world random (the preset writes none)")
     from host.bench import effects, generate
 
     chosen = effects.parse(args.effect)

@@ -68,6 +68,8 @@ def load_dataset(path: str | Path, *, require_launch: bool = False) -> Dataset:
     launch = None
     if launch_path.exists() or require_launch:
         launch = _load_launch(launch_path, rig, require_launch)
+    exhaust_path = directory / "exhaust_drop.csv"
+    exhaust = _load_drop(exhaust_path, None, rig) if exhaust_path.exists() else None
     digest, per_file = dataset_sha256(directory)
     return Dataset(
         path=str(directory),
@@ -79,6 +81,7 @@ def load_dataset(path: str | Path, *, require_launch: bool = False) -> Dataset:
         launch=launch,
         sha256=digest,
         file_sha256=per_file,
+        exhaust_drop=exhaust,
     )
 
 
@@ -163,15 +166,17 @@ def _load_static(path: Path, rig: Rig) -> StaticData:
     )
 
 
-def _load_drop(path: Path, setting: str, rig: Rig) -> DropData:
-    t = read_table(
-        path,
-        [Column(setting), Column("trial", "int"), Column("supply_kpa"), Column("drop_kpa")],
-    )
+def _load_drop(path: Path, setting: str | None, rig: Rig) -> DropData:
+    """One drop test; ``setting`` names its setting column (None: the exhaust path's
+    test, which has none)."""
+    cols = [Column("trial", "int"), Column("supply_kpa"), Column("drop_kpa")]
+    t = read_table(path, ([Column(setting)] if setting else []) + cols)
     _check_positive_int(t, "trial")
     _check_gauge(t, "supply_kpa", rig)
     _check_gauge(t, "drop_kpa", rig)
-    if setting == "radius_mm":
+    if setting is None:
+        values, unit = np.zeros(len(t)), "path"
+    elif setting == "radius_mm":
         for row, value in enumerate(t.columns[setting]):
             _check_radius(t, setting, rig, value, row)  # type: ignore[arg-type]
         values, unit = _floats(t, setting, MM), "m"

@@ -23,8 +23,10 @@ DATASET_FILES = (
     "sofd_drop.csv",
     "contraction.csv",
     "launch.csv",
+    "exhaust_drop.csv",
 )
-"""Every file of the contract, in the order the dataset hash reads them."""
+"""Every file of the contract, in the order the dataset hash reads them (an absent
+optional file is skipped, so a dataset without ``exhaust_drop.csv`` hashes as before)."""
 
 
 @dataclass(frozen=True)
@@ -113,7 +115,8 @@ class DropData:
     """Pressure drop across a restriction against supply pressure.
 
     ``setting`` is the orifice radius in m (orifice_drop.csv) or the servo angle
-    in degrees (sofd_drop.csv); ``setting_unit`` says which.
+    in degrees (sofd_drop.csv); ``setting_unit`` says which. The exhaust path's test
+    (exhaust_drop.csv) has one setting, 0 (``setting_unit`` ``"path"``).
     """
 
     setting: FloatArray
@@ -216,3 +219,5 @@ class Dataset:
     launch: LaunchData | None
     sha256: str
     file_sha256: dict[str, str]
+    exhaust_drop: DropData | None = None
+    """The exhaust path's drop test, the gate taken off (exhaust_drop.csv, optional)."""

@@ -53,6 +53,8 @@ def _library() -> ctypes.CDLL:
     lib.pull_at.restype = None
     lib.steady_drop.argtypes = [dp, dp, ip, dp, ctypes.c_double, dp]
     lib.steady_drop.restype = None
+    lib.path_drop.argtypes = [dp, ip, dp, ctypes.c_double, dp]
+    lib.path_drop.restype = None
     lib.exhaust_flow.argtypes = [dp, dp, ctypes.c_double, ctypes.c_double, ctypes.c_double, dp]
     lib.exhaust_flow.restype = ctypes.c_double
     return lib
@@ -182,6 +184,16 @@ def steady_drop(
     sup = np.ascontiguousarray(supply_abs_pa, dtype=float)
     out = np.zeros(sup.size)
     lib.steady_drop(_ptr(world), _ptr(dev), sup.size, _ptr(sup), float(fixture_area_m2), _ptr(out))
+    return out
+
+
+def path_drop(world: np.ndarray, supply_abs_pa: np.ndarray, fixture_area_m2: float) -> np.ndarray:
+    """Steady pressure drop across the exhaust path (end fitting, joint, open valve port;
+    the gate taken off) at each supply, the fixture's outlet downstream (physics.c)."""
+    lib = _library()
+    sup = np.ascontiguousarray(supply_abs_pa, dtype=float)
+    out = np.zeros(sup.size)
+    lib.path_drop(_ptr(world), sup.size, _ptr(sup), float(fixture_area_m2), _ptr(out))
     return out
 
 

@@ -360,8 +360,12 @@ def simulate_world(
     effects: Mapping[str, float] | None = None,
     trials: int | None = None,
     progress: Callable[[str], None] | None = None,
+    exhaust_path: bool = True,
 ) -> WorldSession:
-    """Draw world ``seed`` and run the whole protocol on it; nothing is written."""
+    """Draw world ``seed`` and run the whole protocol on it; nothing is written.
+
+    ``exhaust_path``: the lab also drop-tests its exhaust path without the gate
+    (``exhaust_drop.csv``); without it the dataset is what the contract requires."""
     say = progress or (lambda _m: None)
     mags = fx.validate(effects or {})
     if trials is not None and not 1 <= int(trials) <= 50:
@@ -388,6 +392,8 @@ def simulate_world(
         "contraction": contraction_table(world, runs, sim),
         "launch": launch_table(world, runs, sim),
     }
+    if exhaust_path:
+        tables["exhaust_drop"] = session.exhaust_drop(world, d.kw)
     return WorldSession(d, plan, runs, sim, tables, trials)
 
 
@@ -469,6 +475,17 @@ def _tables(ws: WorldSession) -> dict[str, list[writer.Column]]:
             ("sequence", c["sequence"], "%d"),
         ],
         "launch.csv": launch,
+        **(
+            {
+                "exhaust_drop.csv": [
+                    ("trial", t["exhaust_drop"]["trial"], "%d"),
+                    ("supply_kpa", t["exhaust_drop"]["supply_kpa"], "%.2f"),
+                    ("drop_kpa", t["exhaust_drop"]["drop_kpa"], "%.2f"),
+                ]
+            }
+            if "exhaust_drop" in t
+            else {}
+        ),
     }
 
 
@@ -558,6 +575,8 @@ def readme(ws: WorldSession) -> str:
     cmd += "".join(f" --effect {k}={v:g}" for k, v in plan.magnitudes.items())
     if ws.trials:
         cmd += f" --trials {ws.trials}"
+    if "exhaust_drop" not in ws.tables:
+        cmd += " --no-exhaust-drop"
     st = world.structure()
     la = ws.tables["launch"]
     lines = [
@@ -597,15 +616,17 @@ def generate(
     effects: Mapping[str, float] | None = None,
     trials: int | None = None,
     progress: bool = False,
+    exhaust_path: bool = True,
 ) -> WorldSession:
-    """Simulate world ``seed`` and write ``out_dir`` (dataset + truth.json) atomically."""
+    """Simulate world ``seed`` and write ``out_dir`` (dataset + truth.json) atomically
+    (``exhaust_path``: :func:`simulate_world`'s)."""
     start = time.perf_counter()
 
     def say(msg: str) -> None:
         if progress:
             print(f"host bench: {msg} ({time.perf_counter() - start:.1f} s)", file=sys.stderr)
 
-    ws = simulate_world(seed, effects, trials, say)
+    ws = simulate_world(seed, effects, trials, say, exhaust_path)
     text = json.dumps(truth(ws), sort_keys=True, indent=1) + "\n"
     writer.write_dataset(
         out_dir,

@@ -959,6 +959,55 @@ void steady_drop(const double *w, const double *runs, int n, const double *suppl
     }
 }
 
+/* Upstream pressure at which a nozzle of effective area ``area`` (Cd constant, as the
+ * joints and the port are modelled in rhs) passes mass flow m into pd, gas at t. The
+ * flow rises with the upstream pressure without bound (choked, in proportion), so a
+ * bracket doubled until it holds m is then bisected. */
+static double upstream_for(const double *w, double area, double m, double pd, double t) {
+    double lo = pd, hi = 2.0 * pd;
+    while (nozzle(w, area, 0.0, hi, t, pd, t) < m && hi < 1e10) hi *= 2.0;
+    for (int it = 0; it < 100; it++) {
+        double mid = 0.5 * (lo + hi);
+        if (nozzle(w, area, 0.0, mid, t, pd, t) < m) lo = mid;
+        else hi = mid;
+    }
+    return 0.5 * (lo + hi);
+}
+
+/* The exhaust path's drop test, the gate taken off: the supply drives gas through
+ * the tube's end fitting, (in 3-node worlds) the hose's joint into the valve body,
+ * and the valve's open exhaust port, then out through the fixture; drop[k] is the
+ * pressure lost across the path. Steady, so the volumes between do not matter and
+ * every element carries the same flow, found by bisection on that flow. */
+void path_drop(const double *w, int n, const double *supply_abs, double fixture,
+               double *drop) {
+    psi_setup(w);
+    double t = w[W_T_WALL], pa = w[W_P_ATM];
+    double areas[3];
+    int n_el = 0;
+    areas[n_el++] = w[W_JOIN1_AREA];
+    if ((int)w[W_N_NODES] == 3) areas[n_el++] = w[W_JOIN2_AREA];
+    areas[n_el++] = w[W_PORT_AREA];
+    for (int k = 0; k < n; k++) {
+        double ps = supply_abs[k];
+        drop[k] = 0.0;
+        if (ps <= pa || fixture <= 0) continue;
+        double m_lo = 0.0, m_hi = nozzle(w, fixture, 0.0, ps, t, pa, t), out = pa;
+        for (int it = 0; it < 100; it++) {
+            double m = 0.5 * (m_lo + m_hi);
+            double p_out = upstream_for(w, fixture, m, pa, t), p = p_out;
+            for (int e = n_el - 1; e >= 0; e--) p = upstream_for(w, areas[e], m, p, t);
+            if (p > ps) {
+                m_hi = m;
+            } else {
+                m_lo = m;
+                out = p_out;
+            }
+        }
+        drop[k] = ps - out;
+    }
+}
+
 /* Mass flow of the exhaust path (valve port fully open + device) from a node at
  * (pu, tu) to pd, and the intermediate pressure (tests). */
 double exhaust_flow(const double *w, const double *rp, double pu, double tu, double pd,

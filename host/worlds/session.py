@@ -117,15 +117,20 @@ def _device_rows(n: int, **cols: np.ndarray | float) -> np.ndarray:
     return kernel.run_matrix(cols, n)
 
 
-def _drop_readings(world: World, kw: np.ndarray, rng: np.random.Generator, devices: np.ndarray,
+def _drop_readings(world: World, kw: np.ndarray, rng: np.random.Generator,
+                   devices: np.ndarray | None,
                    supplies_kpa: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """(supply reading, drop reading) in Pa for device rows at nominal supplies."""
+    """(supply reading, drop reading) in Pa for device rows at nominal supplies; with
+    ``devices`` None, of the exhaust path with the gate taken off."""
     sp, cam = world.supply, world.camera
     n = supplies_kpa.size
     set_pa = supplies_kpa * 1e3
     true = np.where(set_pa > 0, set_pa + sp.gauge_bias_pa
                     + rng.uniform(-1, 1, n) * sp.regulator_band_pa, 0.0)  # fmt: skip
-    drop = kernel.steady_drop(kw, devices, true + P_ATM_PA, sp.fixture_area_m2)
+    if devices is None:
+        drop = kernel.path_drop(kw, true + P_ATM_PA, sp.fixture_area_m2)
+    else:
+        drop = kernel.steady_drop(kw, devices, true + P_ATM_PA, sp.fixture_area_m2)
     supply_read = np.maximum(true - sp.gauge_bias_pa + rng.normal(0, cam.gauge_noise_pa, n), 0.0)
     drop_read = np.maximum(drop + rng.normal(0.0, cam.differential_noise_pa, n), 0.0)
     return supply_read, drop_read
@@ -144,6 +149,19 @@ def orifice_drop(world: World, kw: np.ndarray) -> dict[str, np.ndarray]:
     supply, drop = _drop_readings(world, kw, rng, dev, s)
     return {"radius_mm": nominal[k] * 1e3, "trial": t, "supply_kpa": supply * 1e-3,
             "drop_kpa": drop * 1e-3}  # fmt: skip
+
+
+def exhaust_drop(world: World, kw: np.ndarray) -> dict[str, np.ndarray]:
+    """The exhaust path's drop test: the gate taken off the valve's exhaust port, the
+    supply on the tube's end fitting, the drop across fitting, hose, valve body and
+    port read like the gate's (docs/DATASET.md, ``exhaust_drop.csv``). Its own stream,
+    so drawing it changes no other measurement of the world."""
+    rng = stream(world.seed, "exhaust_drop")
+    supplies = np.asarray(world.habits.drop_supplies_kpa)
+    t, s = np.meshgrid(np.arange(1, DROP_TRIALS + 1), supplies, indexing="ij")
+    t, s = t.ravel(), s.ravel()
+    supply, drop = _drop_readings(world, kw, rng, None, s)
+    return {"trial": t, "supply_kpa": supply * 1e-3, "drop_kpa": drop * 1e-3}
 
 
 def gate_rows(world: World, rack_deg: np.ndarray, gap_m: np.ndarray, lift: bool) -> dict:

@@ -284,6 +284,8 @@ class Characterisation:
     elastic: ElasticLaw
     orifice: AreaRatios
     sofd: AreaRatios
+    exhaust: AreaRatios | None = None
+    """The exhaust path without the gate (exhaust_drop.csv), when the rig measured it."""
 
     @cached_property
     def primed_frames(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -306,6 +308,14 @@ class Characterisation:
             index[i, : r.size], valid[i, : r.size] = r, True
             measured[i, : r.size] = t.displacement_m[r]
         return index, valid, measured
+
+    def exhaust_path_area_m2(self, meter_area: Callable[[np.ndarray], np.ndarray]) -> float | None:
+        """Effective area of the exhaust path without the gate (end fitting, hose, valve
+        port), from its drop test via the meters like a gate angle's; None when the rig
+        did not measure it. It is in series with the gate or the meter of every run."""
+        if self.exhaust is None:
+            return None
+        return float(self.equivalent_area_m2(self.exhaust.ratio[:1], meter_area)[0])
 
     @cached_property
     def tracked_flat_m(self) -> np.ndarray:
@@ -431,6 +441,12 @@ def characterise(dataset: Dataset) -> Characterisation:
             "no orifice meter's drop test resolves its area (each ratio must grow with the radius)",
             file=base / "orifice_drop.csv",
         )
+    exhaust = None
+    if dataset.exhaust_drop is not None:
+        exhaust = area_ratios(dataset.exhaust_drop)
+        if not np.all(np.isfinite(exhaust.ratio) & (exhaust.ratio > 0)):
+            raise _no_usable_point("exhaust path", base / "exhaust_drop.csv")
     return Characterisation(
-        dataset=dataset, elastic=elastic_law(dataset), orifice=orifice, sofd=sofd
-    )
+        dataset=dataset, elastic=elastic_law(dataset), orifice=orifice, sofd=sofd,
+        exhaust=exhaust,
+    )  # fmt: skip

@@ -301,6 +301,9 @@ class DynamicModel:
             meter_area(runs.setting),
         )
         inv2 = inp.inv_series_area2
+        path_m2 = self.characterisation.exhaust_path_area_m2(meter_area)
+        if path_m2 is not None:  # the measured plumbing, in series with every device
+            inv2 = inv2 + 1.0 / path_m2**2
         series = np.where(inv2 > 0, 1.0 / np.sqrt(np.maximum(inv2, 1e-300)), 0.0)
         m_tube = values["moving_mass_kg"]
         m_plate = values["plate_mass_kg"]
