@@ -652,7 +652,12 @@ def test_primed_block_is_the_per_trial_mean_over_the_primed_frames(skeleton: Pat
     model = SimpleNamespace(characterisation=characterise(ds))
     rng = np.random.default_rng(5)
     curves = [t.displacement_m + rng.normal(0, 1e-4, t.time_s.size) for t in trials]
-    got = primed_residuals(model, SimpleNamespace(contraction_m=curves))  # type: ignore[arg-type]
+    # trial by trial, and gathered from the concatenated curves (a whole prediction)
+    trialwise = SimpleNamespace(contraction_m=curves, contraction_flat_m=None)
+    whole = SimpleNamespace(contraction_m=curves, contraction_flat_m=np.concatenate(curves))
+    got = primed_residuals(model, trialwise)  # type: ignore[arg-type]
+    gathered = primed_residuals(model, whole)  # type: ignore[arg-type]
+    assert np.array_equal(gathered, got)
     want = []
     for t, c in zip(trials, curves, strict=True):
         m = t.time_s <= PRIMED_WINDOW_S

@@ -46,6 +46,16 @@ def parameters_json(result: FitResult) -> dict[str, Any]:
     return out
 
 
+def exhaust_path_area_m2(result: FitResult) -> float | None:
+    """The measured exhaust path's effective area at the fit's meter discharge
+    coefficients (the scale every drop-test area takes); None without exhaust_drop.csv."""
+    model = result.model
+    values = dict(zip(model.names, result.theta, strict=True))
+    return model.characterisation.exhaust_path_area_m2(
+        lambda r: model.discharge(values, r) * np.pi * np.asarray(r) ** 2
+    )
+
+
 def statistics_json(result: FitResult, wall_s: float) -> dict[str, Any]:
     pred = result.prediction
     ds = result.model.characterisation.dataset
@@ -62,6 +72,9 @@ def statistics_json(result: FitResult, wall_s: float) -> dict[str, Any]:
         "size (lag-1 autocorrelation of contraction residuals)",
         "wall_time_s": wall_s,
     }
+    path_m2 = exhaust_path_area_m2(result)
+    if path_m2 is not None:  # only a dataset with exhaust_drop.csv has the key
+        stats["exhaust_path_area_mm2"] = path_m2 * 1e6
     if ds.launch is not None:
         rl = pred.height_m - ds.launch.height_m
         stats["launch_rmse_mm"] = float(np.sqrt(np.mean(rl**2)) * 1e3)
@@ -139,7 +152,12 @@ def fit(
         f"dynamic: least squares on {len(dataset.contraction.trials)} contraction trials"
         + (f" and {dataset.launch.height_m.size} launches" if dataset.launch else "")
     )
+    if rg.exhaust is not None:
+        say("dynamic: the exhaust path's drop test (exhaust_drop.csv) is in series with every run")
     result = fit_model(model)
     wall = time.perf_counter() - t0
+    path_m2 = exhaust_path_area_m2(result)
+    if path_m2 is not None:
+        say(f"dynamic: exhaust path {path_m2 * 1e6:.3g} mm2 at the fitted meter Cd")
     say(f"dynamic: done in {wall:.1f} s")
     return model_fit(result, wall)
