@@ -2,6 +2,7 @@
 
 Usage: python benchmarks/foreign_worlds.py --worlds N --jobs 2
            [--effects all|none|NAME,...] [--seed S] [--keep DIR] [--timeout S]
+           [--no-exhaust-drop]
        python benchmarks/foreign_worlds.py --rescore DIR [--rescore DIR ...]
 
 For each case ("none", and each hidden effect asked for) N random foreign worlds
@@ -13,6 +14,9 @@ effect x first named cause, "none" when nothing is accepted), the false-positive
 rate on the nulls, for each effect the share ranked first and the share of those
 whose truth falls inside the reported 95 % interval, and the held-out launch
 error (diagnosis.json ``gain.dynamic.launch`` and ``gain.dynamic_with_causes``).
+Each world's lab drop-tests its exhaust path (exhaust_drop.csv, docs/DATASET.md);
+``--no-exhaust-drop`` draws the same worlds without that test, as labs that never
+measured their plumbing (the datasets of earlier runs).
 
 Units: the diagnosis reports the catalogue's magnitude (e.g. deg per launch); the
 worlds' effects have other forms, so truth.json gives each effect's magnitude in a

@@ -114,3 +114,16 @@ def test_the_path_test_holds_the_plumbing_not_a_later_restriction(tmp_path: Path
     lab.generate(tmp_path / "none", seed=5, trials=1, exhaust_path=False)
     assert not (tmp_path / "none" / "exhaust_drop.csv").exists()
     assert load_dataset(tmp_path / "none").exhaust_drop is None
+
+
+def test_the_bench_cli_leaves_the_path_test_out_only_for_a_world(tmp_path: Path, capsys) -> None:
+    from host.cli import main
+
+    assert main(["bench", str(tmp_path / "w"), "--world", "random", "--seed", "5",
+                 "--trials", "1", "--quiet", "--no-exhaust-drop"]) == 0  # fmt: skip
+    assert not (tmp_path / "w" / "exhaust_drop.csv").exists()
+    assert "--no-exhaust-drop" in (tmp_path / "w" / "README.md").read_text()  # regenerates it
+    capsys.readouterr()
+    assert main(["bench", str(tmp_path / "p"), "--no-exhaust-drop", "--quiet"]) == 2
+    assert "--no-exhaust-drop" in capsys.readouterr().err
+    assert not (tmp_path / "p").exists()
