@@ -336,6 +336,8 @@ class Characterisation:
     def strided_frames(self, step: int) -> tuple[np.ndarray, np.ndarray]:
         """(flat index, trial) of every ``step``-th frame of every trial, in trial order:
         the fitted frames of :func:`~host.models.dynamic.residuals.residual_vector`."""
+        # the instance dict, as cached_property's: the dataclass is frozen, the step
+        # is the residuals' to choose (FRAME_STEP), and every evaluation asks for it
         cache = self.__dict__.setdefault("_strided", {})
         if step not in cache:
             sizes = [t.displacement_m.size for t in self.dataset.contraction.trials]
