@@ -51,10 +51,7 @@ def test_the_measured_path_is_in_series_with_every_run(tmp_path: Path, monkeypat
 
     (ds / "exhaust_drop.csv").write_text(PATH_ROWS)
     model = DynamicModel(characterise(load_dataset(ds)))
-    values = dict(zip(model.names, model.start(), strict=True))
-    area = model.characterisation.exhaust_path_area_m2(
-        lambda r: model.discharge(values, r) * np.pi * np.asarray(r) ** 2
-    )
+    area = model.exhaust_path_area_m2(model.start())
     assert area is not None and 1e-7 < area < 1e-4
     series = _series_column(model, monkeypatch)
     assert series.size > 0
@@ -66,12 +63,7 @@ def test_the_measured_path_is_in_series_with_every_run(tmp_path: Path, monkeypat
         text = text.replace(old, new)
     (ds / "exhaust_drop.csv").write_text(text)
     wider = DynamicModel(characterise(load_dataset(ds)))
-    assert (
-        wider.characterisation.exhaust_path_area_m2(
-            lambda r: wider.discharge(values, r) * np.pi * np.asarray(r) ** 2
-        )
-        > area
-    )
+    assert wider.exhaust_path_area_m2(wider.start()) > area
 
 
 def test_a_path_test_without_a_usable_point_is_named(tmp_path: Path) -> None:

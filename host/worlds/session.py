@@ -17,7 +17,9 @@ per-run values or to the world's kernel parameters.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
@@ -117,20 +119,17 @@ def _device_rows(n: int, **cols: np.ndarray | float) -> np.ndarray:
     return kernel.run_matrix(cols, n)
 
 
-def _drop_readings(world: World, kw: np.ndarray, rng: np.random.Generator,
-                   devices: np.ndarray | None,
-                   supplies_kpa: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """(supply reading, drop reading) in Pa for device rows at nominal supplies; with
-    ``devices`` None, of the exhaust path with the gate taken off."""
+def _drop_readings(world: World, rng: np.random.Generator, supplies_kpa: np.ndarray,
+                   drop_at: Callable[[np.ndarray, float], np.ndarray],
+                   ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """(supply reading, drop reading) in Pa at nominal supplies; ``drop_at(supply_abs,
+    fixture_area)`` is the true drop of what is tested (devices, or the exhaust path)."""
     sp, cam = world.supply, world.camera
     n = supplies_kpa.size
     set_pa = supplies_kpa * 1e3
     true = np.where(set_pa > 0, set_pa + sp.gauge_bias_pa
                     + rng.uniform(-1, 1, n) * sp.regulator_band_pa, 0.0)  # fmt: skip
-    if devices is None:
-        drop = kernel.path_drop(kw, true + P_ATM_PA, sp.fixture_area_m2)
-    else:
-        drop = kernel.steady_drop(kw, devices, true + P_ATM_PA, sp.fixture_area_m2)
+    drop = drop_at(true + P_ATM_PA, sp.fixture_area_m2)
     supply_read = np.maximum(true - sp.gauge_bias_pa + rng.normal(0, cam.gauge_noise_pa, n), 0.0)
     drop_read = np.maximum(drop + rng.normal(0.0, cam.differential_noise_pa, n), 0.0)
     return supply_read, drop_read
@@ -146,7 +145,7 @@ def orifice_drop(world: World, kw: np.ndarray) -> dict[str, np.ndarray]:
                           indexing="ij")  # fmt: skip
     k, t, s = k.ravel(), t.ravel(), s.ravel()
     dev = _device_rows(k.size, device_area=area[k], device_sharp=1.0)
-    supply, drop = _drop_readings(world, kw, rng, dev, s)
+    supply, drop = _drop_readings(world, rng, s, partial(kernel.steady_drop, kw, dev))
     return {"radius_mm": nominal[k] * 1e3, "trial": t, "supply_kpa": supply * 1e-3,
             "drop_kpa": drop * 1e-3}  # fmt: skip
 
@@ -160,7 +159,7 @@ def exhaust_drop(world: World, kw: np.ndarray) -> dict[str, np.ndarray]:
     supplies = np.asarray(world.habits.drop_supplies_kpa)
     t, s = np.meshgrid(np.arange(1, DROP_TRIALS + 1), supplies, indexing="ij")
     t, s = t.ravel(), s.ravel()
-    supply, drop = _drop_readings(world, kw, rng, None, s)
+    supply, drop = _drop_readings(world, rng, s, partial(kernel.path_drop, kw))
     return {"trial": t, "supply_kpa": supply * 1e-3, "drop_kpa": drop * 1e-3}
 
 
@@ -200,7 +199,8 @@ def sofd_drop(world: World, kw: np.ndarray, servo: gates.Servo) -> dict[str, np.
     n_s = supplies.size
     cols = gate_rows(world, np.repeat(rack_a, n_s), np.repeat(gap_a, n_s), lift=False)
     dev = _device_rows(rack_a.size * n_s, **cols)
-    supply, drop = _drop_readings(world, kw, rng, dev, np.tile(supplies, rack_a.size))
+    supply, drop = _drop_readings(world, rng, np.tile(supplies, rack_a.size),
+                                  partial(kernel.steady_drop, kw, dev))  # fmt: skip
     return {"angle_deg": np.repeat(ang, n_s), "trial": np.repeat(tri, n_s),
             "supply_kpa": supply * 1e-3, "drop_kpa": drop * 1e-3,
             "rack_deg": np.repeat(rack_a, n_s)}  # fmt: skip

@@ -287,7 +287,7 @@ class DynamicModel:
         angle = np.clip(runs.setting + inp.angle_offset_deg, rig.servo_min_deg, rig.servo_max_deg)
 
         def meter_area(radius_m: np.ndarray) -> np.ndarray:
-            return self.discharge(values, radius_m) * np.pi * np.asarray(radius_m) ** 2
+            return self.meter_area_m2(values, radius_m)
 
         # the gate's correction goes with the commanded angle (a drifted run keeps
         # its block's), interpolated between corrected angles for the jump table
@@ -346,6 +346,18 @@ class DynamicModel:
         is_lu = uniq[:, c("launch")] > 0.5
         res = self._sim_split(glob_c, glob_l, uniq, is_lu)
         return res, inverse.ravel(), x0
+
+    def meter_area_m2(self, values: dict[str, float], radius_m: np.ndarray) -> np.ndarray:
+        """Effective area of an orifice meter of ``radius_m`` at parameters ``values``:
+        the scale every drop-test area is read in (:meth:`Characterisation.equivalent_area_m2
+        <host.models.dynamic.characterisation.Characterisation.equivalent_area_m2>`)."""
+        return self.discharge(values, radius_m) * np.pi * np.asarray(radius_m) ** 2
+
+    def exhaust_path_area_m2(self, theta: np.ndarray) -> float | None:
+        """The measured exhaust path's effective area at ``theta``'s meter discharge
+        coefficients; None when the dataset has no exhaust_drop.csv."""
+        values = dict(zip(self.names, theta, strict=True))
+        return self.characterisation.exhaust_path_area_m2(lambda r: self.meter_area_m2(values, r))
 
     def discharge(self, values: dict[str, float], radius_m: np.ndarray) -> np.ndarray:
         """Orifice discharge coefficient, linear in radius between the meters' extremes."""

@@ -46,16 +46,6 @@ def parameters_json(result: FitResult) -> dict[str, Any]:
     return out
 
 
-def exhaust_path_area_m2(result: FitResult) -> float | None:
-    """The measured exhaust path's effective area at the fit's meter discharge
-    coefficients (the scale every drop-test area takes); None without exhaust_drop.csv."""
-    model = result.model
-    values = dict(zip(model.names, result.theta, strict=True))
-    return model.characterisation.exhaust_path_area_m2(
-        lambda r: model.discharge(values, r) * np.pi * np.asarray(r) ** 2
-    )
-
-
 def statistics_json(result: FitResult, wall_s: float) -> dict[str, Any]:
     pred = result.prediction
     ds = result.model.characterisation.dataset
@@ -72,7 +62,7 @@ def statistics_json(result: FitResult, wall_s: float) -> dict[str, Any]:
         "size (lag-1 autocorrelation of contraction residuals)",
         "wall_time_s": wall_s,
     }
-    path_m2 = exhaust_path_area_m2(result)
+    path_m2 = result.model.exhaust_path_area_m2(result.theta)
     if path_m2 is not None:  # only a dataset with exhaust_drop.csv has the key
         stats["exhaust_path_area_mm2"] = path_m2 * 1e6
     if ds.launch is not None:
@@ -156,7 +146,7 @@ def fit(
         say("dynamic: the exhaust path's drop test (exhaust_drop.csv) is in series with every run")
     result = fit_model(model)
     wall = time.perf_counter() - t0
-    path_m2 = exhaust_path_area_m2(result)
+    path_m2 = model.exhaust_path_area_m2(result.theta)
     if path_m2 is not None:
         say(f"dynamic: exhaust path {path_m2 * 1e6:.3g} mm2 at the fitted meter Cd")
     say(f"dynamic: done in {wall:.1f} s")
