@@ -119,3 +119,16 @@ def test_the_bench_cli_leaves_the_path_test_out_only_for_a_world(tmp_path: Path,
     assert main(["bench", str(tmp_path / "p"), "--no-exhaust-drop", "--quiet"]) == 2
     assert "--no-exhaust-drop" in capsys.readouterr().err
     assert not (tmp_path / "p").exists()
+
+
+def test_calibration_statistics_report_the_path_only_when_measured(tmp_path: Path) -> None:
+    from host.models.dynamic.plugin import fit
+
+    ds = build_dataset(tmp_path / "ds")
+    assert "exhaust_path_area_mm2" not in fit(load_dataset(ds)).statistics
+    (ds / "exhaust_drop.csv").write_text(PATH_ROWS)
+    measured = fit(load_dataset(ds))
+    area_mm2 = measured.statistics["exhaust_path_area_mm2"]
+    fitted = measured.details["fit"]
+    assert area_mm2 == pytest.approx(1e6 * fitted.model.exhaust_path_area_m2(fitted.theta))
+    assert 0.1 < area_mm2 < 100.0
