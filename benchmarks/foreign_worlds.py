@@ -43,6 +43,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections import Counter
 from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -54,10 +55,16 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from host.dataset.rigfile import load_rig  # noqa: E402
+from host.diagnose.causes import REFUSAL_CONDITIONS, refusals  # noqa: E402
 from host.diagnose.gain import off_end_stop_mean  # noqa: E402
 from host.worlds.effects import EFFECTS, to_comparable  # noqa: E402
 
 CAUSES = ["none", *EFFECTS]
+MISS_CONDITIONS = {
+    "second": "accepted, but behind another cause",
+    "absent": "not in the diagnosis's list of causes",
+}
+"""The benchmark's own miss codes, beside the diagnosis's refusal conditions."""
 
 
 def exhaust_path_m2(truth: Mapping[str, Any]) -> float:
@@ -107,6 +114,7 @@ def score(
         out["truth"] = eff["magnitude"]
         out["truth_catalogue"] = eff["catalogue"]["equivalent"]
         cause = next((c for c in diagnosis.get("causes", []) if c["name"] == true), None)
+        out["missed_because"] = [] if named == true else missed_because(cause, accepted)
         if cause is not None and cause.get("magnitude") is not None:
             out["reported_catalogue"] = cause["magnitude"]
             out["reported"] = to_comparable(mapping, cause["magnitude"])
@@ -149,6 +157,20 @@ def score(
     # a null world: correct when nothing is named, an unexplained discrepancy or not
     out["correct"] = named == true
     return out
+
+
+def missed_because(cause: Mapping[str, Any] | None, accepted: list[str]) -> list[dict[str, str]]:
+    """Why the hidden cause was not named first: accepted behind another, or the
+    conditions its entry failed (diagnosis.json ``refused_because``; derived by the
+    diagnosis's own :func:`refusals` for a diagnosis written before that field)."""
+    if cause is None:
+        return [{"condition": "absent", "why": "not among the diagnosis's causes"}]
+    if cause["accepted"]:
+        return [{"condition": "second", "why": f"accepted, after {accepted[0]}"}]
+    evidence = cause.get("evidence") or {}
+    if "refused_because" in evidence:
+        return list(evidence["refused_because"])
+    return refusals(evidence)
 
 
 def _run(
@@ -246,6 +268,8 @@ def _line(r: Mapping[str, Any]) -> str:
         f"{_fmt(r['dynamic_with_causes_max_pct'], '.1f')} %"
         f" (off the end stop {_fmt(r.get('dynamic_open_mean_pct'), '.1f')} %)"
     )
+    if r.get("missed_because"):
+        text += f"; {r['true']} missed: " + "; ".join(m["why"] for m in r["missed_because"])
     if np.isfinite(r["bench_s"]):  # a rescored world has no timings
         text += f" ({r['bench_s']:.0f} + {r['diagnose_s']:.0f} s)"
     if r["case"] == "none" and "exhaust_path_mm2" in r:
@@ -319,6 +343,16 @@ def report(results: list[dict[str, Any]], cases: list[str], wall_s: float, jobs:
                 )
                 + f"   [{EFFECTS[case].unit}]"
             )
+            missed = Counter(m["condition"] for r in rows for m in r.get("missed_because", []))
+            if missed:
+                lines.append(
+                    "      missed, by the condition failed (a world can fail several): "
+                    + ", ".join(f"{c} {n}" for c, n in missed.most_common())
+                )
+        seen = sorted({m["condition"] for r in ok for m in r.get("missed_because", [])})
+        if seen:
+            words = {**REFUSAL_CONDITIONS, **MISS_CONDITIONS}
+            lines.append("  conditions: " + "; ".join(f"{c}: {words.get(c, c)}" for c in seen))
     for label in ("dynamic", "dynamic_with_causes"):
         means = [r[f"{label}_mean_pct"] for r in ok if r[f"{label}_mean_pct"] is not None]
         maxes = [r[f"{label}_max_pct"] for r in ok if r[f"{label}_max_pct"] is not None]

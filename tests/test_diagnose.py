@@ -203,6 +203,53 @@ def test_screen_projection_is_the_cost_after_a_linear_refit() -> None:
     assert project(a[:, 3]) > 0.5 * float(a[:, 3] @ a[:, 3])
 
 
+def test_refusals_name_each_failed_condition_with_its_figure() -> None:
+    from host.diagnose.causes import REFUSAL_CONDITIONS, refusals
+
+    passing = {
+        "delta_bic": -20.0,
+        "held_out_error_removed_percent": 12.0,
+        "fits_better": True,
+        "excludes_off": True,
+        "signature_test": {"testable": True, "passed": True, "gain": 3.0, "p": 0.025,
+                           "alpha": 0.05},
+        "predicts_openings": True,
+        "launch_error_angle_held_out_percent": None,
+    }  # fmt: skip
+
+    def codes(**change: object) -> list[str]:
+        return [r["condition"] for r in refusals({**passing, **change})]
+
+    # met every condition: only another cause's lower BIC can have kept it out
+    assert codes() == ["round"]
+    assert codes(delta_bic=None, screen_score=0.0) == ["screen"]
+    assert codes(fits_better=False, held_out_error_removed_percent=-2.9) == ["held_out"]
+    assert codes(fits_better=False, delta_bic=-3.9) == ["bic"]
+    assert codes(fits_better=False, excludes_off=False) == ["interval"]
+    assert codes(fits_better=False) == ["interval"]  # a diagnosis without excludes_off
+    untestable = {"testable": False, "passed": False, "reason_untestable": "no primed rows"}
+    assert codes(signature_test=untestable) == ["signature_untestable"]
+    shown = {"testable": True, "passed": False, "gain": 1.0, "p": 0.275, "alpha": 0.05}
+    assert codes(signature_test=shown) == ["signature"]
+    opening = {"without": 2.61, "with": 4.66, "without_off_end_stop": 1.94,
+               "with_off_end_stop": 2.01}  # fmt: skip
+    refused = refusals(
+        {**passing, "predicts_openings": False, "launch_error_angle_held_out_percent": opening}
+    )
+    assert refused == [
+        {
+            "condition": "openings",
+            "why": "predicts the launches at a held-out angle worse off the end stop "
+            "(1.94 -> 2.01 %)",
+        }
+    ]
+    several = codes(fits_better=False, delta_bic=7.3, signature_test=shown, predicts_openings=False)
+    assert several == ["bic", "signature", "openings"]
+    every = {"screen", "held_out", "bic", "interval", "signature_untestable", "signature",
+             "openings", "round"}  # fmt: skip
+    assert set(REFUSAL_CONDITIONS) == every
+
+
 def test_error_pattern_signs() -> None:
     rows = [
         {"angle_deg": 16.0 * p / 10, "percent_open": p, "error_percent": e}
@@ -252,6 +299,7 @@ def test_hidden_effect_is_named_first(effect: str, pooled_diagnoses: dict) -> No
     else:
         assert opening is None
     assert first["evidence"]["predicts_openings"]
+    assert first["evidence"]["refused_because"] == []
     # an accepted cause leaves no discrepancy beyond the noise
     assert not doc["discrepancy"]["present"], doc["discrepancy"]["statement"]
     # a named cause's interval is its profile (docs/DIAGNOSE.md, section 4-5)
@@ -299,6 +347,13 @@ def test_foreign_null_names_no_cause_and_reports_the_discrepancy(pooled_diagnose
     assert better, "no cause lowers the cost here any more: the refusal is not tested"
     for c in better:
         assert not c["evidence"]["signature_test"]["passed"], c["name"]
+        assert "signature" in {r["condition"] for r in c["evidence"]["refused_because"]}
+    # every cause not accepted says which condition of the rule refused it
+    from host.diagnose.causes import REFUSAL_CONDITIONS
+
+    for c in doc["causes"]:
+        codes = {r["condition"] for r in c["evidence"]["refused_because"]}
+        assert codes and codes <= set(REFUSAL_CONDITIONS), (c["name"], codes)
     disc = doc["discrepancy"]
     assert disc["present"] and disc["contraction_beyond_noise"]
     assert disc["contraction"]["misfit_over_noise"] > 1.0
@@ -311,6 +366,7 @@ def test_foreign_null_names_no_cause_and_reports_the_discrepancy(pooled_diagnose
     assert "unexplained discrepancy" in summary_line(doc)
     page = markdown(SimpleNamespace(doc=doc), ["discrepancy.png"])  # type: ignore[arg-type]
     assert "## Unexplained discrepancy" in page and "![discrepancy.png]" in page
+    assert "Why the others were not accepted:" in page
     assert "## Signature tests" in page
 
 

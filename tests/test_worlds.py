@@ -492,6 +492,39 @@ def test_the_benchmark_sets_a_named_restriction_beside_the_worlds_exhaust_path()
     assert "restriction_mm2" not in quiet and quiet["correct"]
 
 
+def test_the_benchmark_says_why_a_hidden_cause_was_missed() -> None:
+    """An effect world whose hidden cause is not named first carries the conditions its
+    entry failed: the diagnosis's ``refused_because``, derived by the same function for
+    a diagnosis written without it, or "second" when another cause came first."""
+    _benchmarks_importable()
+    import foreign_worlds
+
+    effect = {
+        "magnitude": 4.6,
+        "catalogue": {"equivalent": 0.65, "to_comparable": {"offset": 0.0, "scale": 7.0}},
+    }
+    truth = {"effects": {"rack_drift": effect}, "world": {}}
+    screened = {"name": "rack_drift", "accepted": False, "magnitude": None,
+                "evidence": {"delta_bic": None, "screen_score": 0.0}}  # fmt: skip
+    r = foreign_worlds.score({"accepted": [], "causes": [screened], "gain": {}}, truth)
+    assert [m["condition"] for m in r["missed_because"]] == ["screen"]
+    written = {**screened, "evidence": {"refused_because": [{"condition": "bic", "why": "x"}]}}
+    r = foreign_worlds.score({"accepted": [], "causes": [written], "gain": {}}, truth)
+    assert r["missed_because"] == [{"condition": "bic", "why": "x"}]
+    behind = {**screened, "accepted": True, "magnitude": 0.6, "ci95": [0.4, 0.8]}
+    doc = {"accepted": ["softening", "rack_drift"], "causes": [behind], "gain": {}}
+    r = foreign_worlds.score(doc, truth)
+    assert r["missed_because"][0]["condition"] == "second" and not r["ranked_first"]
+    hit = foreign_worlds.score({"accepted": ["rack_drift"], "causes": [behind], "gain": {}}, truth)
+    assert hit["missed_because"] == [] and hit["ranked_first"]
+    row = {"case": "rack_drift", "seed": 1, "bench_s": float("nan"), "diagnose_s": 0.0, **r}
+    for key in ("dynamic", "dynamic_with_causes"):
+        row[f"{key}_mean_pct"] = row[f"{key}_max_pct"] = None
+    summary = foreign_worlds.report([row], ["rack_drift"], 0.0, 0)
+    assert "missed, by the condition failed (a world can fail several): second 1" in summary
+    assert "second: accepted, but behind another cause" in summary
+
+
 def test_the_benchmark_rescores_kept_worlds_without_running_them(tmp_path: Path) -> None:
     """``--rescore DIR`` reads what ``--keep DIR`` left (a world and its diagnosis) and
     scores it again against the world's truth, the rig's end stop and bore included."""

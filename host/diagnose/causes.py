@@ -9,7 +9,7 @@ and for an accepted cause where it removes error (:func:`_signature`).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -17,7 +17,13 @@ import numpy as np
 from host.dataset import Dataset
 from host.diagnose import breakdown
 from host.diagnose.parameters import at_bounds, confounded_rows, param_entry
-from host.diagnose.selection import SelectionResult, magnitude, ranking
+from host.diagnose.selection import (
+    BIC_STRONG,
+    SCREEN_KEEP,
+    SelectionResult,
+    magnitude,
+    ranking,
+)
 from host.models.causes import CATALOGUE
 from host.models.dynamic.fitting import FitResult
 from host.models.dynamic.profile import profile_ci95
@@ -83,6 +89,7 @@ def causes_report(
                     "held_out_error_removed_percent": 100.0 * tr.cv_gain,
                     "cv_scheme": tr.scheme,
                     "fits_better": tr.fits_better,
+                    "excludes_off": tr.excludes_off,
                     "signature_test": tr.signature.to_json() if tr.signature else None,
                     "launch_error_angle_held_out_percent": tr.opening_errors,
                     "predicts_openings": tr.predicts_openings,
@@ -138,7 +145,77 @@ def causes_report(
         c["evidence"].setdefault(
             "screen_score", sel.scores.get(c["evidence"]["round"], {}).get(c["name"])
         )
+        c["evidence"]["refused_because"] = [] if c["accepted"] else refusals(c["evidence"])
     return causes
+
+
+def refusals(evidence: Mapping[str, Any]) -> list[dict[str, str]]:
+    """Why a cause that was not accepted was refused: each condition of the selection
+    rule (:data:`host.diagnose.selection.SELECTION_RULE`) it failed, as
+    ``{"condition", "why"}``: a fixed code (:data:`REFUSAL_CONDITIONS`) and the
+    condition with its figure in words.
+
+    Read from the cause's ``evidence`` in diagnosis.json, so a diagnosis written
+    before the ``refused_because`` field can be labelled the same way
+    (benchmarks/foreign_worlds.py). A cause that met every condition and was still
+    not accepted lost its round to another cause with a lower BIC.
+    """
+    out: list[dict[str, str]] = []
+
+    def refuse(condition: str, why: str) -> None:
+        out.append({"condition": condition, "why": why})
+
+    if evidence.get("delta_bic") is None:
+        score = evidence.get("screen_score")
+        shown = "-" if score is None else f"{score:.2f}"
+        best = f"not among its round's best {SCREEN_KEEP}"
+        refuse("screen", f"screened out: linearised score {shown}, {best}")
+        return out
+    if not evidence.get("fits_better"):
+        removed = evidence.get("held_out_error_removed_percent")
+        d_bic = evidence["delta_bic"]
+        if removed is not None and removed <= 0:
+            refuse("held_out", f"held-out error not lowered ({removed:+.1f} % removed)")
+        if d_bic >= -BIC_STRONG:
+            refuse("bic", f"dBIC {d_bic:+.1f}, not below -{BIC_STRONG:g}")
+        if not out or evidence.get("excludes_off") is False:
+            refuse("interval", "its 95 % interval does not exclude off")
+    test = evidence.get("signature_test") or {}
+    if test and not test.get("passed"):
+        if not test.get("testable", True):
+            refuse("signature_untestable", f"signature untestable: {test.get('reason_untestable')}")
+        elif test.get("gain") is not None and test["gain"] <= 0:
+            refuse("signature", "signature not shown: no gain on its evidence")
+        else:
+            refuse("signature", f"signature not shown: p {_p(test.get('p'))} > {test.get('alpha')}")
+    if evidence.get("predicts_openings") is False:
+        e = evidence.get("launch_error_angle_held_out_percent") or {}
+        off = e.get("without_off_end_stop") is not None and e.get("with_off_end_stop") is not None
+        keys = ("without_off_end_stop", "with_off_end_stop") if off else ("without", "with")
+        a, b = e.get(keys[0]), e.get(keys[1])
+        where = "off the end stop" if off else "over all angles"
+        figures = f" ({a:.2f} -> {b:.2f} %)" if a is not None and b is not None else ""
+        refuse("openings", f"predicts the launches at a held-out angle worse {where}{figures}")
+    if not out:
+        refuse("round", "met every condition; another cause lowered the BIC more in its round")
+    return out
+
+
+REFUSAL_CONDITIONS = {
+    "screen": "not refitted: the screen ranked it below its round's best",
+    "held_out": "the leave-one-out held-out error did not fall",
+    "bic": f"the BIC did not fall by more than {BIC_STRONG:g}",
+    "interval": "the magnitude's 95 % interval reaches off",
+    "signature_untestable": "the dataset lacks the evidence its signature needs",
+    "signature": "its signature test did not pass (placebos)",
+    "openings": "it predicts held-out openings worse (a claim about the opening)",
+    "round": "it met every condition but another cause was accepted in its round",
+}
+"""The codes of :func:`refusals`' ``condition``, each in words (docs/DIAGNOSE.md)."""
+
+
+def _p(p: float | None) -> str:
+    return "-" if p is None else f"{p:.3f}"
 
 
 def comparable_entry(

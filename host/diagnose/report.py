@@ -242,6 +242,18 @@ def _signature_cell(test: dict[str, Any] | None) -> str:
     return f"{'shown' if test['passed'] else 'not shown'} (p {_fmt(test['p'], '.3f')})"
 
 
+def _refusals_section(causes: list[dict[str, Any]]) -> list[str]:
+    """Why each cause not accepted was refused (diagnosis.json ``refused_because``)."""
+    refused = [c for c in causes if not c["accepted"] and c["evidence"].get("refused_because")]
+    if not refused:
+        return []
+    lines = ["Why the others were not accepted:", ""]
+    for c in refused:
+        why = "; ".join(r["why"] for r in c["evidence"]["refused_because"])
+        lines.append(f"- `{c['name']}`: {why}")
+    return [*lines, ""]
+
+
 def _signature_section(causes: list[dict[str, Any]]) -> list[str]:
     """Every fitted cause's signature test: its gain on its evidence against its placebos'."""
     tested = [c for c in causes if c["evidence"].get("signature_test")]
@@ -422,6 +434,7 @@ def markdown(diag: Diagnosis, figures: list[str]) -> str:
             f"{', '.join(c.get('flags', [])) or '-'} |"
         )
     lines.append("")
+    lines += _refusals_section(d["causes"])
     lines += _signature_section(d["causes"])
     lines += _openings_section(d["causes"])
     for c in d["causes"]:
