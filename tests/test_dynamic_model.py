@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -188,6 +189,40 @@ def test_profile_interval_reaches_the_threshold_at_its_ends(self_fit: FitResult)
         assert 0.6 * PROFILE_CHI2_95 < rise < 1.6 * PROFILE_CHI2_95, (end, rise)
     c_lo, c_hi = res.ci95(name)
     assert 0.5 < (hi - lo) / (c_hi - c_lo) < 2.0, (prof.ci95, (c_lo, c_hi))
+
+
+@pytest.mark.slow
+def test_a_profile_that_finds_a_lower_cost_restarts_from_it(
+    self_fit: FitResult, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A reference polish that stops short (here: given one evaluation, from a value
+    four sd off the optimum) leaves pinned points below its cost. The profile then
+    polishes again from the lowest of them and reports that optimum, its interval
+    around it: the value the interval is about is the fit's again, not the start's."""
+    import host.models.dynamic.profile as profile
+
+    res = self_fit
+    name = "moving_mass_kg"
+    i = res.model.names.index(name)
+    off = res.theta.copy()
+    off[i] += 4.0 * res.sd(name)
+    real_fit, calls = profile.fit, []
+
+    def short_first_polish(model, **kw):
+        calls.append(kw.get("max_nfev"))
+        if len(calls) == 1:  # the first reference polish only
+            kw["max_nfev"] = 1
+        return real_fit(model, **kw)
+
+    monkeypatch.setattr(profile, "fit", short_first_polish)
+    prof = profile.profile_ci95(replace(res, theta=off), name)
+    assert prof.restarts, "the stopped-short reference was not restarted"
+    assert prof.restarts[0][0] == pytest.approx(off[i])  # the first reference, stuck
+    lo, hi = prof.ci95
+    assert lo < prof.value < hi
+    assert lo < res.value(name) < hi  # back around the real optimum
+    assert abs(prof.value - res.value(name)) < abs(off[i] - res.value(name)) / 4
+    assert prof.lower_cost_at is None
 
 
 def test_fit_is_deterministic(self_data: Path, self_fit: FitResult) -> None:

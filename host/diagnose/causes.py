@@ -57,12 +57,16 @@ def causes_report(
             interval = {
                 "ci95_method": "profile",
                 "ci95_covariance": [lo, hi] if lo is not None else None,
+                "magnitude_fit": v,
                 "profile_open_ends": list(prof.open_ends),
                 "profile_points": [[mp.reported(x), d] for x, d in prof.points],
+                "profile_restarts": [[mp.reported(a), mp.reported(b)] for a, b in prof.restarts],
                 "profile_lower_cost_at": (
                     None if prof.lower_cost_at is None else mp.reported(prof.lower_cost_at)
                 ),
             }
+            # the magnitude the interval is about: the profile's own optimum
+            v = mp.reported(prof.value)
             lo, hi = mp.reported(prof.ci95[0]), mp.reported(prof.ci95[1])
         causes.append(
             {
@@ -73,8 +77,8 @@ def causes_report(
                 "unit": cause.magnitude_param.unit,
                 "ci95": [lo, hi] if lo is not None else None,
                 "parameters": [
-                    # the magnitude's entry carries the same interval as the cause
-                    {**entry, "ci95": [lo, hi] if lo is not None else None}
+                    # the magnitude's entry carries the same value and interval as the cause
+                    {**entry, "value": v, "ci95": [lo, hi] if lo is not None else None}
                     if entry["name"] == cause.magnitude_param.name
                     else entry
                     for entry in (param_entry(tr.result, p.name) for p in cause.params)
