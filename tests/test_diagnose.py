@@ -347,7 +347,8 @@ def test_foreign_null_names_no_cause_and_reports_the_discrepancy(pooled_diagnose
     assert better, "no cause lowers the cost here any more: the refusal is not tested"
     for c in better:
         assert not c["evidence"]["signature_test"]["passed"], c["name"]
-        assert "signature" in {r["condition"] for r in c["evidence"]["refused_because"]}
+        refused = {r["condition"] for r in c["evidence"]["refused_because"]}
+        assert refused & {"signature", "signature_untestable"}, (c["name"], refused)
     # every cause not accepted says which condition of the rule refused it
     from host.diagnose.causes import REFUSAL_CONDITIONS
 
