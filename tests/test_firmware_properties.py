@@ -158,8 +158,8 @@ class FirmwareMachine(RuleBasedStateMachine):
         self.manual = False  # a manual prime runs
         self.supply = False
         self.supply_since = 0
-        self.gate = Gate()  # where the gate physically may be (safety checks)
-        self.known = Gate()  # what the firmware can know of it (liveness deadlines)
+        self.gate = Gate(self._settle)  # where the gate physically may be (safety checks)
+        self.known = Gate(self._settle)  # what the firmware can know of it (deadlines)
         self.exempt_until = -1  # ms of a manual EXHAUST reply: that vent is ordered
         self.abort_vent_by: int | None = None
         self.saved: dict[str, int] | None = None  # what the last SAVE wrote
@@ -260,7 +260,7 @@ class FirmwareMachine(RuleBasedStateMachine):
 
     def _servo_to(self, ms: int, angle: int) -> None:
         for gate in (self.gate, self.known):
-            gate.move(ms, angle, self._settle)
+            gate.move(ms, angle)
 
     def _check_outputs(self) -> None:
         assert self.sim.lost == 0 and not self.sim.hung
@@ -367,21 +367,29 @@ FULL_RANGE = (0, 1800)
 @dataclass
 class Gate:
     """Where the SOFD gate may be: a move cut short leaves it anywhere between the
-    angles commanded since it last settled (docs/SAFETY.md, the servo model)."""
+    angles commanded since it last settled (docs/SAFETY.md, the servo model). When
+    the last move ends follows from the settle settings in force when it is asked,
+    so a settle time SET while the gate moves applies to that move."""
 
+    settle: Callable[[int], int]
     angle: int = 0
     span: tuple[int, int] = (0, 0)
-    settled_at: int = 0
+    moved_at: int = 0
+    travel: int = 0
+
+    @property
+    def settled_at(self) -> int:
+        return self.moved_at + self.settle(self.travel)
 
     def span_at(self, ms: int) -> tuple[int, int]:
         if ms >= self.settled_at:
             return (self.angle, self.angle)
         return (min(self.span[0], self.angle), max(self.span[1], self.angle))
 
-    def move(self, ms: int, angle: int, settle: Callable[[int], int]) -> None:
+    def move(self, ms: int, angle: int) -> None:
         lo, hi = self.span_at(ms)
         self.span = (lo, hi)
-        self.settled_at = ms + settle(max(abs(angle - lo), abs(angle - hi)))
+        self.moved_at, self.travel = ms, max(abs(angle - lo), abs(angle - hi))
         self.angle = angle
 
     @classmethod
@@ -390,7 +398,7 @@ class Gate:
     ) -> Gate:
         """The firmware commands ``angle`` at boot; the gate is somewhere in ``was``."""
         lo, hi = min(was[0], angle), max(was[1], angle)
-        return cls(angle, (lo, hi), ms + settle(max(angle - lo, hi - angle)))
+        return cls(settle, angle, (lo, hi), ms, max(angle - lo, hi - angle))
 
 
 def image_valid(image: bytes) -> bool:

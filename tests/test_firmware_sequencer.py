@@ -73,6 +73,35 @@ def test_settling_holds_the_supply_until_the_servo_arrives(fw):
     assert events(fw.read_lines())["EXHAUST"] == t0 + settle_ms(angle)
 
 
+@pytest.mark.parametrize("per_deg", [20, 1])
+def test_a_settle_time_set_while_the_gate_moves_applies_to_that_move(fw, per_deg):
+    """ANGLE, then SET settle_ms_per_deg before the gate arrives, then a JUMP to that
+    same angle: the JUMP waits for the move as the settings now describe it, slower
+    or faster (the fuzzer's 'EXHAUST before the servo had settled')."""
+    fw.command("SET prime_timeout_ms 20000")
+    fw.command("SET prime_ms 10")
+    fw.run(2000)  # the boot move has settled
+    rest = round(fw.timeline[-1].angle_deg * 10)
+    reply = fw.command("JUMP 120", 1)[0]
+    angle = round(float(reply.split()[-1]) * 10)
+    fw.run(3000)
+    assert "DONE" in events(fw.read_lines())
+    assert fw.command(f"ANGLE {rest / 10:.1f}", 1) == [f"OK ANGLE {rest / 10:.1f}"]
+    fw.run(2000)
+    fw.read_lines()
+    moved_at = fw.millis
+    assert fw.command(f"ANGLE {angle / 10:.1f}", 1)[0].startswith("OK ANGLE")
+    fw.run(5)  # a later millisecond: the move is under way
+    assert fw.command(f"SET settle_ms_per_deg {per_deg}", 1) == [
+        f"OK SET settle_ms_per_deg {per_deg}"
+    ]
+    fw.command("JUMP 120", 1)
+    fw.run(SETTLE_BASE_MS + 20 * abs(angle - rest) // 10 + 50)
+    arrival = moved_at + SETTLE_BASE_MS + (per_deg * abs(angle - rest) + 9) // 10
+    exhaust = events(fw.read_lines())["EXHAUST"]
+    assert exhaust == max(arrival, moved_at + 5 + 1 + 10)  # or prime_ms, if that is later
+
+
 def test_hardware_commands_are_busy_during_a_jump_but_queries_are_not(fw):
     fw.command("JUMP 100", 1)
     for line in ("JUMP 50", "ANGLE 10", "PRIME", "EXHAUST", "SET prime_ms 900", "SAVE", "TABLE?"):

@@ -53,11 +53,14 @@
 
 
 /* The SOFD gate: a move cut short leaves it anywhere between the angles commanded
- * since it last settled. */
+ * since it last settled. When the move ends follows from the settle settings in
+ * force when it is asked, so a settle time SET while the gate is still moving
+ * applies to that move (the settings are the only description of the servo). */
 typedef struct {
-    uint16_t angle;      /* last commanded angle, 0.1 deg */
-    uint32_t settled_at; /* when the servo is sure to be at `angle` */
-    uint16_t lo, hi;     /* where the servo may be while moving */
+    uint16_t angle;    /* last commanded angle, 0.1 deg */
+    uint32_t moved_at; /* when `angle` was commanded */
+    uint32_t travel;   /* that move's travel from the farthest place, 0.1 deg */
+    uint16_t lo, hi;   /* where the servo may be while moving */
 } gate_t;
 
 static struct {
@@ -85,12 +88,14 @@ static struct {
     bool booted;            /* past the first power-on (the gate's place is known) */
 } h;
 
+static uint32_t gate_settled_at(const gate_t *g);
+
 static void fail(const char *what)
 {
     fprintf(stderr, "INVARIANT VIOLATED at %u ms: %s\n", (unsigned)h.now, what);
     fprintf(stderr, "  model: supply %d since %u, angle %u settled at %u (span %u..%u), "
                     "jump %d abort %d vent by %u\n",
-            h.supply, (unsigned)h.supply_since, h.gate.angle, (unsigned)h.gate.settled_at,
+            h.supply, (unsigned)h.supply_since, h.gate.angle, (unsigned)gate_settled_at(&h.gate),
             h.gate.lo, h.gate.hi, h.in_jump, h.aborting, (unsigned)h.abort_deadline);
     abort();
 }
@@ -105,6 +110,9 @@ static uint32_t settle_ms(uint32_t travel_tenths)
 }
 
 static uint32_t dist(uint16_t a, uint16_t b) { return a > b ? (uint32_t)(a - b) : (uint32_t)(b - a); }
+
+/* When the gate is sure to be at its commanded angle, under today's settings. */
+static uint32_t gate_settled_at(const gate_t *g) { return g->moved_at + settle_ms(g->travel); }
 
 /* ---- invariant 1: the harness's own line assembly --------------------------------- */
 
@@ -220,31 +228,45 @@ static void tx_drain(void)
 
 /* ---- invariants 2-4 on the output timeline ---------------------------------------- */
 
-/* When a command to `angle` at `ms` is sure to have settled, and the span the
- * servo may occupy meanwhile (spec: settle_base_ms + settle_ms_per_deg * travel,
- * travel from the farthest place the servo may still be). */
-static uint32_t settle_deadline(const gate_t *g, uint32_t ms, uint16_t angle, uint16_t *lo,
-                                uint16_t *hi)
+/* The farthest of lo..hi from `angle`. */
+static uint32_t travel_to(uint16_t angle, uint16_t lo, uint16_t hi)
+{
+    return dist(angle, lo) > dist(angle, hi) ? dist(angle, lo) : dist(angle, hi);
+}
+
+/* When a command to `angle` at `ms` is sure to have settled (spec:
+ * settle_base_ms + settle_ms_per_deg * travel, travel from the farthest place the
+ * servo may still be); its travel and the span the servo may occupy meanwhile go
+ * to *travel, *lo and *hi. A command to the angle already commanded adds no
+ * travel and leaves the move as it is. */
+static uint32_t settle_deadline(const gate_t *g, uint32_t ms, uint16_t angle, uint32_t *travel,
+                                uint16_t *lo, uint16_t *hi)
 {
     *lo = g->lo;
     *hi = g->hi;
+    *travel = g->travel;
+    uint32_t previous_end = gate_settled_at(g);
     if (angle == g->angle) { /* already heading there: no new travel */
-        return ms + settle_ms(0u) > g->settled_at ? ms + settle_ms(0u) : g->settled_at;
+        return ms + settle_ms(0u) > previous_end ? ms + settle_ms(0u) : previous_end;
     }
-    if (ms >= g->settled_at) {
+    if (ms >= previous_end) {
         *lo = *hi = g->angle; /* the previous move finished */
     } else if (g->angle < *lo) {
         *lo = g->angle;
     } else if (g->angle > *hi) {
         *hi = g->angle;
     }
-    uint32_t travel = dist(angle, *lo) > dist(angle, *hi) ? dist(angle, *lo) : dist(angle, *hi);
-    return ms + settle_ms(travel);
+    *travel = travel_to(angle, *lo, *hi);
+    return ms + settle_ms(*travel);
 }
 
 static void gate_command(gate_t *g, uint32_t ms, uint16_t angle)
 {
-    g->settled_at = settle_deadline(g, ms, angle, &g->lo, &g->hi);
+    if (angle == g->angle) {
+        return;
+    }
+    (void)settle_deadline(g, ms, angle, &g->travel, &g->lo, &g->hi);
+    g->moved_at = ms;
     g->angle = angle;
 }
 
@@ -260,9 +282,8 @@ static void gate_boot(gate_t *g, uint16_t angle, uint16_t lo, uint16_t hi)
     g->angle = angle;
     g->lo = angle < lo ? angle : lo;
     g->hi = angle > hi ? angle : hi;
-    uint32_t travel = dist(angle, g->lo) > dist(angle, g->hi) ? dist(angle, g->lo)
-                                                                : dist(angle, g->hi);
-    g->settled_at = h.now + settle_ms(travel);
+    g->travel = travel_to(angle, g->lo, g->hi);
+    g->moved_at = h.now;
 }
 
 static void timeline_drain(void)
@@ -286,7 +307,7 @@ static void timeline_drain(void)
                 if (s->ms - h.supply_since > settings_get(SETTING_PRIME_TIMEOUT_MS)) {
                     fail("SUPPLY longer than prime_timeout_ms");
                 }
-                if (!h.exempt_exhaust && s->ms < h.gate.settled_at) {
+                if (!h.exempt_exhaust && s->ms < gate_settled_at(&h.gate)) {
                     fail("EXHAUST before the servo had settled");
                 }
             }
@@ -357,7 +378,7 @@ static void after_reset(void)
     if (h.booted) {
         lo = h.gate.lo < h.gate.angle ? h.gate.lo : h.gate.angle;
         hi = h.gate.hi > h.gate.angle ? h.gate.hi : h.gate.angle;
-        if (h.now >= h.gate.settled_at) {
+        if (h.now >= gate_settled_at(&h.gate)) {
             lo = hi = h.gate.angle; /* the last move had finished */
         }
     }
@@ -373,7 +394,8 @@ static void tick_checked(bool abort_sent)
     /* An abort re-commands the minimum-flow angle even when the gate is already
      * on its way there; the vent deadline is that command's settle time. */
     uint16_t lo, hi;
-    uint32_t vent_by = settle_deadline(&h.known, h.now, servo_min_angle(), &lo, &hi);
+    uint32_t travel;
+    uint32_t vent_by = settle_deadline(&h.known, h.now, servo_min_angle(), &travel, &lo, &hi);
     sim_run(1);
     h.time_used++;
     h.exempt_exhaust = false;
@@ -391,7 +413,8 @@ static void tick_checked(bool abort_sent)
         }
         h.in_jump = false;
         h.aborting = sequencer_busy();
-        h.abort_deadline = vent_by > h.known.settled_at ? vent_by : h.known.settled_at;
+        uint32_t known_end = gate_settled_at(&h.known);
+        h.abort_deadline = vent_by > known_end ? vent_by : known_end;
         if (!h.aborting && h.supply) {
             fail("an abort left the valve on SUPPLY with nothing to end it");
         }

@@ -11,7 +11,13 @@ static uint16_t angle_now;
  * short by the next one leaves it anywhere between the angles commanded since it
  * last settled, so travel times are taken from the far end of that span. */
 static uint16_t span_lo, span_hi;
-static uint32_t settled_at;
+/* The last move: when it was commanded and its travel (0.1 deg). When it ends is
+ * derived from the settle settings in force, never stored: a settle time SET
+ * while the gate is still on its way (ANGLE, then SET settle_ms_per_deg, then a
+ * JUMP to the same angle) applies to that move too, so a slower servo declared
+ * late is still waited for. */
+static uint32_t moved_at;
+static uint16_t travel_of_move;
 
 uint16_t servo_min_angle(void) { return (uint16_t)(settings_get(SETTING_SERVO_MIN_DEG) * 10u); }
 uint16_t servo_max_angle(void) { return (uint16_t)(settings_get(SETTING_SERVO_MAX_DEG) * 10u); }
@@ -33,10 +39,13 @@ static uint32_t settle_of(uint32_t travel)
 
 static uint32_t distance(uint16_t a, uint16_t b) { return a > b ? a - b : b - a; }
 
+static uint32_t settled_at(void) { return moved_at + settle_of(travel_of_move); }
+
 uint32_t servo_move(uint16_t angle)
 {
     uint32_t now = hal_millis();
-    bool settled = (int32_t)(now - settled_at) >= 0;
+    uint32_t end = settled_at();
+    bool settled = (int32_t)(now - end) >= 0;
     if (settled) {
         span_lo = span_hi = angle_now; /* the last move finished */
     }
@@ -45,7 +54,7 @@ uint32_t servo_move(uint16_t angle)
          * gate does not move, so when it is there stays as it was; the caller
          * waits for that, and at least the base time of a zero travel. */
         hal_servo_write_us(pulse_of(angle));
-        uint32_t left = settled ? 0u : settled_at - now;
+        uint32_t left = settled ? 0u : end - now;
         return left > settle_of(0u) ? left : settle_of(0u);
     }
     if (angle_now < span_lo) {
@@ -56,10 +65,10 @@ uint32_t servo_move(uint16_t angle)
     uint32_t from_lo = distance(angle, span_lo);
     uint32_t from_hi = distance(angle, span_hi);
     angle_now = angle;
-    uint32_t settle = settle_of(from_lo > from_hi ? from_lo : from_hi);
+    moved_at = now;
+    travel_of_move = (uint16_t)(from_lo > from_hi ? from_lo : from_hi);
     hal_servo_write_us(pulse_of(angle)); /* after angle_now: the host HAL logs both */
-    settled_at = now + settle;
-    return settle;
+    return settle_of(travel_of_move);
 }
 
 /* After a reset the servo is wherever it was last commanded (a watchdog reset
@@ -74,5 +83,6 @@ void servo_init(void)
     hal_servo_write_us(pulse_of(angle_now));
     uint32_t from_lo = distance(angle_now, span_lo);
     uint32_t from_hi = distance(angle_now, span_hi);
-    settled_at = hal_millis() + settle_of(from_lo > from_hi ? from_lo : from_hi);
+    moved_at = hal_millis();
+    travel_of_move = (uint16_t)(from_lo > from_hi ? from_lo : from_hi);
 }
