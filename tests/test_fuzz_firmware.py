@@ -72,6 +72,9 @@ FIXES = [
     # after a reset the gate may be outside the limits the reset loaded (limits SET,
     # not saved); without it a JUMP right after the reset exhausts too early.
     ("9241891", "servo.c", "regress_gate_outside_saved_limits"),
+    # a settle time SET while the gate moves applies to that move; without it a
+    # JUMP to the angle the gate is heading for exhausts at the old deadline.
+    ("6c45229", "servo.c", "regress_settle_set_mid_move"),
 ]
 
 
