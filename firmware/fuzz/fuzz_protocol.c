@@ -76,6 +76,7 @@ static struct {
     uint32_t now;
     bool supply;
     uint32_t supply_since;
+    uint32_t supply_timeout_ms; /* prime_timeout_ms when the valve went to SUPPLY */
     gate_t gate;             /* where the gate physically may be (safety checks) */
     gate_t known;            /* what the firmware can know of it (vent deadlines) */
     bool exempt_exhaust;     /* a manual EXHAUST reply was sent this tick */
@@ -299,12 +300,16 @@ static void timeline_drain(void)
             if (s->valve && !h.supply) {
                 h.supply = true;
                 h.supply_since = s->ms;
+                /* No SET is taken while primed, so this is the limit for the whole
+                 * SUPPLY period, also when a reset ends it: the reset vents after
+                 * loading its own settings, which must not judge the period. */
+                h.supply_timeout_ms = settings_get(SETTING_PRIME_TIMEOUT_MS);
                 if (h.aborting) {
                     fail("the valve went to SUPPLY during an abort");
                 }
             } else if (!s->valve && h.supply) {
                 h.supply = false;
-                if (s->ms - h.supply_since > settings_get(SETTING_PRIME_TIMEOUT_MS)) {
+                if (s->ms - h.supply_since > h.supply_timeout_ms) {
                     fail("SUPPLY longer than prime_timeout_ms");
                 }
                 if (!h.exempt_exhaust && s->ms < gate_settled_at(&h.gate)) {
@@ -318,7 +323,7 @@ static void timeline_drain(void)
 static void check_tick(void)
 {
     uint32_t ran = h.now - 1u; /* the millisecond that just ran (h.now is the next one) */
-    if (h.supply && ran - h.supply_since > settings_get(SETTING_PRIME_TIMEOUT_MS)) {
+    if (h.supply && ran - h.supply_since > h.supply_timeout_ms) {
         fail("still on SUPPLY after prime_timeout_ms");
     }
     if (h.aborting && (int32_t)(ran - h.abort_deadline) > 0 && h.supply) {
