@@ -151,6 +151,7 @@ def score(
         out["restriction_mm2"] = 1e6 * bore_area_m2 * comp["value"]
         if comp.get("ci95"):
             out["restriction_ci95_mm2"] = sorted(1e6 * bore_area_m2 * v for v in comp["ci95"])
+    out["stopped_alone"] = stopped_alone(diagnosis, true)
     disc = diagnosis.get("discrepancy") or {}
     out["discrepancy"] = bool(disc.get("present"))
     out["resembles"] = disc.get("closest")
@@ -283,6 +284,45 @@ def _holds_path(r: Mapping[str, Any]) -> bool:
     return bool(lo <= r["exhaust_path_mm2"] <= hi)
 
 
+def stopped_alone(diagnosis: Mapping[str, Any], true: str) -> list[dict[str, Any]]:
+    """The causes one condition alone refused: each passed every other condition, so
+    that condition decided it. ``hidden`` says whether the cause is the world's own
+    hidden effect (a true cause lost) or not (a false one stopped). Over many worlds
+    this is each rule's measured trade: false causes it alone stops against true
+    causes it alone loses."""
+    out = []
+    for cause in diagnosis.get("causes", []):
+        if cause.get("accepted"):
+            continue
+        evidence = cause.get("evidence") or {}
+        why = evidence.get("refused_because")
+        if why is None:
+            why = refusals(evidence)
+        if len(why) == 1:
+            condition = why[0]["condition"]
+            out.append(
+                {"cause": cause["name"], "condition": condition, "hidden": cause["name"] == true}
+            )
+    return out
+
+
+def rule_trade(results: list[dict[str, Any]]) -> list[str]:
+    """Per condition: false causes it alone stopped, true causes it alone lost."""
+    alone = [m for r in results for m in r.get("stopped_alone", [])]
+    false = Counter(m["condition"] for m in alone if not m["hidden"])
+    true = Counter(m["condition"] for m in alone if m["hidden"])
+    if not false and not true:
+        return []
+    lines = [
+        "",
+        "causes one condition alone refused (they passed all the others): "
+        "false ones stopped / true ones lost",
+    ]
+    for cond in sorted({*false, *true}, key=lambda c: (-false[c] - true[c], c)):
+        lines.append(f"  {cond:22s} {false[cond]:3d} / {true[cond]:d}")
+    return lines
+
+
 def report(results: list[dict[str, Any]], cases: list[str], wall_s: float, jobs: int) -> str:
     ok = [r for r in results if "error" not in r]
     lines = [f"\n{len(results)} worlds, {wall_s:.0f} s wall, {jobs} job(s)", ""]
@@ -353,6 +393,7 @@ def report(results: list[dict[str, Any]], cases: list[str], wall_s: float, jobs:
         if seen:
             words = {**REFUSAL_CONDITIONS, **MISS_CONDITIONS}
             lines.append("  conditions: " + "; ".join(f"{c}: {words.get(c, c)}" for c in seen))
+    lines += rule_trade(ok)
     for label in ("dynamic", "dynamic_with_causes"):
         means = [r[f"{label}_mean_pct"] for r in ok if r[f"{label}_mean_pct"] is not None]
         maxes = [r[f"{label}_max_pct"] for r in ok if r[f"{label}_max_pct"] is not None]

@@ -525,6 +525,45 @@ def test_the_benchmark_says_why_a_hidden_cause_was_missed() -> None:
     assert "second: accepted, but behind another cause" in summary
 
 
+def test_the_benchmark_weighs_each_rule_by_what_it_alone_decided() -> None:
+    """A cause refused by one condition alone is counted against that condition: a
+    false cause stopped, or the world's hidden cause lost; causes refused by several
+    conditions, and accepted ones, are not counted."""
+    _benchmarks_importable()
+    import foreign_worlds
+
+    def cause(name: str, *conditions: str, accepted: bool = False) -> dict:
+        why = [{"condition": c, "why": c} for c in conditions]
+        return {"name": name, "accepted": accepted, "evidence": {"refused_because": why}}
+
+    mapping = {"offset": 0.0, "scale": 1.0}
+    effect = {"magnitude": 1.0, "catalogue": {"equivalent": 1.0, "to_comparable": mapping}}
+    truth = {"effects": {"blast_leak": effect}, "world": {}}
+    null = {"effects": {}, "world": {}}
+    leak_world = [
+        cause("blast_leak", "openings"),
+        cause("rack_drift", "openings"),
+        cause("softening", "bic", "held_out"),
+    ]
+    null_world = [
+        cause("exhaust_restriction", "openings"),
+        cause("softening", accepted=True),
+        cause("valve_delay", "signature"),
+    ]
+    rows = []
+    for accepted, causes, world in (([], leak_world, truth), (["softening"], null_world, null)):
+        r = foreign_worlds.score({"accepted": accepted, "causes": causes, "gain": {}}, world)
+        rows.append({**r, "case": r["true"], "seed": 1})
+    assert rows[0]["stopped_alone"] == [
+        {"cause": "blast_leak", "condition": "openings", "hidden": True},
+        {"cause": "rack_drift", "condition": "openings", "hidden": False},
+    ]
+    trade = foreign_worlds.rule_trade(rows)
+    assert trade[2].split() == ["openings", "2", "/", "1"]
+    assert trade[3].split() == ["signature", "1", "/", "0"]
+    assert len(trade) == 4
+
+
 def test_the_benchmark_rescores_kept_worlds_without_running_them(tmp_path: Path) -> None:
     """``--rescore DIR`` reads what ``--keep DIR`` left (a world and its diagnosis) and
     scores it again against the world's truth, the rig's end stop and bore included."""
