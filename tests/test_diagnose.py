@@ -203,6 +203,54 @@ def test_screen_projection_is_the_cost_after_a_linear_refit() -> None:
     assert project(a[:, 3]) > 0.5 * float(a[:, 3] @ a[:, 3])
 
 
+def test_a_cause_is_accepted_only_if_its_profile_interval_excludes_off(monkeypatch) -> None:
+    """The covariance interval is a pre-filter; the round's passing candidates are then
+    profiled in BIC order and the first whose profile interval excludes off is accepted.
+    One whose profile reaches off (world 695477, seed 2037: a supply droop of 5.5
+    [0, 9.4] kPa accepted on its covariance interval) is refused and reported so."""
+    import numpy as np
+
+    from host.diagnose import selection
+    from host.diagnose.selection import Candidate, ranking
+    from host.models.dynamic.profile import Profile
+
+    def prof(lo: float, hi: float, value: float) -> Profile:
+        return Profile((lo, hi), value, (lo == 0.0, False), (), None, (), np.zeros(1), 1.0, 1.0)
+
+    profiles = {"supply_droop": prof(0.0, 9.4e3, 5.5e3), "rack_drift": prof(0.38, 1.04, 0.72)}
+    seen = []
+
+    def fake_profile(result, name, *, jobs=1):
+        seen.append(name)
+        return profiles["supply_droop" if name == "supply_droop_pa" else "rack_drift"]
+
+    monkeypatch.setattr(selection, "profile_ci95", fake_profile)
+
+    def cand(name: str, bic: float, rnd: int = 2) -> Candidate:
+        return Candidate(name, rnd, None, bic, 0.0, 1.0, 2.0, "trial")  # type: ignore[arg-type]
+
+    droop, rack = cand("supply_droop", -30.0), cand("rack_drift", -20.0)
+    other = cand("softening", 5.0)
+    # a negative BIC passes every other condition here; the profile decides the rest
+    monkeypatch.setattr(Candidate, "fits_better", property(lambda self: self.bic < 0))
+    monkeypatch.setattr(Candidate, "signature_passed", property(lambda self: True))
+    assert droop.profile_excludes_off is None and droop.passes  # not profiled yet
+    said: list[str] = []
+    best = selection._profiled_best([other, rack, droop], said.append, 1)
+    assert best is rack and seen == ["supply_droop_pa", "rack_drift_deg"]  # in BIC order
+    assert droop.profile_excludes_off is False and not droop.passes
+    assert rack.profile_excludes_off is True and rack.passes
+    assert other.profile is None  # it did not pass: never profiled
+    assert any("supply_droop refused: its profile interval [0, 9.4] reaches off" in m for m in said)
+    # nothing passes once the profiles refuse them all
+    profiles["rack_drift"] = prof(0.0, 1.04, 0.72)
+    assert selection._profiled_best([cand("rack_drift", -20.0)], said.append, 1) is None
+    # the report shows the candidate whose profile refused it, not its first-round one
+    first = cand("supply_droop", 2.0, rnd=1)
+    sel = selection.SelectionResult(None, None, ["rack_drift"], [first, droop, rack], None, {})  # type: ignore[arg-type]
+    assert ranking(sel) == [rack, droop]
+
+
 def test_refusals_name_each_failed_condition_with_its_figure() -> None:
     from host.diagnose.causes import REFUSAL_CONDITIONS, refusals
 
@@ -243,6 +291,12 @@ def test_refusals_name_each_failed_condition_with_its_figure() -> None:
             "(1.94 -> 2.01 %)",
         }
     ]
+    # the covariance interval excluded off, the profile (what is reported) did not
+    profile = refusals({**passing, "profile_excludes_off": False, "ci95_profile": [0.0, 9.41]})
+    assert profile == [
+        {"condition": "interval", "why": "its 95 % profile interval [0, 9.41] reaches off"}
+    ]
+    assert codes(profile_excludes_off=True) == ["round"]
     several = codes(fits_better=False, delta_bic=7.3, signature_test=shown, predicts_openings=False)
     assert several == ["bic", "signature", "openings"]
     every = {"screen", "held_out", "bic", "interval", "signature_untestable", "signature",

@@ -50,10 +50,12 @@ def causes_report(
         v, lo, hi = magnitude(tr.result, tr.name)
         accepted = tr.name in sel.accepted
         interval: dict[str, Any] = {"ci95_method": "covariance"}
-        if accepted:
-            say(f"diagnose: profile interval of {tr.name}")
+        if accepted or tr.profile is not None:
             mp = cause.magnitude_param
-            prof = profile_ci95(tr.result, mp.name, jobs=jobs)
+            prof = tr.profile
+            if prof is None:
+                say(f"diagnose: profile interval of {tr.name}")
+                prof = profile_ci95(tr.result, mp.name, jobs=jobs)
             interval = {
                 "ci95_method": "profile",
                 "ci95_covariance": [lo, hi] if lo is not None else None,
@@ -68,6 +70,7 @@ def causes_report(
             # the magnitude the interval is about: the profile's own optimum
             v = mp.reported(prof.value)
             lo, hi = mp.reported(prof.ci95[0]), mp.reported(prof.ci95[1])
+            interval["ci95_profile"] = [lo, hi]
         causes.append(
             {
                 "rank": rank,
@@ -94,6 +97,7 @@ def causes_report(
                     "cv_scheme": tr.scheme,
                     "fits_better": tr.fits_better,
                     "excludes_off": tr.excludes_off,
+                    "profile_excludes_off": tr.profile_excludes_off,
                     "signature_test": tr.signature.to_json() if tr.signature else None,
                     "launch_error_angle_held_out_percent": tr.opening_errors,
                     "predicts_openings": tr.predicts_openings,
@@ -184,6 +188,8 @@ def refusals(evidence: Mapping[str, Any]) -> list[dict[str, str]]:
             refuse("bic", f"dBIC {d_bic:+.1f}, not below -{BIC_STRONG:g}")
         if not out or evidence.get("excludes_off") is False:
             refuse("interval", "its 95 % interval does not exclude off")
+    elif evidence.get("profile_excludes_off") is False:
+        refuse("interval", f"its 95 % profile interval {_interval(evidence)} reaches off")
     test = evidence.get("signature_test") or {}
     if test and not test.get("passed"):
         if not test.get("testable", True):
@@ -220,6 +226,12 @@ REFUSAL_CONDITIONS = {
 
 def _p(p: float | None) -> str:
     return "-" if p is None else f"{p:.3f}"
+
+
+def _interval(evidence: Mapping[str, Any]) -> str:
+    """The profile interval a cause's evidence carries, in its reported unit."""
+    ci = evidence.get("ci95_profile")
+    return "-" if ci is None else f"[{ci[0]:.3g}, {ci[1]:.3g}]"
 
 
 def comparable_entry(

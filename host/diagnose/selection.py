@@ -45,6 +45,7 @@ from host.models.dynamic.fitting import (
     lowest_cost,
     multistart_starts,
 )
+from host.models.dynamic.profile import Profile, profile_ci95
 from host.models.dynamic.residuals import Selection, Weights, bic_of, residual_vector
 
 MAX_CAUSES = 3
@@ -74,6 +75,7 @@ class Candidate:
     signature: SignatureTest | None = None
     opening_error: HeldOutOpenings | None = None  # leave-one-angle-out launch error
     opening_error_current: HeldOutOpenings | None = None  # the same of the model it extends
+    profile: Profile | None = None  # its magnitude's profile, taken once it would be accepted
 
     @property
     def d_bic(self) -> float:
@@ -94,6 +96,24 @@ class Candidate:
             return True
         ci = self.result.ci95(p.name)
         return ci is not None and ci[0] > p.default + tol
+
+    @property
+    def profile_excludes_off(self) -> bool | None:
+        """The magnitude's *profile* interval excludes "off" (None before it is taken).
+
+        The covariance interval of :attr:`excludes_off` is the quadratic picture at
+        the optimum; along a flat, curved valley the profile can reach "off" where
+        the quadratic does not, and the profile is the interval the diagnosis
+        reports. A cause is accepted only when the interval it reports excludes off.
+        """
+        if self.profile is None:
+            return None
+        p = CATALOGUE[self.name].magnitude_param
+        tol = 1e-6 * (p.upper - p.lower)
+        lo, hi = self.profile.ci95
+        if self.profile.value >= p.upper - tol and hi >= p.upper - tol:
+            return True  # pinned at the top of its range, as excludes_off
+        return lo > p.default + tol
 
     @property
     def fits_better(self) -> bool:
@@ -140,7 +160,12 @@ class Candidate:
     def passes(self) -> bool:
         """Accepted if chosen: it fits better AND the data show its signature (and, for a
         claim about the opening, it predicts held-out openings no worse)."""
-        return self.fits_better and self.signature_passed and self.predicts_openings
+        return (
+            self.fits_better
+            and self.signature_passed
+            and self.predicts_openings
+            and self.profile_excludes_off is not False
+        )
 
 
 @dataclass
@@ -415,23 +440,45 @@ def forward_select(
             )
             round_candidates.append(t)
         tried.extend(round_candidates)
-        passing = [t for t in round_candidates if t.passes]
-        if not passing:
+        best = _profiled_best(round_candidates, say, jobs)
+        if best is None:
             break
-        best = min(passing, key=lambda t: t.bic)
         accepted.append(best.name)
         current = best.result
     return SelectionResult(base, current, accepted, tried, w_ref, screened)
 
 
+def _profiled_best(
+    round_candidates: list[Candidate], say: Callable[[str], None], jobs: int
+) -> Candidate | None:
+    """The round's passing candidate with the lowest BIC whose magnitude's profile
+    interval excludes off: each in BIC order is profiled until one does (the profile
+    is kept on the candidate, for the report)."""
+    for t in sorted((t for t in round_candidates if t.passes), key=lambda t: t.bic):
+        mp = CATALOGUE[t.name].magnitude_param
+        say(f"diagnose: profile interval of {t.name}")
+        t.profile = profile_ci95(t.result, mp.name, jobs=jobs)
+        if t.profile_excludes_off:
+            return t
+        lo, hi = (mp.reported(v) for v in t.profile.ci95)
+        say(f"diagnose: {t.name} refused: its profile interval [{lo:.3g}, {hi:.3g}] reaches off")
+    return None
+
+
 def ranking(sel: SelectionResult) -> list[Candidate]:
-    """Accepted causes in acceptance order, then the rest by their first-round dBIC."""
+    """Accepted causes in acceptance order (the candidate of the round that accepted
+    it), then the rest by dBIC: each one's first-round candidate, or the candidate
+    whose profile refused it when there is one (that is the decision to report)."""
     first = {t.name: t for t in sel.candidates if t.round == 1}
+    refused = {t.name: t for t in sel.candidates if t.profile_excludes_off is False}
     chosen = []
     for name in sel.accepted:
-        chosen.append(next(t for t in sel.candidates if t.name == name and t.passes))
-    rest = sorted((t for n, t in first.items() if n not in sel.accepted), key=lambda t: t.d_bic)
-    return chosen + rest
+        won = [t for t in sel.candidates if t.name == name and t.profile_excludes_off]
+        chosen.append(won[-1] if won else next(t for t in sel.candidates if t.name == name))
+    rest = {**first, **refused}
+    return chosen + sorted(
+        (t for n, t in rest.items() if n not in sel.accepted), key=lambda t: t.d_bic
+    )
 
 
 def magnitude(result: FitResult, name: str) -> tuple[float, float | None, float | None]:
@@ -446,8 +493,9 @@ def magnitude(result: FitResult, name: str) -> tuple[float, float | None, float 
 
 SELECTION_RULE = (
     "accept a cause only if it lowers the held-out error (leave-one-trial-out) AND the "
-    f"BIC by more than {BIC_STRONG:g} (effective sample size), its 95 % interval excludes "
-    "off, AND its signature test passes (its gain on its evidence beats its placebos', "
+    f"BIC by more than {BIC_STRONG:g} (effective sample size), its 95 % interval (the "
+    "covariance's, then the profile's) excludes off, AND its signature test passes (its "
+    "gain on its evidence beats its placebos', "
     f"p <= {ALPHA:g}), AND, for a claim about the opening, it predicts the launches with "
     "each angle held out no worse off the end stop (over all angles without one); "
     "forward, best "
