@@ -102,6 +102,27 @@ def test_a_settle_time_set_while_the_gate_moves_applies_to_that_move(fw, per_deg
     assert exhaust == max(arrival, moved_at + 5 + 1 + 10)  # or prime_ms, if that is later
 
 
+@pytest.mark.parametrize("idle_days", [1, 25, 40, 60])
+def test_a_gate_that_settled_days_ago_is_not_waited_for_again(fw, idle_days):
+    """The settle wait is time since the move: a deadline stored in the past reads
+    as the future again after 24.8 days (a signed look), and a JUMP to the angle
+    the gate already holds would wait as long again, past prime_timeout_ms. At 60
+    days the clock itself has wrapped; the sequencer's deadlines must hold across."""
+    reply = fw.command("JUMP 120", 1)[0]
+    fw.run(PRIME_MS + EXHAUST_MS + 20)
+    assert "DONE" in events(fw.read_lines())
+    fw.idle(idle_days * 86_400_000)
+    again, *evts = fw.command("JUMP 120", 1)
+    assert again == reply
+    t0 = events(evts)["PRIME"]
+    fw.run(PRIME_MS + EXHAUST_MS + 20)
+    lines = fw.read_lines()
+    assert events(lines) == {
+        "EXHAUST": (t0 + PRIME_MS) % 2**32,
+        "DONE": (t0 + PRIME_MS + EXHAUST_MS) % 2**32,
+    }, lines
+
+
 def test_hardware_commands_are_busy_during_a_jump_but_queries_are_not(fw):
     fw.command("JUMP 100", 1)
     for line in ("JUMP 50", "ANGLE 10", "PRIME", "EXHAUST", "SET prime_ms 900", "SAVE", "TABLE?"):

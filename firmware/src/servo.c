@@ -39,13 +39,24 @@ static uint32_t settle_of(uint32_t travel)
 
 static uint32_t distance(uint16_t a, uint16_t b) { return a > b ? a - b : b - a; }
 
-static uint32_t settled_at(void) { return moved_at + settle_of(travel_of_move); }
+/* Milliseconds until the last move ends (0 once it has). Measured as time elapsed
+ * since the move, unsigned, and never as a signed look at a stored deadline: a
+ * deadline left in the past goes "in the future" again 24.8 days later, and a
+ * bench left idle that long would then wait as long again for its gate. Elapsed
+ * time is exact for 49.7 days of idle, and beyond that the wait it can give is
+ * still at most one settle time. */
+static uint32_t settle_left(uint32_t now)
+{
+    uint32_t need = settle_of(travel_of_move);
+    uint32_t since = now - moved_at;
+    return since >= need ? 0u : need - since;
+}
 
 uint32_t servo_move(uint16_t angle)
 {
     uint32_t now = hal_millis();
-    uint32_t end = settled_at();
-    bool settled = (int32_t)(now - end) >= 0;
+    uint32_t left = settle_left(now);
+    bool settled = left == 0u;
     if (settled) {
         span_lo = span_hi = angle_now; /* the last move finished */
     }
@@ -54,7 +65,6 @@ uint32_t servo_move(uint16_t angle)
          * gate does not move, so when it is there stays as it was; the caller
          * waits for that, and at least the base time of a zero travel. */
         hal_servo_write_us(pulse_of(angle));
-        uint32_t left = settled ? 0u : end - now;
         return left > settle_of(0u) ? left : settle_of(0u);
     }
     if (angle_now < span_lo) {

@@ -81,6 +81,8 @@ class FirmwareSim:
         lib.sim_rx_push.argtypes = [ctypes.c_char_p, ctypes.c_uint32]
         lib.sim_rx_push.restype = ctypes.c_uint32
         lib.sim_run.argtypes = [ctypes.c_uint32]
+        lib.sim_idle.argtypes = [ctypes.c_uint32]
+        lib.sim_idle.restype = ctypes.c_bool
         lib.sim_run_until_output.argtypes = [ctypes.c_uint32]
         lib.sim_run_until_output.restype = ctypes.c_uint32
         lib.sim_set_baud.argtypes = [ctypes.c_uint32]
@@ -135,6 +137,13 @@ class FirmwareSim:
         """Advance virtual time by ``ms`` milliseconds."""
         self._lib.sim_run(ms)
         self._drain()
+
+    def idle(self, ms: int) -> None:
+        """Let ``ms`` milliseconds pass with the board idle, without polling each one
+        (weeks of bench time in microseconds). Only for stretches where nothing is
+        running: the firmware would have found nothing to do in them."""
+        if not self._lib.sim_idle(ms):
+            raise RuntimeError("idle() with bytes still on their way to the board")
 
     def run_until_output(self, limit_ms: int) -> int:
         """Advance virtual time until the firmware has sent something, at most ``limit_ms``.

@@ -234,6 +234,16 @@ void sim_run(uint32_t ms)
     }
 }
 
+bool sim_idle(uint32_t ms)
+{
+    if (rig.wire_tail != rig.wire_head || rig.rx_head != rig.rx_tail || rig.abort_flag) {
+        return false;
+    }
+    rig.now += ms;
+    rig.kicked = rig.now;
+    return true;
+}
+
 uint32_t sim_run_until_output(uint32_t max_ms)
 {
     uint32_t ran = 0;

@@ -40,6 +40,13 @@ void sim_set_baud(uint32_t baud);
 /* Advance virtual time by `ms`, polling the core every millisecond. */
 void sim_run(uint32_t ms);
 
+/* Let `ms` pass with the board idle, without polling: as if every poll in that
+ * stretch had found nothing to do and kicked the watchdog. Refused (returns
+ * false, nothing changes) while bytes wait on the wire or in the receive buffer;
+ * the caller must know no sequence is running. It lets a test reach the clock's
+ * 24.8- and 49.7-day turns without 2^31 polls. */
+bool sim_idle(uint32_t ms);
+
 /* Advance virtual time 1 ms at a time until the firmware has transmitted
  * something (bytes not yet taken), at most `max_ms`; returns the ms run.
  * What a serial read with a timeout does, without a round trip per ms. */
