@@ -3,7 +3,9 @@
 Feed it lines or raw bytes, advance time, read the reply lines and the
 timeline of outputs. Nothing happens between calls: ``run(ms)`` hands the
 waiting bytes to the emulated UART interrupt one at a time, polling the core
-after each, and polls it at least once per virtual millisecond. By default all
+after each, and polls it at least once per virtual millisecond; ``idle(ms)``
+lets a stretch pass in which the board has nothing to do, without those polls
+(days of bench time, to reach the clock's 24.8- and 49.7-day turns). By default all
 waiting bytes arrive in the current millisecond; ``set_baud(115200)`` paces
 them as a real line would (and lets the 64-byte receive ring overflow).
 
