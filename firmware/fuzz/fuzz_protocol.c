@@ -77,6 +77,7 @@ static struct {
     bool supply;
     uint32_t supply_since;
     uint32_t supply_timeout_ms; /* prime_timeout_ms when the valve went to SUPPLY */
+    uint32_t tick_settle_base, tick_settle_per_deg; /* the settle settings as a tick began */
     gate_t gate;             /* where the gate physically may be (safety checks) */
     gate_t known;            /* what the firmware can know of it (vent deadlines) */
     bool exempt_exhaust;     /* a manual EXHAUST reply was sent this tick */
@@ -114,6 +115,17 @@ static uint32_t dist(uint16_t a, uint16_t b) { return a > b ? (uint32_t)(a - b) 
 
 /* When the gate is sure to be at its commanded angle, under today's settings. */
 static uint32_t gate_settled_at(const gate_t *g) { return g->moved_at + settle_ms(g->travel); }
+
+/* Whether the move `g` holds had finished at `ms`, the time of the next command.
+ * The firmware decides it with the settle settings in force at that command. The
+ * harness sees the command only after the tick, and a settle SET may have come
+ * in the same millisecond, before or after it. So either the settings as the
+ * tick began or those now may have been the ones in force. */
+static bool move_finished(const gate_t *g, uint32_t ms)
+{
+    uint32_t at_start = h.tick_settle_base + (h.tick_settle_per_deg * g->travel + 9u) / 10u;
+    return ms >= gate_settled_at(g) || ms >= g->moved_at + at_start;
+}
 
 /* ---- invariant 1: the harness's own line assembly --------------------------------- */
 
@@ -250,7 +262,7 @@ static uint32_t settle_deadline(const gate_t *g, uint32_t ms, uint16_t angle, ui
     if (angle == g->angle) { /* already heading there: no new travel */
         return ms + settle_ms(0u) > previous_end ? ms + settle_ms(0u) : previous_end;
     }
-    if (ms >= previous_end) {
+    if (move_finished(g, ms)) {
         *lo = *hi = g->angle; /* the previous move finished */
     } else if (g->angle < *lo) {
         *lo = g->angle;
@@ -400,6 +412,8 @@ static void tick_checked(bool abort_sent)
      * on its way there; the vent deadline is that command's settle time. */
     uint16_t lo, hi;
     uint32_t travel;
+    h.tick_settle_base = settings_get(SETTING_SETTLE_BASE_MS);
+    h.tick_settle_per_deg = settings_get(SETTING_SETTLE_MS_PER_DEG);
     uint32_t vent_by = settle_deadline(&h.known, h.now, servo_min_angle(), &travel, &lo, &hi);
     sim_run(1);
     h.time_used++;
@@ -508,6 +522,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     word_len = 0;
     sim_init();
     h.now = sim_millis();
+    h.tick_settle_base = settings_get(SETTING_SETTLE_BASE_MS);
+    h.tick_settle_per_deg = settings_get(SETTING_SETTLE_MS_PER_DEG);
     after_reset();
 
     for (size_t i = 0; i < size; i++) {
