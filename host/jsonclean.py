@@ -4,7 +4,8 @@ numpy scalars and arrays become Python numbers and lists, dict keys strings,
 NaN and infinities None (JSON has neither). ``significant_digits`` rounds every
 float for documents whose bytes must not move with the last bit of a library
 (calibration.json: 12, truth.json: 10); None keeps each float exact
-(diagnosis.json). Rounding also writes -0.0 as 0.0.
+(diagnosis.json). Rounding also writes -0.0 as 0.0; a float that rounding would
+carry past the largest float (within half a last digit of it) is kept exact.
 """
 
 from __future__ import annotations
@@ -36,5 +37,7 @@ def clean(value: Any, significant_digits: int | None = None) -> Any:
             return value
         if value == 0.0:
             return 0.0
-        return float(f"{value:.{significant_digits}g}")
+        rounded = float(f"{value:.{significant_digits}g}")
+        # within half a last digit of the largest float, rounding up overflows
+        return rounded if math.isfinite(rounded) else value
     return value

@@ -31,9 +31,20 @@ def test_anything_cleaned_is_strict_json(value, digits) -> None:
 @given(st.floats(allow_nan=False, allow_infinity=False), st.sampled_from([10, 12]))
 def test_rounding_is_the_significant_digits_asked_for(x: float, digits: int) -> None:
     got = clean(x, digits)
-    assert got == (0.0 if x == 0.0 else float(f"{x:.{digits}g}"))
+    rounded = float(f"{x:.{digits}g}")
+    assert got == (0.0 if x == 0.0 else rounded if math.isfinite(rounded) else x)
     assert math.copysign(1.0, got) > 0 or x < 0  # -0.0 is written as 0.0
     assert clean(x) == x and math.copysign(1.0, clean(x)) == math.copysign(1.0, x)
+
+
+def test_rounding_never_overflows_the_largest_float() -> None:
+    """1.7976931348623157e308 to 10 digits is 1.797693135e308, past the largest
+    float: written as infinity it would not be JSON at all."""
+    big = float(np.finfo(float).max)
+    assert clean([big, -big], 10) == [big, -big]  # kept exact
+    assert clean(big, 12) == 1.79769313486e308  # rounds down: no overflow to keep off
+    for digits in (10, 12):
+        json.dumps(clean([big, -big], digits), allow_nan=False)
 
 
 def test_numpy_values_become_python_values() -> None:
