@@ -105,10 +105,15 @@ static void fail(const char *what)
 /* The servo's mechanical range in 0.1 deg (the widest the limit settings allow). */
 #define FULL_RANGE_TENTHS 1800u
 
+static uint32_t settle_with(uint32_t base_ms, uint32_t per_deg, uint32_t travel_tenths)
+{
+    return base_ms + (per_deg * travel_tenths + 9u) / 10u;
+}
+
 static uint32_t settle_ms(uint32_t travel_tenths)
 {
-    uint32_t per_deg = settings_get(SETTING_SETTLE_MS_PER_DEG);
-    return settings_get(SETTING_SETTLE_BASE_MS) + (per_deg * travel_tenths + 9u) / 10u;
+    return settle_with(settings_get(SETTING_SETTLE_BASE_MS),
+                       settings_get(SETTING_SETTLE_MS_PER_DEG), travel_tenths);
 }
 
 static uint32_t dist(uint16_t a, uint16_t b) { return a > b ? (uint32_t)(a - b) : (uint32_t)(b - a); }
@@ -123,7 +128,7 @@ static uint32_t gate_settled_at(const gate_t *g) { return g->moved_at + settle_m
  * tick began or those now may have been the ones in force. */
 static bool move_finished(const gate_t *g, uint32_t ms)
 {
-    uint32_t at_start = h.tick_settle_base + (h.tick_settle_per_deg * g->travel + 9u) / 10u;
+    uint32_t at_start = settle_with(h.tick_settle_base, h.tick_settle_per_deg, g->travel);
     return ms >= gate_settled_at(g) || ms >= g->moved_at + at_start;
 }
 

@@ -60,6 +60,16 @@ SCREEN_FRACTIONS = (0.005, 0.02, 0.08, 0.3)
 """Magnitudes tried by the screen, as fractions of each cause's range (:func:`score`)."""
 
 
+def _off_excluded(name: str, value: float, lower_end: float | None) -> bool:
+    """A cause's magnitude at ``value`` with an interval from ``lower_end`` excludes
+    off: pinned at the top of its range, or the interval starts above off."""
+    p = CATALOGUE[name].magnitude_param
+    tol = 1e-6 * (p.upper - p.lower)
+    if p.upper - value < tol:
+        return True
+    return lower_end is not None and lower_end > p.default + tol
+
+
 @dataclass
 class Candidate:
     """One candidate cause tried in one round."""
@@ -90,12 +100,8 @@ class Candidate:
     def excludes_off(self) -> bool:
         """The magnitude's 95 % interval excludes the "off" value of the cause."""
         p = CATALOGUE[self.name].magnitude_param
-        v = self.result.value(p.name)
-        tol = 1e-6 * (p.upper - p.lower)
-        if p.upper - v < tol:
-            return True
         ci = self.result.ci95(p.name)
-        return ci is not None and ci[0] > p.default + tol
+        return _off_excluded(self.name, self.result.value(p.name), ci[0] if ci else None)
 
     @property
     def profile_excludes_off(self) -> bool | None:
@@ -108,12 +114,7 @@ class Candidate:
         """
         if self.profile is None:
             return None
-        p = CATALOGUE[self.name].magnitude_param
-        tol = 1e-6 * (p.upper - p.lower)
-        lo, hi = self.profile.ci95
-        if self.profile.value >= p.upper - tol and hi >= p.upper - tol:
-            return True  # pinned at the top of its range, as excludes_off
-        return lo > p.default + tol
+        return _off_excluded(self.name, self.profile.value, self.profile.ci95[0])
 
     @property
     def fits_better(self) -> bool:
