@@ -203,6 +203,28 @@ def test_screen_projection_is_the_cost_after_a_linear_refit() -> None:
     assert project(a[:, 3]) > 0.5 * float(a[:, 3] @ a[:, 3])
 
 
+def test_a_cause_the_screen_is_blind_to_is_fitted_whatever_its_score() -> None:
+    """A round fits its screen's best three and, beyond them, every cause that declares
+    the screen blind to it (a muffler on foreign world 563308, seed 2038, scored 0.00
+    at every magnitude, and its fit found 0.944 blocked against a truth of 0.935)."""
+    from host.diagnose.selection import SCREEN_KEEP, to_fit
+    from host.models.causes import CATALOGUE, EXTENSIONS
+
+    blind = [n for n in EXTENSIONS if CATALOGUE[n].screen_blind]
+    assert blind == ["exhaust_restriction"]
+    scores = {n: float(len(EXTENSIONS) - i) for i, n in enumerate(EXTENSIONS)}
+    scores["exhaust_restriction"] = 0.0  # the screen's worst
+    chosen = to_fit(scores)
+    best = sorted((n for n in scores if n != "exhaust_restriction"), key=lambda n: -scores[n])
+    assert chosen == [*best[:SCREEN_KEEP], "exhaust_restriction"]
+    # among the best already: fitted once, in its place
+    scores["exhaust_restriction"] = 100.0
+    assert to_fit(scores) == ["exhaust_restriction", *best[: SCREEN_KEEP - 1]]
+    # a cause the screen sees is still cut by its score
+    assert "blast_leak" not in to_fit({**scores, "blast_leak": -1.0})
+    assert to_fit({"rack_drift": 1.0, "softening": 2.0}, keep=1) == ["softening"]
+
+
 def test_a_cause_is_accepted_only_if_its_profile_interval_excludes_off(monkeypatch) -> None:
     """The covariance interval is a pre-filter; the round's passing candidates are then
     profiled in BIC order and the first whose profile interval excludes off is accepted.

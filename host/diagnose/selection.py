@@ -247,7 +247,10 @@ def score(
     zero, because the current parameters absorb the first-order part of such a
     cause; holding the other parameters fixed mis-ranks a cause the current fit
     has partly imitated (any more of it raises the cost). The score only
-    orders the candidates; acceptance is always decided on the full fit.
+    orders the candidates; acceptance is always decided on the full fit. A cause
+    the current parameters absorb along a curved trade is invisible to any
+    linearised re-fit; it says why (``Cause.screen_blind``) and is fitted in
+    every round whatever its score (:func:`forward_select`).
     """
     model, theta0 = _warm_start(current, (*current.model.causes, name))
     p = CATALOGUE[name].magnitude_param
@@ -359,6 +362,14 @@ def scheme_of(name: str) -> str:
     return "trial"
 
 
+def to_fit(scores: dict[str, float], keep: int = SCREEN_KEEP) -> list[str]:
+    """The causes a round fits in full, from their screen ``scores``: the ``keep``
+    best, then every other cause the screen is blind to (``Cause.screen_blind``), in
+    score order."""
+    order = sorted(scores, key=lambda n: -scores[n])
+    return order[:keep] + [n for n in order[keep:] if CATALOGUE[n].screen_blind]
+
+
 def forward_select(
     base: FitResult,
     *,
@@ -391,9 +402,8 @@ def forward_select(
         scores = {name: score(current, name, project) for name in remaining}
         for name in remaining:
             say(f"diagnose: round {rnd} score {name}: {scores[name]:.2f}")
-        order = sorted(remaining, key=lambda n: -scores[n])
-        screened[rnd] = {n: scores[n] for n in order}
-        names = order[:keep]
+        screened[rnd] = {n: scores[n] for n in sorted(remaining, key=lambda n: -scores[n])}
+        names = to_fit(screened[rnd], keep)
         tasks = [_candidate_tasks(current, name) for name in names]
         flat = run_all([t for ts in tasks for t in ts], jobs)
         fitted, at = {}, 0

@@ -201,6 +201,10 @@ class Cause:
     comparable: Comparable | None = None
     inherent: bool = False  # part of the dynamic model itself (air_spring, overshoot)
     blocked_cv: bool = False  # drifts: hold out blocks of consecutive sequence numbers
+    screen_blind: str | None = None
+    """Why the selection's linearised screen cannot see this cause, when it cannot: such
+    a cause is fitted in every round whatever its screen score
+    (:func:`host.diagnose.selection.forward_select`)."""
 
     @property
     def magnitude_param(self) -> Param:

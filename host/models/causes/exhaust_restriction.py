@@ -85,4 +85,10 @@ CAUSE = Cause(
         open_fraction,
     ),
     apply=_apply,
+    screen_blind="the base model's discharge coefficient, linear in the meter radius, "
+    "absorbs a series restriction by falling at the large radii; from that optimum "
+    "any added restriction only slows the strokes more unless the coefficient climbs "
+    "back at the same time, a curved trade that no linearised re-fit follows, so the "
+    "screen scores a real muffler at or below zero at every magnitude it tries "
+    "(docs/DIAGNOSE.md, section 3, \"The screen\")",
 )
