@@ -90,5 +90,5 @@ CAUSE = Cause(
     "any added restriction only slows the strokes more unless the coefficient climbs "
     "back at the same time, a curved trade that no linearised re-fit follows, so the "
     "screen scores a real muffler at or below zero at every magnitude it tries "
-    "(docs/DIAGNOSE.md, section 3, \"The screen\")",
+    "(docs/DIAGNOSE.md, section 3, item 1)",
 )
