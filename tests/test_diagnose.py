@@ -376,6 +376,12 @@ def test_hidden_effect_is_named_first(effect: str, pooled_diagnoses: dict) -> No
         assert opening is None
     assert first["evidence"]["predicts_openings"]
     assert first["evidence"]["refused_because"] == []
+    # a cause the screen is blind to is fitted in every round whatever its score, and
+    # says why; the others carry no reason
+    fitted = [c for c in doc["causes"] if c["magnitude"] is not None]
+    assert "exhaust_restriction" in {c["name"] for c in fitted}
+    for c in fitted:
+        assert c["evidence"]["screen_blind"] == CATALOGUE[c["name"]].screen_blind, c["name"]
     # an accepted cause leaves no discrepancy beyond the noise
     assert not doc["discrepancy"]["present"], doc["discrepancy"]["statement"]
     # a named cause's interval is its profile (docs/DIAGNOSE.md, section 4-5)

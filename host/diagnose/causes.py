@@ -105,6 +105,8 @@ def causes_report(
                         dataset, tr.result.prediction.contraction_m
                     ),
                     "signature_seen": _signature(base, tr.result) if accepted else [],
+                    # why it was fitted whatever its screen score (None: fitted on it)
+                    "screen_blind": cause.screen_blind,
                     **interval,
                 },
                 "confounded": (
@@ -143,6 +145,7 @@ def causes_report(
                     "held_out_error_removed_percent": None,
                     "signature_test": None,
                     "note": "screened out: too small a linearised score to be refitted",
+                    "screen_blind": cause.screen_blind,  # None: a blind one is never left out
                 },
                 "confounded": [],
                 "at_bound": [],
