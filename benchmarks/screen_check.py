@@ -2,17 +2,18 @@
 
 Usage: python benchmarks/screen_check.py DATASET [--cause NAME,...] [--jobs J]
 
-Not a test: it prints figures (docs/DIAGNOSE.md, section 3, "The screen").
-The base model is fitted as ``host diagnose`` fits it (``fit_multistart``).
-Then, for each cause (default: every extension), at each magnitude of a grid
-(the screen's own fractions of the cause's range and three more up to its
-bound), the cost drop from the base (positive: better), with every other
-parameter at the base optimum (``held``) and after the screen's linear re-fit of
-them (``linear re-fit``, ``selection._refit_projector``); then the fits a round
-would run for the cause (``selection._candidate_tasks``: the warm start and
-the cold starts), each one's magnitude in the reported unit and its cost against
-the base's. A cause whose screen is at or below zero at every magnitude while a
-fit lowers the cost is one the screen cannot see (``Cause.screen_blind``).
+Not a test: it prints figures (docs/DIAGNOSE.md, section 3, item 1, and "The
+screen was blind to the muffler"). The base model is fitted as ``host diagnose``
+fits it (``fit_multistart``). Then, for each cause (default: every extension), at
+each magnitude of a grid (the screen's own fractions of the cause's range and
+three more up to its bound), the cost drop from the base (positive: better), with
+every other parameter at the base optimum (``held``) and after the screen's
+linear re-fit of them (``linear re-fit``): ``selection.screen_drops``. Then the
+fits a round would run for the cause (``selection._candidate_tasks``: the warm
+start and the cold starts), each one's magnitude in the reported unit and its
+cost against the base's. A cause whose screen is at or below zero at every
+magnitude while a fit lowers the cost is one the screen cannot see
+(``Cause.screen_blind``).
 """
 
 from __future__ import annotations
@@ -32,8 +33,6 @@ GRID = (0.6, 0.8, 1.0)
 
 
 def main() -> int:
-    import numpy as np
-
     from host.dataset import load_dataset
     from host.diagnose import selection
     from host.jobs import run_all
@@ -41,7 +40,6 @@ def main() -> int:
     from host.models.dynamic.characterisation import characterise
     from host.models.dynamic.fitting import fit_multistart
     from host.models.dynamic.model import DynamicModel
-    from host.models.dynamic.residuals import Selection, residual_vector
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("dataset")
@@ -59,25 +57,14 @@ def main() -> int:
     project = selection._refit_projector(base)
     fractions = (*selection.SCREEN_FRACTIONS, *GRID)
     for name in names:
-        model, theta0 = selection._warm_start(base, (*base.model.causes, name))
         p = CATALOGUE[name].magnitude_param
-        i = model.names.index(p.name)
-
-        def residuals(value: float, model=model, theta0=theta0, i=i) -> np.ndarray:
-            th = theta0.copy()
-            th[i] = value
-            return residual_vector(model, model.predict(th), base.fit_weights, Selection.all(model))
-
-        r0 = residuals(p.default)
-        c0, c0_refit = float(r0 @ r0), project(r0)
+        drops = selection.screen_drops(base, name, project, fractions)
         blind = " (declared screen-blind)" if CATALOGUE[name].screen_blind else ""
         print(f"\n{name}{blind}: score {selection.score(base, name, project):.2f}")
         print(f"  {'fraction':>8s} {'magnitude':>12s} {'held':>12s} {'linear re-fit':>14s}")
-        for frac in fractions:
-            value = p.default + frac * (p.upper - p.lower)
-            r = residuals(value)
-            print(f"  {frac:8.3f} {p.reported(value):12.4g} {c0 - float(r @ r):12.2f} "
-                  f"{c0_refit - project(r):14.2f}")  # fmt: skip
+        for frac, (value, held, refit) in zip(fractions, drops, strict=True):
+            shown = "failed" if held is None else f"{held:12.2f} {refit:14.2f}"
+            print(f"  {frac:8.3f} {p.reported(value):12.4g} {shown}")
         t1 = time.perf_counter()
         fits = run_all(selection._candidate_tasks(base, name), args.jobs)
         labels = ("warm", *(f"cold {k}" for k in range(1, len(fits))))

@@ -252,6 +252,21 @@ def score(
     linearised re-fit; it says why (``Cause.screen_blind``) and is fitted in
     every round whatever its score (:func:`forward_select`).
     """
+    drops = screen_drops(current, name, project)
+    return max([0.0, *(max(held, refit) for _, held, refit in drops if held is not None)])
+
+
+def screen_drops(
+    current: FitResult,
+    name: str,
+    project: Callable[[np.ndarray], float] | None = None,
+    fractions: tuple[float, ...] = SCREEN_FRACTIONS,
+) -> list[tuple[float, float | None, float | None]]:
+    """What :func:`score` takes its maximum of: at each fraction of the cause's range,
+    ``(magnitude, held, refit)``: the cost drop from the cause off with every other
+    parameter at the current optimum, and after the linear re-fit of them (None
+    where the simulation failed). benchmarks/screen_check.py prints it over a
+    wider grid."""
     model, theta0 = _warm_start(current, (*current.model.causes, name))
     p = CATALOGUE[name].magnitude_param
     i = model.names.index(p.name)
@@ -262,13 +277,15 @@ def score(
     th[i] = p.default
     r0 = residual_vector(model, model.predict(th), w, sel)
     c0, c0_refit = float(r0 @ r0), project(r0)
-    best = 0.0
-    for frac in SCREEN_FRACTIONS:
+    out: list[tuple[float, float | None, float | None]] = []
+    for frac in fractions:
         th[i] = p.default + frac * (p.upper - p.lower)
         r = residual_vector(model, model.predict(th), w, sel)
         if r.size == r0.size and np.all(np.isfinite(r)):
-            best = max(best, c0 - float(r @ r), c0_refit - project(r))
-    return best
+            out.append((float(th[i]), c0 - float(r @ r), c0_refit - project(r)))
+        else:
+            out.append((float(th[i]), None, None))
+    return out
 
 
 def _refit_projector(current: FitResult) -> Callable[[np.ndarray], float]:
